@@ -1,0 +1,1 @@
+"""Learner and reward plugins that ship with skillforge."""

@@ -1,0 +1,1 @@
+"""Robot plugins: each subpackage ships one robot's MJCF and its :class:`~skillforge.robot.RobotDescription`."""

@@ -1,0 +1,49 @@
+"""skillforge: plugin-based robot skills for construction robotics.
+
+The public API a plugin imports. Rendering defaults to EGL when there is no display, set before
+MuJoCo is imported anywhere so headless machines never need a window system.
+"""
+
+from __future__ import annotations
+
+import os as _os
+
+if not (_os.environ.get("DISPLAY") or _os.environ.get("WAYLAND_DISPLAY")):
+    _os.environ.setdefault("MUJOCO_GL", "egl")
+    _os.environ.setdefault("PYOPENGL_PLATFORM", _os.environ["MUJOCO_GL"])
+
+from skillforge.errors import (  # noqa: E402
+    ActionError,
+    CheckpointError,
+    ConfigError,
+    IKError,
+    PluginError,
+    RobotModelError,
+    RunDirectoryError,
+    SceneError,
+    SkillforgeError,
+    UnknownComponentError,
+)
+from skillforge.hooks import hookimpl  # noqa: E402
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ActionError", "CheckpointError", "ConfigError", "IKError", "PluginError", "RobotModelError",
+    "RunDirectoryError", "SceneError", "SkillforgeError", "UnknownComponentError", "hookimpl", "__version__",
+]
+
+
+def _register_gym_envs() -> None:
+    """Make ``gymnasium.make("skillforge/<Task>-v0")`` work after ``import skillforge``; never fails import."""
+    if _os.environ.get("SKILLFORGE_NO_GYM_REGISTER"):
+        return
+    try:
+        from skillforge.plugin_manager import default_registry
+
+        default_registry()
+    except Exception:  # a broken plugin is reported by `skillforge plugins`, not at import
+        pass
+
+
+_register_gym_envs()

@@ -1,0 +1,144 @@
+"""The ``skillforge`` command: run, show, list, plugins, view, inspect."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+from typing import Sequence
+
+from skillforge.errors import SkillforgeError
+from skillforge.registry import KINDS
+
+KIND_PLURALS = {f"{kind}s": kind for kind in KINDS}
+
+
+def _registry():
+    from skillforge.plugin_manager import default_registry
+
+    return default_registry()
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from skillforge.config import compose
+    from skillforge.runner import Run
+
+    pm, registry = _registry()
+    resolved = compose(registry, args.overrides)
+    run_dir = Run(resolved, registry, pm).execute()
+    summary = json.loads((run_dir / "summary.json").read_text())
+    stats = {k: summary[k] for k in ("episodes", "success_rate", "mean_return") if k in summary}
+    print(f"run finished: {json.dumps(stats)}", file=sys.stderr)
+    if summary.get("trace"):
+        print(f"rerun recording: {summary['trace']} (open with: skillforge view {run_dir})", file=sys.stderr)
+    print(run_dir)
+    return 0
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    from skillforge.config import compose, describe
+
+    _, registry = _registry()
+    print(describe(compose(registry, args.overrides)))
+    return 0
+
+
+def cmd_list(args: argparse.Namespace) -> int:
+    _, registry = _registry()
+    kind = KIND_PLURALS[args.kind]
+    specs = registry.all(kind)
+    if not specs:
+        print(f"no {args.kind} registered")
+    width = max((len(s.name) for s in specs), default=0)
+    for spec in specs:
+        print(f"{spec.name:<{width}}  {spec.description}  [{spec.plugin.name} from {spec.source}]")
+    for plugin in registry.broken():
+        print(f"(plugin '{plugin.name}' failed to load, it may have registered {args.kind}: {plugin.error})")
+    return 0
+
+
+def cmd_plugins(args: argparse.Namespace) -> int:
+    _, registry = _registry()
+    rows = []
+    for plugin in registry.plugins:
+        provides = [f"{s.kind}:{s.name}" for s in registry.registered_by(plugin.name)]
+        rows.append({"name": plugin.name, "module": plugin.module, "distribution": plugin.distribution,
+                     "status": "error" if plugin.error else "ok", "error": plugin.error, "registers": provides})
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    for row in rows:
+        origin = f"{row['module']} ({row['distribution'] or 'not installed'})"
+        if row["error"]:
+            print(f"{row['name']}  BROKEN  {origin}: {row['error']}")
+        else:
+            print(f"{row['name']}  ok  {origin}: {', '.join(row['registers']) or 'hooks only'}")
+    return 0
+
+
+def cmd_view(args: argparse.Namespace) -> int:
+    from skillforge.runs import resolve_run_dir
+
+    trace = resolve_run_dir(args.run) / "trace.rrd"
+    if not trace.is_file():
+        raise SkillforgeError(f"{trace} not found; the run was made with trace=false or did not finish")
+    viewer = shutil.which("rerun")
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) or viewer is None:
+        print(f"no display here: copy {trace} to a machine with a display and run `rerun {trace.name}` "
+              f"(pip install rerun-sdk==0.41.*), or run `rerun --web-viewer {trace}` and open the printed URL")
+        return 0
+    return subprocess.call([viewer, str(trace)])
+
+
+def cmd_inspect(args: argparse.Namespace) -> int:
+    from skillforge.runs import resolve_run_dir
+    from skillforge.tracing.reader import format_summary, summarize
+
+    run_dir = resolve_run_dir(args.run)
+    summary = summarize(run_dir / "trace.rrd")
+    print(json.dumps(summary, indent=2) if args.json else format_summary(summary, run_dir))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="skillforge", description="Plugin-based robot skills for construction.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="run a task with a learner: skillforge run task=reach learner=scripted")
+    run.add_argument("overrides", nargs="*", help="key=value: task=, learner=, robot=, reward=, task.x=, seed=, config=")
+    run.set_defaults(func=cmd_run)
+    show = sub.add_parser("show", help="print the fully resolved config with defaults and help")
+    show.add_argument("overrides", nargs="*")
+    show.set_defaults(func=cmd_show)
+    lst = sub.add_parser("list", help="list registered components of one kind")
+    lst.add_argument("kind", choices=sorted(KIND_PLURALS))
+    lst.set_defaults(func=cmd_list)
+    plugins = sub.add_parser("plugins", help="list every plugin, where it came from and what it registers")
+    plugins.add_argument("--json", action="store_true")
+    plugins.set_defaults(func=cmd_plugins)
+    view = sub.add_parser("view", help="open a run's trace.rrd in the Rerun viewer")
+    view.add_argument("run")
+    view.set_defaults(func=cmd_view)
+    inspect = sub.add_parser("inspect", help="summarize a run from its trace.rrd")
+    inspect.add_argument("run")
+    inspect.add_argument("--json", action="store_true")
+    inspect.set_defaults(func=cmd_inspect)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except SkillforgeError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,237 @@
+"""Composing a run's config from component dataclasses and ``key=value`` overrides (OmegaConf).
+
+Each selected component contributes its typed config dataclass as a section (``task.*``,
+``learner.*``, ``robot.*``, ``reward.*``); ``run.*``, ``trace.*`` and ``seed`` belong to the core.
+OmegaConf does the typing and merging; this module turns its errors into one-line messages that
+name the key, the expected type and the closest valid keys.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import ConfigKeyError, OmegaConfBaseException, ValidationError
+
+from skillforge.errors import ConfigError
+from skillforge.registry import ComponentSpec, Registry
+from skillforge.runs import TraceConfig
+
+SELECTORS = ("task", "learner", "robot", "reward")
+SPECIAL = ("config",)  # keys that name a file rather than a config value
+
+
+@dataclass(kw_only=True)
+class RunSection:
+    """Where a run writes and how long it lasts (for learners that count episodes)."""
+
+    root: str = field(default="runs", metadata={"help": "folder that holds run directories"})
+    episodes: int = field(default=3, metadata={"help": "episodes to run (learners without their own budget)"})
+
+
+@dataclass(kw_only=True)
+class EmptyConfig:
+    """Config of a component that takes no parameters."""
+
+
+@dataclass(kw_only=True)
+class ResolvedConfig:
+    """A fully resolved run config: the chosen components and each section as its dataclass."""
+
+    selection: dict[str, str | None]
+    specs: dict[str, ComponentSpec | None]
+    sections: dict[str, Any]  # "task", "learner", "robot", "reward", "run", "trace" -> dataclass
+    seed: int
+
+    def __getattr__(self, name: str) -> Any:
+        sections = self.__dict__.get("sections", {})
+        if name in sections:
+            return sections[name]
+        raise AttributeError(name)
+
+    def to_dict(self) -> dict[str, Any]:
+        data: dict[str, Any] = {"select": dict(self.selection), "seed": self.seed}
+        for name, section in self.sections.items():
+            data[name] = dataclasses.asdict(section) if section is not None else {}
+        return _plain(data)
+
+    def to_yaml(self) -> str:
+        return yaml.safe_dump(self.to_dict(), sort_keys=False)
+
+
+def _plain(value: Any) -> Any:
+    """Tuples to lists, so the YAML is plain and reloads through OmegaConf."""
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def parse_overrides(args: list[str]) -> dict[str, str]:
+    """``["task=reach", "seed=3"]`` -> ordered dict; later keys win."""
+    parsed: dict[str, str] = {}
+    for arg in args:
+        key, sep, value = arg.partition("=")
+        if not sep or not key.strip():
+            raise ConfigError(f"override '{arg}' must look like key=value (e.g. task=reach, seed=3)")
+        parsed[key.strip()] = value.strip()
+    return parsed
+
+
+def load_config_file(path: str) -> dict[str, Any]:
+    """A run's ``config.yaml``, as written by ``skillforge run``."""
+    file = Path(path)
+    if file.is_dir():
+        file = file / "config.yaml"
+    if not file.is_file():
+        raise ConfigError(f"config file {file} not found; pass config=<run dir>/config.yaml")
+    try:
+        data = yaml.safe_load(file.read_text())
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"config file {file} is not valid YAML: {str(exc).splitlines()[0]}") from exc
+    if not isinstance(data, dict) or not isinstance(data.get("select"), dict):
+        raise ConfigError(f"config file {file} has no 'select' section; it must be a skillforge run config.yaml")
+    return data
+
+
+def _select(registry: Registry, chosen: dict[str, Any]) -> tuple[dict[str, str | None], dict[str, ComponentSpec | None]]:
+    for kind in ("task", "learner"):
+        if not chosen.get(kind):
+            raise ConfigError(f"no {kind} given; add {kind}=NAME (available: {', '.join(registry.names(kind)) or 'none'})")
+    task = registry.get("task", chosen["task"])
+    selection: dict[str, str | None] = {
+        "task": task.name,
+        "learner": registry.get("learner", chosen["learner"]).name,
+        "robot": chosen.get("robot") or task.defaults.get("robot"),
+        "reward": chosen.get("reward") or task.defaults.get("reward"),
+    }
+    if not selection["robot"]:
+        raise ConfigError(f"task '{task.name}' names no default robot; add robot=NAME "
+                          f"(available: {', '.join(registry.names('robot'))})")
+    specs = {kind: registry.get(kind, name) if name else None for kind, name in selection.items()}
+    return selection, specs
+
+
+def _section_classes(specs: dict[str, ComponentSpec | None]) -> dict[str, type]:
+    classes = {kind: (spec.config_cls if spec else EmptyConfig) for kind, spec in specs.items()}
+    classes.update(run=RunSection, trace=TraceConfig)
+    return classes
+
+
+def field_docs(classes: dict[str, type]) -> dict[str, tuple[str, Any, str]]:
+    """Every dotted key -> (type name, default, help), recursing into nested dataclasses."""
+    docs: dict[str, tuple[str, Any, str]] = {"seed": ("int", 0, "seed of every random generator in the run")}
+
+    def visit(prefix: str, cls: type) -> None:
+        hints = typing.get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            hint = hints.get(f.name, f.type)
+            if dataclasses.is_dataclass(hint):
+                visit(f"{prefix}{f.name}.", hint)  # type: ignore[arg-type]
+                continue
+            default = f.default if f.default is not dataclasses.MISSING else (
+                f.default_factory() if f.default_factory is not dataclasses.MISSING else None)
+            docs[f"{prefix}{f.name}"] = (_type_name(hint), default, f.metadata.get("help", ""))
+
+    for section, cls in classes.items():
+        visit(f"{section}.", cls)
+    return docs
+
+
+def _type_name(hint: Any) -> str:
+    if isinstance(hint, type):
+        return hint.__name__
+    return str(hint).replace("typing.", "")
+
+
+def _merge_override(cfg: DictConfig, key: str, value: str, docs: dict[str, tuple[str, Any, str]]) -> DictConfig:
+    try:
+        return OmegaConf.merge(cfg, OmegaConf.from_dotlist([f"{key}={value}"]))  # type: ignore[return-value]
+    except ConfigKeyError as exc:
+        raise ConfigError(_unknown_key_message(key, docs)) from exc
+    except ValidationError as exc:
+        expected = docs.get(key, ("a value of the right type",))[0]
+        raise ConfigError(f"override {key}={value}: expected {expected}, got {value!r}") from exc
+    except OmegaConfBaseException as exc:
+        raise ConfigError(f"override {key}={value}: {str(exc).splitlines()[0]}") from exc
+
+
+def _unknown_key_message(key: str, docs: dict[str, tuple[str, Any, str]]) -> str:
+    section = key.split(".")[0]
+    candidates = list(docs)
+    close = difflib.get_close_matches(key, candidates, n=3, cutoff=0.5)
+    if not close:
+        close = [k for k in candidates if k.startswith(section + ".")][:5]
+    hint = f"; closest valid keys: {', '.join(close)}" if close else ""
+    return f"unknown config key '{key}'{hint} (skillforge show ... lists them all)"
+
+
+def compose(registry: Registry, overrides: list[str]) -> ResolvedConfig:
+    """Select components, build their typed sections and apply file and command-line overrides."""
+    cli = parse_overrides(overrides)
+    file_layer: dict[str, Any] = load_config_file(cli.pop("config")) if "config" in cli else {}
+    chosen = dict(file_layer.get("select", {}))
+    chosen.update({k: cli.pop(k) for k in SELECTORS if k in cli})
+    if "trace" in cli:  # trace=false is shorthand for trace.enabled=false
+        cli["trace.enabled"] = cli.pop("trace")
+    selection, specs = _select(registry, chosen)
+    classes = _section_classes(specs)
+    docs = field_docs(classes)
+
+    base = OmegaConf.create({"seed": 0})
+    for name, cls in classes.items():
+        base[name] = OmegaConf.structured(cls)
+    OmegaConf.set_struct(base, True)
+    if file_layer:
+        stored = {k: v for k, v in file_layer.items() if k in classes or k == "seed"}
+        for kind in SELECTORS:  # a section whose component is re-selected starts from defaults
+            if chosen.get(kind) != file_layer["select"].get(kind):
+                stored.pop(kind, None)
+        try:
+            base = OmegaConf.merge(base, OmegaConf.create(stored))  # type: ignore[assignment]
+        except OmegaConfBaseException as exc:
+            raise ConfigError(f"config file does not fit the selected components: {str(exc).splitlines()[0]}") from exc
+    for key, value in cli.items():
+        base = _merge_override(base, key, value, docs)
+    try:
+        seed = int(base.seed)
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"override seed={base.seed}: expected int") from exc
+    sections = {name: OmegaConf.to_object(base[name]) for name in classes}
+    return ResolvedConfig(selection=selection, specs=specs, sections=sections, seed=seed)
+
+
+def describe(resolved: ResolvedConfig) -> str:
+    """The resolved config as YAML-like text with each field's type and help, for ``skillforge show``."""
+    docs = field_docs(_section_classes(resolved.specs))
+    data = resolved.to_dict()
+    lines = [f"select:  # components; change with task=, learner=, robot=, reward="]
+    lines += [f"  {k}: {v}" for k, v in data["select"].items()]
+    lines.append(f"seed: {data['seed']}  # int: {docs['seed'][2]}")
+
+    def emit(prefix: str, values: dict[str, Any], indent: int) -> None:
+        for key, value in values.items():
+            dotted = f"{prefix}.{key}"
+            if isinstance(value, dict) and value:
+                lines.append(f"{'  ' * indent}{key}:")
+                emit(dotted, value, indent + 1)
+                continue
+            type_name, default, help_text = docs.get(dotted, ("", None, ""))
+            note = f"  # {type_name}: {help_text}" if help_text else (f"  # {type_name}" if type_name else "")
+            if default is not None and _plain(default) != value:
+                note += f" (default {_plain(default)})"
+            lines.append(f"{'  ' * indent}{key}: {yaml.safe_dump(value, default_flow_style=True).strip().removesuffix('...').strip()}{note}")
+
+    for section in resolved.sections:
+        spec = resolved.specs.get(section)
+        title = f"  # {spec.kind} '{spec.name}': {spec.description}" if spec else ""
+        lines.append(f"{section}:{title}")
+        emit(section, data[section], 1)
+    return "\n".join(lines)

@@ -1,0 +1,160 @@
+"""The base of every task env: a compiled scene with the robot in it, as a gymnasium env.
+
+A task subclasses :class:`RobotTaskEnv`, builds its world in ``build_scene``, and implements
+``reset_task``, ``apply_action``, ``observe`` and ``quantities``. The base owns what every task
+shares: the robot's joint addressing in the scene, its controller, cameras, stepping and reward.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium
+import mujoco
+import numpy as np
+
+from skillforge.errors import ActionError
+from skillforge.render import CameraRenderer
+from skillforge.reward import Reward, check_reward_fits
+from skillforge.robot import Robot
+from skillforge.scene import ROBOT_PREFIX, CameraConfig, PhysicsConfig, SceneBuilder
+
+
+@dataclass(kw_only=True)
+class TaskConfig:
+    """Fields every task config has; tasks subclass it."""
+
+    max_steps: int = field(default=50, metadata={"help": "steps before an episode is truncated"})
+    control_dt: float = field(default=0.05, metadata={"help": "seconds of simulation per env step"})
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+
+
+class RobotTaskEnv(gymnasium.Env):
+    """A robot task in MuJoCo. Subclasses fill in the task; this class does the plumbing."""
+
+    metadata = {"render_modes": ["rgb_array"]}
+    task_name = "task"
+    provides: tuple[str, ...] = ("success",)  # quantities a reward may read
+
+    def __init__(self, config: TaskConfig, robot: Robot, reward: Reward | None, reward_name: str = "") -> None:
+        self.config = config
+        self.robot = robot
+        if reward is not None:
+            check_reward_fits(reward_name, reward, self.task_name, self.provides)
+        self.reward_fn = reward
+        builder = SceneBuilder(self.world_file(), physics=config.physics)
+        self.build_scene(builder)
+        self.model = builder.compile()
+        self.data = mujoco.MjData(self.model)
+        self.cameras = tuple(self.camera_configs())
+        self.renderer = CameraRenderer(self.model, {c.name: (c.height, c.width) for c in self.cameras})
+        self._index_robot()
+        self.substeps = max(1, round(config.control_dt / self.model.opt.timestep))
+        self.traced_bodies = self._traced_bodies()
+        self.step_count = 0
+        self.last_images: dict[str, np.ndarray] = {}  # what observe() rendered last; tracers reuse it
+
+    # ---- what a task provides -------------------------------------------------------------
+    def world_file(self):  # -> Path | None
+        """The task's MJCF world, or None to start from an empty spec."""
+        return None
+
+    def build_scene(self, builder: SceneBuilder) -> None:
+        builder.add_ground_and_light()
+        builder.attach_robot(self.robot)
+        for camera in self.camera_configs():
+            builder.add_camera(camera)
+
+    def camera_configs(self) -> list[CameraConfig]:
+        return [CameraConfig()]
+
+    def reset_task(self, rng: np.random.Generator) -> None:
+        raise NotImplementedError
+
+    def apply_action(self, action: np.ndarray) -> None:
+        raise NotImplementedError
+
+    def observe(self) -> Any:
+        raise NotImplementedError
+
+    def quantities(self) -> dict[str, Any]:
+        """Named task quantities after a step; must include ``success``."""
+        raise NotImplementedError
+
+    def default_reward(self, quantities: dict[str, Any]) -> float:
+        return float(quantities["success"])
+
+    # ---- robot plumbing ---------------------------------------------------------------------
+    def _index_robot(self) -> None:
+        desc = self.robot.description
+        joint = lambda n: self.model.joint(ROBOT_PREFIX + n)  # noqa: E731
+        self.arm_qpos_adr = np.array([joint(n).qposadr[0] for n in desc.arm_joints])
+        self.arm_qvel_adr = np.array([joint(n).dofadr[0] for n in desc.arm_joints])
+        self.arm_ctrl_ids = np.array([self.model.actuator(ROBOT_PREFIX + n).id for n in desc.arm_actuators])
+        self.gripper_ctrl_ids = np.array(
+            [self.model.actuator(ROBOT_PREFIX + n).id for n in desc.gripper_actuators], dtype=int)
+        self.finger_qpos_adr = np.array([joint(n).qposadr[0] for n in desc.finger_joints], dtype=int)
+        self.tcp_site_id = self.model.site(ROBOT_PREFIX + desc.tool_site).id
+
+    def _traced_bodies(self) -> tuple[str, ...]:
+        names = [self.model.body(i).name for i in range(1, self.model.nbody)]
+        return tuple(n for n in names if n)
+
+    def arm_qpos(self) -> np.ndarray:
+        return self.data.qpos[self.arm_qpos_adr].copy()
+
+    def tcp_pos(self) -> np.ndarray:
+        return self.data.site_xpos[self.tcp_site_id].copy()
+
+    def set_arm_qpos(self, q: np.ndarray) -> None:
+        """Teleport the arm (resets only) and hold it there."""
+        self.data.qpos[self.arm_qpos_adr] = q
+        self.data.qvel[self.arm_qvel_adr] = 0.0
+        self.data.ctrl[self.arm_ctrl_ids] = q
+
+    def set_arm_targets(self, q: np.ndarray) -> None:
+        self.data.ctrl[self.arm_ctrl_ids] = q
+
+    def set_gripper(self, closed: bool) -> None:
+        desc = self.robot.description
+        self.data.ctrl[self.gripper_ctrl_ids] = desc.gripper_closed if closed else desc.gripper_open
+
+    def simulate(self, steps: int | None = None) -> None:
+        mujoco.mj_step(self.model, self.data, nstep=steps or self.substeps)
+
+    def render_cameras(self) -> dict[str, np.ndarray]:
+        self.last_images = self.renderer.render_all(self.data)
+        return self.last_images
+
+    # ---- gymnasium ----------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        mujoco.mj_resetData(self.model, self.data)
+        self.set_arm_qpos(self.robot.home_qpos)
+        self.set_gripper(closed=False)
+        self.reset_task(self.np_random)
+        mujoco.mj_forward(self.model, self.data)
+        self.step_count = 0
+        return self.observe(), {}
+
+    def step(self, action):
+        action = np.asarray(action, dtype=float)
+        if action.shape != self.action_space.shape:
+            raise ActionError(f"action has shape {action.shape}; task '{self.task_name}' expects {self.action_space.shape}")
+        if not np.all(np.isfinite(action)):
+            raise ActionError(f"action {action.tolist()} is not finite; check the policy's output for NaN")
+        self.apply_action(np.clip(action, self.action_space.low, self.action_space.high))
+        self.step_count += 1
+        quantities = self.quantities()
+        reward = self.reward_fn(quantities) if self.reward_fn else self.default_reward(quantities)
+        terminated = bool(quantities["success"])
+        truncated = self.step_count >= self.config.max_steps and not terminated
+        info = {"success": bool(quantities["success"]), "quantities": quantities}
+        return self.observe(), float(reward), terminated, truncated, info
+
+    def render(self):
+        return self.renderer.render(self.data, self.cameras[0].name)
+
+    def close(self) -> None:
+        self.renderer.close()

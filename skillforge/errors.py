@@ -1,0 +1,43 @@
+"""The typed exception tree. Every message is one line naming the thing and the fix."""
+
+from __future__ import annotations
+
+
+class SkillforgeError(Exception):
+    """Base of every error skillforge raises on purpose."""
+
+
+class PluginError(SkillforgeError):
+    """A plugin failed to import or register, or two plugins claim the same name."""
+
+
+class UnknownComponentError(SkillforgeError):
+    """A robot, task, learner, reward or skill name that no plugin registered."""
+
+
+class ConfigError(SkillforgeError):
+    """An override or config file that does not fit the resolved config."""
+
+
+class RobotModelError(SkillforgeError):
+    """A robot description that cannot be loaded or does not match its model file."""
+
+
+class IKError(SkillforgeError):
+    """Inverse kinematics was asked something it cannot answer (bad target, unknown frame)."""
+
+
+class SceneError(SkillforgeError):
+    """A scene that cannot be assembled (missing asset, broken mesh, name clash)."""
+
+
+class RunDirectoryError(SkillforgeError):
+    """A run directory that is missing, incomplete, or would be overwritten."""
+
+
+class CheckpointError(SkillforgeError):
+    """A checkpoint that is missing, corrupt or does not fit the model."""
+
+
+class ActionError(SkillforgeError):
+    """An action with the wrong shape or non-finite values."""

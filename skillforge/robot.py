@@ -1,0 +1,94 @@
+"""The robot interface: a robot plugin supplies a :class:`RobotDescription`, the core does the rest.
+
+A description names the model file and the parts of it the framework needs (arm joints, tool site,
+actuators, home pose, gripper). From it the core builds kinematics (Pinocchio), inverse kinematics
+(mink) and a Cartesian controller, so a second robot plugs in without touching the core.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from skillforge.errors import RobotModelError
+
+
+@dataclass(kw_only=True, frozen=True)
+class RobotDescription:
+    """Everything the framework must know about one robot model file."""
+
+    name: str
+    mjcf_path: Path  # one MJCF holding only the robot (Pinocchio keeps the first body tree)
+    arm_joints: tuple[str, ...]
+    arm_actuators: tuple[str, ...]  # position actuators, same order as arm_joints
+    tool_site: str  # tool centre point; a site, so it is a frame in Pinocchio too
+    home_qpos: tuple[float, ...]  # arm joint positions of the home pose
+    max_joint_velocity: tuple[float, ...]  # rad/s, same order as arm_joints
+    gripper_actuators: tuple[str, ...] = ()
+    gripper_open: float = 0.0  # actuator command that opens the gripper
+    gripper_closed: float = 0.0  # actuator command that closes it
+    finger_joints: tuple[str, ...] = ()
+    base_body: str = "base"  # the body a scene attaches to its mount frame
+
+
+@dataclass(kw_only=True)
+class RobotConfig:
+    """Config every robot plugin accepts; plugins may subclass it to add their own fields."""
+
+    base_pos: tuple[float, float, float] = field(
+        default=(0.0, 0.0, 0.0), metadata={"help": "robot base position in the world frame (m)"}
+    )
+    ik_damping: float = field(default=1e-3, metadata={"help": "Levenberg-Marquardt damping of the IK QP"})
+    ik_posture_cost: float = field(default=1e-4, metadata={"help": "weight pulling IK toward the home pose"})
+    ik_max_iterations: int = field(default=50, metadata={"help": "IK iterations before giving up"})
+    ik_position_tolerance: float = field(default=1e-3, metadata={"help": "IK converged below this (m)"})
+    ik_orientation_tolerance: float = field(default=1e-2, metadata={"help": "IK converged below this (rad)"})
+
+
+class Robot:
+    """A robot built from a description: model, kinematics, IK and controller in one place."""
+
+    def __init__(self, description: RobotDescription, config: RobotConfig | None = None) -> None:
+        if not Path(description.mjcf_path).is_file():
+            raise RobotModelError(
+                f"robot '{description.name}': model file {description.mjcf_path} not found; reinstall the plugin"
+            )
+        self.description = description
+        self.config = config or RobotConfig()
+
+    @property
+    def name(self) -> str:
+        return self.description.name
+
+    @property
+    def home_qpos(self) -> np.ndarray:
+        return np.asarray(self.description.home_qpos, dtype=float)
+
+    @property
+    def base_pos(self) -> np.ndarray:
+        return np.asarray(self.config.base_pos, dtype=float)
+
+    def load_spec(self) -> mujoco.MjSpec:
+        """A fresh MjSpec of the robot alone, for a scene to attach."""
+        return mujoco.MjSpec.from_file(str(self.description.mjcf_path))
+
+    @cached_property
+    def model(self) -> mujoco.MjModel:
+        """The robot alone, compiled: what IK plans on."""
+        return self.load_spec().compile()
+
+    @cached_property
+    def kinematics(self):  # -> skillforge.kinematics.PinocchioKinematics
+        from skillforge.kinematics import PinocchioKinematics
+
+        return PinocchioKinematics(self.description)
+
+    @cached_property
+    def ik(self):  # -> skillforge.ik.InverseKinematics
+        from skillforge.ik import InverseKinematics
+
+        return InverseKinematics(self.description, self.model, self.config)

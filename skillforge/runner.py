@@ -1,0 +1,104 @@
+"""Executing a resolved config: components built, run directory written, learner run, trace closed.
+
+Everything that can fail on bad input (robot, reward, env, learner) is built before the run
+directory exists, so a mistake costs no directory and no data.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+import traceback
+from pathlib import Path
+from typing import Any
+
+import pluggy
+
+from skillforge.config import ResolvedConfig
+from skillforge.learner import LearnerContext
+from skillforge.registry import Registry
+from skillforge.runs import RunContext, create_run_dir
+from skillforge.tracing.traced_env import TracedEnv
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write via a temporary file and rename, so a crash never leaves half a file."""
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+class Run:
+    """One run of a resolved config, built eagerly and executed once."""
+
+    def __init__(self, resolved: ResolvedConfig, registry: Registry, pm: pluggy.PluginManager) -> None:
+        self.resolved = resolved
+        self.pm = pm
+        specs = resolved.specs
+        self.robot = specs["robot"].factory(resolved.robot)
+        reward_spec = specs["reward"]
+        self.reward = reward_spec.factory(resolved.reward) if reward_spec else None
+        self.learner = specs["learner"].factory(resolved.learner)
+        self._first_env = self.make_env(0)
+
+    def make_env(self, index: int):
+        spec = self.resolved.specs["task"]
+        reward_name = self.resolved.selection["reward"] or ""
+        return spec.factory(self.resolved.task, robot=self.robot, reward=self.reward, reward_name=reward_name)
+
+    def _env_for(self, index: int):
+        return self._first_env if index == 0 else self.make_env(index)
+
+    def execute(self, root: Path | None = None) -> Path:
+        """Run to the end; returns the run directory, which holds the summary even after a failure."""
+        sel = self.resolved.selection
+        run_dir = create_run_dir(Path(root or self.resolved.run.root), sel["task"], sel["learner"])
+        write_atomic(run_dir / "config.yaml", self.resolved.to_yaml())
+        trace = self.resolved.trace
+        run = RunContext(run_dir=run_dir, config=self.resolved.to_dict(), trace=trace, hook=self.pm.hook)
+        tracer = None
+        if trace.enabled:
+            from skillforge.tracing.rerun_tracer import RerunTracer
+
+            tracer = RerunTracer()
+            self.pm.register(tracer, name=f"rerun-tracer-{id(tracer)}")
+        env = TracedEnv(self._first_env, run)
+        summary: dict[str, Any] = {"status": "running", **{k: v for k, v in sel.items()}, "seed": self.resolved.seed}
+        started = time.perf_counter()
+        try:
+            run.emit("run_start")
+            ctx = LearnerContext(run=run, config=self.resolved, env=env, make_env=self._env_for, seed=self.resolved.seed)
+            summary.update(self.learner.run(ctx))
+            summary["status"] = "completed"
+        except BaseException as exc:
+            summary["status"] = "interrupted" if isinstance(exc, KeyboardInterrupt) else "failed"
+            summary["error"] = f"{type(exc).__name__}: {exc}"
+            (run_dir / "error.txt").write_text(traceback.format_exc())
+            raise
+        finally:
+            for key, value in _episode_stats(env.episodes).items():  # the learner's own numbers win
+                summary.setdefault(key, value)
+            summary["wall_time_s"] = round(time.perf_counter() - started, 3)
+            summary["run_dir"] = str(run_dir)
+            summary["trace"] = str(run.trace_path) if trace.enabled else None
+            env.close()
+            try:
+                run.emit("run_end", summary=summary)
+            finally:
+                if tracer is not None:
+                    self.pm.unregister(tracer)
+                write_atomic(run_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+        return run_dir
+
+
+def _episode_stats(episodes: list[dict[str, Any]]) -> dict[str, Any]:
+    if not episodes:
+        return {"episodes": 0}
+    n = len(episodes)
+    return {
+        "episodes": n,
+        "success_rate": sum(bool(e["success"]) for e in episodes) / n,
+        "mean_return": sum(e["return"] for e in episodes) / n,
+        "mean_length": sum(e["length"] for e in episodes) / n,
+    }

@@ -1,0 +1,1 @@
+"""Tracing of runs to Rerun recordings, and reading them back."""

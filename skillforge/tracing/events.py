@@ -1,0 +1,69 @@
+"""Plain records passed to the tracing hooks: the tracer needs nothing else from the env."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import mujoco
+import numpy as np
+
+
+@dataclass(kw_only=True)
+class EpisodeStart:
+    """Sent after a reset. ``model``/``data`` let a tracer draw the scene's geometry and poses."""
+
+    episode: int
+    global_step: int
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    traced_bodies: tuple[str, ...]  # body names whose poses are worth recording
+    images: dict[str, np.ndarray] = field(default_factory=dict)  # camera name -> HxWx3 uint8
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(kw_only=True)
+class StepRecord:
+    """One env step. ``data`` is the simulation state after the step."""
+
+    episode: int
+    step: int  # index inside the episode, from 0
+    global_step: int  # index over the whole run, from 0
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    traced_bodies: tuple[str, ...]
+    action: np.ndarray
+    reward: float
+    success: bool
+    terminated: bool
+    truncated: bool
+    images: dict[str, np.ndarray] = field(default_factory=dict)
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(kw_only=True)
+class EpisodeEnd:
+    episode: int
+    global_step: int
+    episode_return: float
+    length: int
+    success: bool
+
+
+@dataclass(kw_only=True)
+class SkillStart:
+    skill: str  # registered name, e.g. "move_to"
+    path: str  # position in the composition tree, e.g. "0/seq/2"
+    global_step: int
+    params: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(kw_only=True)
+class SkillEnd:
+    skill: str
+    path: str
+    global_step: int
+    outcome: str  # "success" | "failure" | "timeout"
+    reason: str = ""
+    duration_steps: int = 0
+    duration_s: float = 0.0

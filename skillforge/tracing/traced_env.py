@@ -1,0 +1,66 @@
+"""A gymnasium wrapper that turns env resets and steps into tracing hook calls and episode metrics."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+from skillforge.runs import RunContext
+from skillforge.tracing.events import EpisodeEnd, EpisodeStart, StepRecord
+
+
+class TracedEnv(gymnasium.Wrapper):
+    """Emits episode and step hooks for a :class:`skillforge.env.RobotTaskEnv` and logs episode metrics."""
+
+    def __init__(self, env: gymnasium.Env, run: RunContext) -> None:
+        super().__init__(env)
+        self.run = run
+        self.episode = -1
+        self.global_step = 0
+        self._return = 0.0
+        self._length = 0
+        self._open = False
+        self.episodes: list[dict[str, Any]] = []  # one row per finished episode
+
+    def reset(self, **kwargs: Any):
+        if self._open:  # an episode abandoned mid-way still ends in the trace
+            self._end_episode(success=False)
+        obs, info = self.env.reset(**kwargs)
+        self.episode += 1
+        self._return, self._length, self._open = 0.0, 0, True
+        task = self.env.unwrapped
+        self.run.emit("episode_start", event=EpisodeStart(
+            episode=self.episode, global_step=self.global_step, model=task.model, data=task.data,
+            traced_bodies=task.traced_bodies, images=dict(task.last_images), info=dict(info)))
+        return obs, info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        task = self.env.unwrapped
+        self.run.emit("step", record=StepRecord(
+            episode=self.episode, step=self._length, global_step=self.global_step, model=task.model,
+            data=task.data, traced_bodies=task.traced_bodies, action=np.asarray(action, dtype=float),
+            reward=float(reward), success=bool(info.get("success", False)), terminated=bool(terminated),
+            truncated=bool(truncated), images=dict(task.last_images), info=info))
+        self.global_step += 1
+        self._length += 1
+        self._return += float(reward)
+        if terminated or truncated:
+            self._end_episode(success=bool(info.get("success", False)))
+        return obs, reward, terminated, truncated, info
+
+    def _end_episode(self, success: bool) -> None:
+        row = {"episode": self.episode, "return": self._return, "length": self._length, "success": success}
+        self.episodes.append(row)
+        self.run.log_metrics(row)
+        self.run.emit("episode_end", event=EpisodeEnd(
+            episode=self.episode, global_step=self.global_step, episode_return=self._return,
+            length=self._length, success=success))
+        self._open = False
+
+    def close(self) -> None:
+        if self._open:
+            self._end_episode(success=False)
+        super().close()

@@ -1,0 +1,1 @@
+"""Task plugins that ship with skillforge, one folder each."""

@@ -1,0 +1,1 @@
+"""Reach: move the tool centre point to a random target (the pipeline proof task)."""

@@ -1,0 +1,77 @@
+"""The reach env: a target sphere in front of the robot, Cartesian actions, an image observation."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+from skillforge.controller import CartesianController
+from skillforge.env import RobotTaskEnv, TaskConfig
+from skillforge.scene import CameraConfig, SceneBuilder
+
+
+@dataclass(kw_only=True)
+class ReachConfig(TaskConfig):
+    target_low: tuple[float, float, float] = field(default=(0.45, -0.25, 0.25),
+                                                   metadata={"help": "lower corner of the target box (m, world)"})
+    target_high: tuple[float, float, float] = field(default=(0.70, 0.25, 0.55),
+                                                    metadata={"help": "upper corner of the target box (m, world)"})
+    success_radius: float = field(default=0.02, metadata={"help": "success when the TCP is this close (m)"})
+    action_scale: float = field(default=0.04, metadata={"help": "metres of TCP motion per unit action"})
+    yaw_scale: float = field(default=0.2, metadata={"help": "radians of tool yaw per unit action"})
+    camera: CameraConfig = field(default_factory=CameraConfig)
+
+
+class ReachEnv(RobotTaskEnv):
+    """Observation: ``image`` (HxWx3 uint8) and ``state`` (arm q, TCP, target); action: dx, dy, dz, dyaw."""
+
+    task_name = "reach"
+    provides = ("success", "distance")
+    expert_skill = "reach_target"
+
+    def __init__(self, config: ReachConfig, robot, reward=None, reward_name: str = "") -> None:
+        self.target = np.zeros(3)
+        super().__init__(config, robot, reward, reward_name)
+        self.target_mocap = self.model.body("target").mocapid[0]
+        self.controller = CartesianController(robot)
+        cam = config.camera
+        self.observation_space = gymnasium.spaces.Dict({
+            "image": gymnasium.spaces.Box(0, 255, (cam.height, cam.width, 3), np.uint8),
+            "state": gymnasium.spaces.Box(-np.inf, np.inf, (len(robot.description.arm_joints) + 6,), np.float64),
+        })
+        self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (4,), np.float32)
+
+    def camera_configs(self) -> list[CameraConfig]:
+        return [self.config.camera]
+
+    def build_scene(self, builder: SceneBuilder) -> None:
+        super().build_scene(builder)
+        builder.add_marker("target", rgba=(0.9, 0.2, 0.1, 0.8), radius=self.config.success_radius)
+
+    def reset_task(self, rng: np.random.Generator) -> None:
+        self.target = rng.uniform(self.config.target_low, self.config.target_high)
+        self.data.mocap_pos[self.target_mocap] = self.target
+        self.controller.reset(self.arm_qpos())
+
+    def apply_action(self, action: np.ndarray) -> None:
+        dpos = action[:3] * self.config.action_scale
+        q_target = self.controller.command(self.arm_qpos(), dpos, float(action[3]) * self.config.yaw_scale)
+        self.set_arm_targets(q_target)
+        self.simulate()
+
+    def observe(self) -> dict[str, np.ndarray]:
+        image = self.render_cameras()[self.config.camera.name]
+        state = np.concatenate([self.arm_qpos(), self.tcp_pos(), self.target])
+        return {"image": image, "state": state}
+
+    def quantities(self) -> dict[str, Any]:
+        distance = float(np.linalg.norm(self.tcp_pos() - self.target))
+        return {"distance": distance, "success": distance < self.config.success_radius}
+
+    def expert_action(self) -> np.ndarray:
+        """Straight-line servoing of the TCP toward the target, through the same Cartesian controller."""
+        delta = (self.target - self.tcp_pos()) / self.config.action_scale
+        return np.append(np.clip(delta, -1.0, 1.0), 0.0).astype(np.float32)
