@@ -31,12 +31,12 @@ class PhysicsConfig:
 class CameraConfig:
     """A fixed camera looking at ``lookat`` from ``pos``; learning cameras are small and shadowless."""
 
-    name: str = "overview"
-    pos: tuple[float, float, float] = (1.6, 0.0, 1.2)
-    lookat: tuple[float, float, float] = (0.5, 0.0, 0.3)
-    fovy: float = 45.0
-    width: int = 48
-    height: int = 48
+    name: str = field(default="overview", metadata={"help": "camera name in the scene and the trace"})
+    pos: tuple[float, float, float] = field(default=(1.6, 0.0, 1.2), metadata={"help": "camera position (m)"})
+    lookat: tuple[float, float, float] = field(default=(0.5, 0.0, 0.3), metadata={"help": "point it looks at (m)"})
+    fovy: float = field(default=45.0, metadata={"help": "vertical field of view (deg)"})
+    width: int = field(default=48, metadata={"help": "image width (px)"})
+    height: int = field(default=48, metadata={"help": "image height (px)"})
 
 
 def look_at_xyaxes(pos: np.ndarray, lookat: np.ndarray) -> np.ndarray:

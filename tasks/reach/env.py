@@ -2,27 +2,15 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import Any
 
 import gymnasium
 import numpy as np
 
 from skillforge.controller import CartesianController
-from skillforge.env import RobotTaskEnv, TaskConfig
+from skillforge.env import RobotTaskEnv
 from skillforge.scene import CameraConfig, SceneBuilder
-
-
-@dataclass(kw_only=True)
-class ReachConfig(TaskConfig):
-    target_low: tuple[float, float, float] = field(default=(0.45, -0.25, 0.25),
-                                                   metadata={"help": "lower corner of the target box (m, world)"})
-    target_high: tuple[float, float, float] = field(default=(0.70, 0.25, 0.55),
-                                                    metadata={"help": "upper corner of the target box (m, world)"})
-    success_radius: float = field(default=0.02, metadata={"help": "success when the TCP is this close (m)"})
-    action_scale: float = field(default=0.04, metadata={"help": "metres of TCP motion per unit action"})
-    yaw_scale: float = field(default=0.2, metadata={"help": "radians of tool yaw per unit action"})
-    camera: CameraConfig = field(default_factory=CameraConfig)
+from skillforge.tasks.reach.config import ReachConfig
 
 
 class ReachEnv(RobotTaskEnv):

@@ -13,7 +13,7 @@ def make_reach(config, *, robot, reward=None, reward_name: str = ""):
 
 @hookimpl
 def skillforge_register_tasks(registrar) -> None:
-    from skillforge.tasks.reach.env import ReachConfig
+    from skillforge.tasks.reach.config import ReachConfig
 
     registrar.add("reach", make_reach, ReachConfig, "move the tool centre point to a random target",
                   robot="iiwa14", gym_id="skillforge/Reach-v0")

@@ -1,0 +1,72 @@
+import pytest
+import yaml
+
+from skillforge import ConfigError, UnknownComponentError
+from skillforge.config import compose, describe
+from skillforge.plugin_manager import default_registry
+
+
+@pytest.fixture(scope="module")
+def registry():
+    return default_registry()[1]
+
+
+def test_defaults_come_from_the_task_and_overrides_reach_every_section(registry):
+    cfg = compose(registry, ["task=reach", "learner=scripted", "task.max_steps=7", "robot.base_pos=[0,0,0.1]",
+                             "seed=3", "trace.every=2", "run.episodes=4"])
+    assert cfg.selection == {"task": "reach", "learner": "scripted", "robot": "iiwa14", "reward": None}
+    assert cfg.task.max_steps == 7 and cfg.task.camera.width == 48
+    assert cfg.robot.base_pos == (0.0, 0.0, 0.1)
+    assert (cfg.seed, cfg.trace.every, cfg.run.episodes) == (3, 2, 4)
+
+
+def test_trace_false_is_shorthand_for_trace_enabled(registry):
+    assert compose(registry, ["task=reach", "learner=scripted", "trace=false"]).trace.enabled is False
+
+
+def test_unknown_key_suggests_the_closest_valid_keys(registry):
+    with pytest.raises(ConfigError, match=r"unknown config key 'task.max_step'.*task\.max_steps"):
+        compose(registry, ["task=reach", "learner=scripted", "task.max_step=5"])
+
+
+def test_wrong_type_names_key_expected_type_and_value(registry):
+    with pytest.raises(ConfigError, match=r"task.max_steps=many: expected int, got 'many'"):
+        compose(registry, ["task=reach", "learner=scripted", "task.max_steps=many"])
+
+
+def test_unknown_component_lists_what_exists(registry):
+    with pytest.raises(UnknownComponentError, match="unknown task 'grsp'.*available: .*reach"):
+        compose(registry, ["task=grsp", "learner=scripted"])
+
+
+def test_missing_task_says_how_to_choose(registry):
+    with pytest.raises(ConfigError, match="no task given; add task=NAME"):
+        compose(registry, ["learner=scripted"])
+
+
+def test_override_without_equals_is_rejected(registry):
+    with pytest.raises(ConfigError, match="must look like key=value"):
+        compose(registry, ["task=reach", "learner=scripted", "seed"])
+
+
+def test_a_written_config_reloads_to_the_same_config(registry, tmp_path):
+    cfg = compose(registry, ["task=reach", "learner=scripted", "task.success_radius=0.03", "seed=9"])
+    (tmp_path / "config.yaml").write_text(cfg.to_yaml())
+    again = compose(registry, [f"config={tmp_path / 'config.yaml'}"])
+    assert again.to_dict() == cfg.to_dict()
+    tweaked = compose(registry, [f"config={tmp_path}", "seed=10"])
+    assert tweaked.seed == 10 and tweaked.task.success_radius == 0.03
+
+
+def test_config_file_errors_name_the_file(registry, tmp_path):
+    with pytest.raises(ConfigError, match="not found"):
+        compose(registry, [f"config={tmp_path / 'nope.yaml'}"])
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump({"task": {}}))
+    with pytest.raises(ConfigError, match="no 'select' section"):
+        compose(registry, [f"config={tmp_path / 'bad.yaml'}"])
+
+
+def test_show_prints_every_field_with_its_help(registry):
+    text = describe(compose(registry, ["task=reach", "learner=scripted", "task.max_steps=9"]))
+    assert "max_steps: 9  # int: steps before an episode is truncated (default 50)" in text
+    assert "task:  # task 'reach'" in text and "trace:" in text and "robot:" in text
