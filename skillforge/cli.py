@@ -88,7 +88,7 @@ def cmd_view(args: argparse.Namespace) -> int:
     viewer = shutil.which("rerun")
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) or viewer is None:
         print(f"no display here: copy {trace} to a machine with a display and run `rerun {trace.name}` "
-              f"(pip install rerun-sdk==0.41.*), or run `rerun --web-viewer {trace}` and open the printed URL")
+              f"(pip install rerun-sdk==0.41.*), or serve it in a browser: `rerun --web-viewer --bind 127.0.0.1 {trace}`")
         return 0
     return subprocess.call([viewer, str(trace)])
 
