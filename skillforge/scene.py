@@ -32,9 +32,9 @@ class CameraConfig:
     """A fixed camera looking at ``lookat`` from ``pos``; learning cameras are small and shadowless."""
 
     name: str = field(default="overview", metadata={"help": "camera name in the scene and the trace"})
-    pos: tuple[float, float, float] = field(default=(1.6, 0.0, 1.2), metadata={"help": "camera position (m)"})
-    lookat: tuple[float, float, float] = field(default=(0.5, 0.0, 0.3), metadata={"help": "point it looks at (m)"})
-    fovy: float = field(default=45.0, metadata={"help": "vertical field of view (deg)"})
+    pos: tuple[float, float, float] = field(default=(1.5, -1.1, 1.1), metadata={"help": "camera position (m)"})
+    lookat: tuple[float, float, float] = field(default=(0.35, 0.0, 0.4), metadata={"help": "point it looks at (m)"})
+    fovy: float = field(default=50.0, metadata={"help": "vertical field of view (deg)"})
     width: int = field(default=48, metadata={"help": "image width (px)"})
     height: int = field(default=48, metadata={"help": "image height (px)"})
 
@@ -79,9 +79,10 @@ class SceneBuilder:
     def add_ground_and_light(self) -> None:
         """A checker-free ground plane and one light: enough for a task without its own world file."""
         world = self.spec.worldbody
-        world.add_geom(name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[3, 3, 0.1],
+        world.add_geom(name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[6, 6, 0.1],
                        rgba=[0.75, 0.75, 0.72, 1])
-        world.add_light(name="sun", pos=[0.5, 0.0, 3.0], dir=[0, 0, -1], directional=True)
+        world.add_light(name="sun", pos=[0.5, 0.0, 3.0], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+                        castshadow=0)
 
     def attach_robot(self, robot: Robot) -> None:
         """Attach the robot's own spec at its base position, under the ``robot/`` prefix."""
