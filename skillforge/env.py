@@ -132,6 +132,7 @@ class RobotTaskEnv(gymnasium.Env):
         super().reset(seed=seed)
         mujoco.mj_resetData(self.model, self.data)
         self.set_arm_qpos(self.robot.home_qpos)
+        self.data.qpos[self.finger_qpos_adr] = self.robot.description.gripper_open  # start open, not opening
         self.set_gripper(closed=False)
         self.reset_task(self.np_random)
         mujoco.mj_forward(self.model, self.data)

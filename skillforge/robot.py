@@ -11,10 +11,18 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
+from typing import TYPE_CHECKING
+
 import mujoco
 import numpy as np
+import numpy.typing as npt
 
 from skillforge.errors import RobotModelError
+
+if TYPE_CHECKING:
+    from skillforge.controller import CartesianController
+    from skillforge.ik import InverseKinematics
+    from skillforge.kinematics import PinocchioKinematics
 
 
 @dataclass(kw_only=True, frozen=True)
@@ -82,13 +90,21 @@ class Robot:
         return self.load_spec().compile()
 
     @cached_property
-    def kinematics(self):  # -> skillforge.kinematics.PinocchioKinematics
+    def kinematics(self) -> PinocchioKinematics:
         from skillforge.kinematics import PinocchioKinematics
 
         return PinocchioKinematics(self.description)
 
     @cached_property
-    def ik(self):  # -> skillforge.ik.InverseKinematics
+    def ik(self) -> InverseKinematics:
         from skillforge.ik import InverseKinematics
 
         return InverseKinematics(self.description, self.model, self.config)
+
+    def controller(
+        self, *, bounds: tuple[npt.ArrayLike, npt.ArrayLike] | None = None, max_iterations: int = 20
+    ) -> CartesianController:
+        """A fresh Cartesian controller (its own target) sharing this robot's IK; bounds in the world frame."""
+        from skillforge.controller import CartesianController
+
+        return CartesianController(self, bounds=bounds, max_iterations=max_iterations)

@@ -1,0 +1,27 @@
+"""KUKA LBR iiwa 14 R820 with a parallel-jaw gripper (model written from the published kinematics)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from skillforge.robot import RobotDescription
+
+_DEG = math.pi / 180.0
+
+IIWA14 = RobotDescription(
+    name="iiwa14",
+    mjcf_path=Path(__file__).parent / "iiwa14.xml",
+    arm_joints=tuple(f"joint{i}" for i in range(1, 8)),
+    arm_actuators=tuple(f"actuator{i}" for i in range(1, 8)),
+    tool_site="tcp",
+    # Elbow up, tool straight down (yaw 0) at about (0.554, 0, 0.356) m in the base frame.
+    home_qpos=(0.0, 0.45, 0.0, -1.5, 0.0, math.pi - 1.95, 0.0),
+    # iiwa 14 R820 data sheet: 85, 85, 100, 75, 130, 135, 135 deg/s.
+    max_joint_velocity=tuple(v * _DEG for v in (85, 85, 100, 75, 130, 135, 135)),
+    gripper_actuators=("left_finger_actuator", "right_finger_actuator"),
+    gripper_open=0.043,  # m per finger: pads 88 mm apart
+    gripper_closed=0.0,  # pads 2 mm apart; an object in between is squeezed with up to 20 N
+    finger_joints=("left_finger_joint", "right_finger_joint"),
+    base_body="base",
+)
