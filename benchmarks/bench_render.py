@@ -48,6 +48,7 @@ def main() -> None:
     slow_model = env.model
     slow_model.vis.quality.shadowsize = 4096  # MuJoCo's defaults
     slow_model.vis.quality.offsamples = 4
+    slow_model.light_castshadow[:] = True  # MuJoCo lights cast shadows by default; ours do not
     slow = mujoco.Renderer(slow_model, 48, 48)
     results["mujoco_default_ms"] = median_ms(slow, env.data, camera, max(20, args.frames // 10), args.repeats)
     results["ratio"] = results["mujoco_default_ms"] / results["learning_settings_ms"]

@@ -11,6 +11,9 @@ import os as _os
 if not (_os.environ.get("DISPLAY") or _os.environ.get("WAYLAND_DISPLAY")):
     _os.environ.setdefault("MUJOCO_GL", "egl")
     _os.environ.setdefault("PYOPENGL_PLATFORM", _os.environ["MUJOCO_GL"])
+# llvmpipe's render threads cost more than they save on 48x48 frames (2.0 -> 1.2 ms measured) and
+# compete with torch for the cores; set LP_NUM_THREADS yourself to override.
+_os.environ.setdefault("LP_NUM_THREADS", "0")
 
 from skillforge.errors import (  # noqa: E402
     ActionError,
