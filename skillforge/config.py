@@ -173,10 +173,13 @@ def _unknown_key_message(key: str, docs: dict[str, tuple[str, Any, str]]) -> str
     return f"unknown config key '{key}'{hint} (skillforge show ... lists them all)"
 
 
-def compose(registry: Registry, overrides: list[str]) -> ResolvedConfig:
-    """Select components, build their typed sections and apply file and command-line overrides."""
+def compose(registry: Registry, overrides: list[str], base_config: dict[str, Any] | None = None) -> ResolvedConfig:
+    """Select components, build their typed sections and apply file and command-line overrides.
+
+    ``base_config`` is a resolved config as a dict (``ResolvedConfig.to_dict()``), used like ``config=FILE``.
+    """
     cli = parse_overrides(overrides)
-    file_layer: dict[str, Any] = load_config_file(cli.pop("config")) if "config" in cli else {}
+    file_layer: dict[str, Any] = load_config_file(cli.pop("config")) if "config" in cli else dict(base_config or {})
     chosen = dict(file_layer.get("select", {}))
     chosen.update({k: cli.pop(k) for k in SELECTORS if k in cli})
     if "trace" in cli:  # trace=false is shorthand for trace.enabled=false

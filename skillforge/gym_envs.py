@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gymnasium
 
+from skillforge.env_factory import build_env
 from skillforge.registry import Registry
 
 
@@ -15,11 +16,7 @@ def make_task_env(task: str, overrides: list[str] | None = None, **_: object) ->
     _, registry = default_registry()
     resolved = compose(registry, [f"task={task}", "learner=" + (registry.names("learner") or ["none"])[0],
                                   *(overrides or [])])
-    robot = resolved.specs["robot"].factory(resolved.robot)
-    reward_spec = resolved.specs["reward"]
-    reward = reward_spec.factory(resolved.reward) if reward_spec else None
-    return resolved.specs["task"].factory(resolved.task, robot=robot, reward=reward,
-                                          reward_name=resolved.selection["reward"] or "")
+    return build_env(resolved)
 
 
 def register_gym_envs(registry: Registry) -> list[str]:

@@ -84,3 +84,13 @@ def skillforge_skill_start(run: RunContext, event: SkillStart) -> None:
 @hookspec
 def skillforge_skill_end(run: RunContext, event: SkillEnd) -> None:
     """A skill ended with an outcome (success, failure, timeout) and a reason."""
+
+
+@hookspec(firstresult=True)
+def skillforge_load_policy(source: str, device: str) -> Any:
+    """Turn ``source`` (a run directory, a checkpoint file, ``pretrained:NAME``...) into a policy.
+
+    Return None when the source is not yours. A policy has ``act(obs: dict[str, np.ndarray]) ->
+    np.ndarray`` over a batch (leading dimension = number of envs), deterministic, and a ``config``
+    attribute: the resolved config dict of the run that trained it (or None).
+    """

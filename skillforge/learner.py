@@ -8,6 +8,7 @@ from typing import Any, Callable, Protocol
 import gymnasium
 
 from skillforge.config import ResolvedConfig
+from skillforge.env_factory import EnvFactory
 from skillforge.runs import RunContext
 
 
@@ -19,6 +20,7 @@ class LearnerContext:
     config: ResolvedConfig
     env: gymnasium.Env  # env 0, traced
     make_env: Callable[[int], gymnasium.Env]  # index -> a fresh, untraced env (index 0 is ``env``)
+    env_factory: EnvFactory  # picklable: builds the same env in a worker process
     seed: int
 
 

@@ -16,6 +16,7 @@ from typing import Any
 import pluggy
 
 from skillforge.config import ResolvedConfig
+from skillforge.env_factory import EnvFactory, build_env
 from skillforge.learner import LearnerContext
 from skillforge.registry import Registry
 from skillforge.runs import RunContext, create_run_dir
@@ -35,20 +36,12 @@ class Run:
     def __init__(self, resolved: ResolvedConfig, registry: Registry, pm: pluggy.PluginManager) -> None:
         self.resolved = resolved
         self.pm = pm
-        specs = resolved.specs
-        self.robot = specs["robot"].factory(resolved.robot)
-        reward_spec = specs["reward"]
-        self.reward = reward_spec.factory(resolved.reward) if reward_spec else None
-        self.learner = specs["learner"].factory(resolved.learner)
-        self._first_env = self.make_env(0)
-
-    def make_env(self, index: int):
-        spec = self.resolved.specs["task"]
-        reward_name = self.resolved.selection["reward"] or ""
-        return spec.factory(self.resolved.task, robot=self.robot, reward=self.reward, reward_name=reward_name)
+        self.env_factory = EnvFactory(resolved.to_dict())
+        self._first_env = build_env(resolved)
+        self.learner = resolved.specs["learner"].factory(resolved.learner)
 
     def _env_for(self, index: int):
-        return self._first_env if index == 0 else self.make_env(index)
+        return self._first_env if index == 0 else self.env_factory(index)
 
     def execute(self, root: Path | None = None) -> Path:
         """Run to the end; returns the run directory, which holds the summary even after a failure."""
@@ -68,7 +61,8 @@ class Run:
         started = time.perf_counter()
         try:
             run.emit("run_start")
-            ctx = LearnerContext(run=run, config=self.resolved, env=env, make_env=self._env_for, seed=self.resolved.seed)
+            ctx = LearnerContext(run=run, config=self.resolved, env=env, make_env=self._env_for,
+                                 env_factory=self.env_factory, seed=self.resolved.seed)
             summary.update(self.learner.run(ctx))
             summary["status"] = "completed"
         except BaseException as exc:
