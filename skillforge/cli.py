@@ -38,6 +38,44 @@ def cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_eval(args: argparse.Namespace) -> int:
+    import dataclasses
+
+    from omegaconf import OmegaConf
+
+    from skillforge.config import compose, parse_overrides
+    from skillforge.env_factory import EnvFactory
+    from skillforge.errors import ConfigError
+    from skillforge.evaluation import EvalConfig, evaluate
+
+    pm, registry = _registry()
+    eval_keys = {f.name for f in dataclasses.fields(EvalConfig)}
+    pairs = parse_overrides(args.overrides)
+    eval_overrides = [f"{k.removeprefix('eval.')}={v}" for k, v in pairs.items() if k.removeprefix("eval.") in eval_keys]
+    overrides = [f"{k}={v}" for k, v in pairs.items() if k.removeprefix("eval.") not in eval_keys]
+    try:
+        eval_cfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(EvalConfig),
+                                                       OmegaConf.from_dotlist(eval_overrides)))
+    except Exception as exc:
+        raise ConfigError(f"eval option: {str(exc).splitlines()[0]}") from exc
+    policy = None
+    if args.source != "random":
+        policy = pm.hook.skillforge_load_policy(source=args.source, device=eval_cfg.device)
+        if policy is None:
+            raise ConfigError(f"no plugin can load a policy from '{args.source}'; pass a run directory, "
+                              "a checkpoint .pt, pretrained:NAME or random")
+    resolved = compose(registry, overrides, base_config=getattr(policy, "config", None), need_learner=False)
+    distractors = int(getattr(resolved.task, "distractors", 0) or 0)
+    result, out = evaluate(args.source, EnvFactory(resolved.to_dict()), eval_cfg, distractors=distractors,
+                           pm=pm, policy=policy, progress=not args.json)
+    if args.json:
+        print(json.dumps(result, indent=2))
+    else:
+        print((out / "eval.md").read_text())
+        print(f"table, JSON, chart and recording in {out}", file=sys.stderr)
+    return 0
+
+
 def cmd_show(args: argparse.Namespace) -> int:
     from skillforge.config import compose, describe
 
@@ -109,6 +147,12 @@ def build_parser() -> argparse.ArgumentParser:
     run = sub.add_parser("run", help="run a task with a learner: skillforge run task=reach learner=scripted")
     run.add_argument("overrides", nargs="*", help="key=value: task=, learner=, robot=, reward=, task.x=, seed=, config=")
     run.set_defaults(func=cmd_run)
+    ev = sub.add_parser("eval", help="evaluate a policy per object: skillforge eval RUN task.objects=tools trials=100")
+    ev.add_argument("source", help="a run directory, a checkpoint .pt, pretrained:NAME, or random")
+    ev.add_argument("overrides", nargs="*", help="config overrides and eval options: trials=, workers=, record=, "
+                                                 "baseline=, seed=, root=, device=")
+    ev.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
+    ev.set_defaults(func=cmd_eval)
     show = sub.add_parser("show", help="print the fully resolved config with defaults and help")
     show.add_argument("overrides", nargs="*")
     show.set_defaults(func=cmd_show)

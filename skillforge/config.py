@@ -101,14 +101,15 @@ def load_config_file(path: str) -> dict[str, Any]:
     return data
 
 
-def _select(registry: Registry, chosen: dict[str, Any]) -> tuple[dict[str, str | None], dict[str, ComponentSpec | None]]:
-    for kind in ("task", "learner"):
+def _select(registry: Registry, chosen: dict[str, Any], need_learner: bool = True,
+            ) -> tuple[dict[str, str | None], dict[str, ComponentSpec | None]]:
+    for kind in ("task", "learner") if need_learner else ("task",):
         if not chosen.get(kind):
             raise ConfigError(f"no {kind} given; add {kind}=NAME (available: {', '.join(registry.names(kind)) or 'none'})")
     task = registry.get("task", chosen["task"])
     selection: dict[str, str | None] = {
         "task": task.name,
-        "learner": registry.get("learner", chosen["learner"]).name,
+        "learner": registry.get("learner", chosen["learner"]).name if chosen.get("learner") else None,
         "robot": chosen.get("robot") or task.defaults.get("robot"),
         "reward": chosen.get("reward") or task.defaults.get("reward"),
     }
@@ -173,10 +174,12 @@ def _unknown_key_message(key: str, docs: dict[str, tuple[str, Any, str]]) -> str
     return f"unknown config key '{key}'{hint} (skillforge show ... lists them all)"
 
 
-def compose(registry: Registry, overrides: list[str], base_config: dict[str, Any] | None = None) -> ResolvedConfig:
+def compose(registry: Registry, overrides: list[str], base_config: dict[str, Any] | None = None,
+            need_learner: bool = True) -> ResolvedConfig:
     """Select components, build their typed sections and apply file and command-line overrides.
 
-    ``base_config`` is a resolved config as a dict (``ResolvedConfig.to_dict()``), used like ``config=FILE``.
+    ``base_config`` is a resolved config as a dict (``ResolvedConfig.to_dict()``), used like ``config=FILE``;
+    ``need_learner=False`` lets a config without a learner resolve (evaluation needs none).
     """
     cli = parse_overrides(overrides)
     file_layer: dict[str, Any] = load_config_file(cli.pop("config")) if "config" in cli else dict(base_config or {})
@@ -184,7 +187,7 @@ def compose(registry: Registry, overrides: list[str], base_config: dict[str, Any
     chosen.update({k: cli.pop(k) for k in SELECTORS if k in cli})
     if "trace" in cli:  # trace=false is shorthand for trace.enabled=false
         cli["trace.enabled"] = cli.pop("trace")
-    selection, specs = _select(registry, chosen)
+    selection, specs = _select(registry, chosen, need_learner)
     classes = _section_classes(specs)
     docs = field_docs(classes)
 

@@ -20,7 +20,7 @@ class EnvFactory:
         from skillforge.plugin_manager import default_registry
 
         _, registry = default_registry()
-        resolved = compose(registry, list(self.overrides), base_config=self.config)
+        resolved = compose(registry, list(self.overrides), base_config=self.config, need_learner=False)
         return build_env(resolved)
 
     def with_overrides(self, *overrides: str) -> EnvFactory:

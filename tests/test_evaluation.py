@@ -1,0 +1,47 @@
+import json
+
+import pytest
+
+from skillforge.cli import main
+from skillforge.eval_report import summarize_outcomes, wilson_interval
+
+
+def test_wilson_interval_matches_known_values():
+    assert wilson_interval(0, 10) == pytest.approx((0.0, 0.2775), abs=1e-4)
+    assert wilson_interval(5, 10) == pytest.approx((0.2366, 0.7634), abs=1e-4)
+    assert wilson_interval(100, 100) == pytest.approx((0.9630, 1.0), abs=1e-4)
+
+
+def test_headline_rate_is_the_mean_over_objects_and_categories_pool_trials():
+    result = summarize_outcomes({"hammer": [True] * 3 + [False], "wrench": [True, False]},
+                                {"hammer": "rod", "wrench": "rod"})
+    assert result["success_rate"] == pytest.approx((0.75 + 0.5) / 2)
+    assert result["per_category"]["rod"]["successes"] == 4 and result["per_category"]["rod"]["trials"] == 6
+
+
+def _eval(capsys, *args):
+    assert main(["eval", *args, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_eval_writes_table_json_chart_and_recording(tmp_path, capsys):
+    result = _eval(capsys, "random", "task=reach", "trials=2", "workers=0", f"root={tmp_path}")
+    out = tmp_path / "eval-reach-random"
+    (run_dir,) = out.iterdir()
+    for name in ("eval.json", "eval.md", "eval.png", "trace.rrd"):
+        assert (run_dir / name).is_file(), name
+    assert result["per_object"]["all"]["trials"] == 2
+    assert set(result) >= {"success_rate", "per_object", "per_category"}
+
+
+def test_trials_are_seeded_so_worker_processes_give_the_same_outcomes(tmp_path, capsys):
+    local = _eval(capsys, "random", "task=reach", "trials=4", "workers=0", "record=0", f"root={tmp_path}",
+                  "task.max_steps=30", "task.success_radius=0.15")
+    pooled = _eval(capsys, "random", "task=reach", "trials=4", "workers=2", "record=0", f"root={tmp_path}",
+                   "task.max_steps=30", "task.success_radius=0.15")
+    assert local["per_object"] == pooled["per_object"]
+
+
+def test_unknown_policy_source_is_a_clear_error(capsys):
+    assert main(["eval", "nonexistent-run-dir", "task=reach", "trials=1"]) == 2
+    assert "no plugin can load a policy from 'nonexistent-run-dir'" in capsys.readouterr().err
