@@ -114,3 +114,16 @@ def test_rollouts_are_deterministic_for_a_seed():
         return np.array(states)
 
     np.testing.assert_array_equal(rollout(), rollout())
+
+
+def test_view_without_a_display_says_how_to_open_the_file(reach_run, capsys, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(["view", str(reach_run)]) == 0
+    out = capsys.readouterr().out
+    assert "no display here" in out and str(reach_run / "trace.rrd") in out
+
+
+def test_inspect_of_a_missing_run_is_a_one_line_error(tmp_path, capsys):
+    assert main(["inspect", str(tmp_path / "nope")]) == 2
+    assert "not found" in capsys.readouterr().err
