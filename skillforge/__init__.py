@@ -24,6 +24,7 @@ from skillforge.errors import (  # noqa: E402
     RobotModelError,
     RunDirectoryError,
     SceneError,
+    SkillError,
     SkillforgeError,
     UnknownComponentError,
 )
@@ -33,7 +34,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ActionError", "CheckpointError", "ConfigError", "IKError", "PluginError", "RobotModelError",
-    "RunDirectoryError", "SceneError", "SkillforgeError", "UnknownComponentError", "hookimpl", "__version__",
+    "RunDirectoryError", "SceneError", "SkillError", "SkillforgeError", "UnknownComponentError", "hookimpl", "__version__",
 ]
 
 

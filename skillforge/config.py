@@ -24,7 +24,12 @@ from skillforge.registry import ComponentSpec, Registry
 from skillforge.runs import TraceConfig
 
 SELECTORS = ("task", "learner", "robot", "reward")
-SPECIAL = ("config",)  # keys that name a file rather than a config value
+ALIASES = {  # short top-level forms of frequent keys
+    "trace": "trace.enabled",  # trace=false
+    "skills": "learner.skills",  # learner=skills skills="a > b"
+    "resume": "learner.resume",  # learner=ppo resume=RUN
+    "episodes": "run.episodes",
+}
 
 
 @dataclass(kw_only=True)
@@ -185,8 +190,9 @@ def compose(registry: Registry, overrides: list[str], base_config: dict[str, Any
     file_layer: dict[str, Any] = load_config_file(cli.pop("config")) if "config" in cli else dict(base_config or {})
     chosen = dict(file_layer.get("select", {}))
     chosen.update({k: cli.pop(k) for k in SELECTORS if k in cli})
-    if "trace" in cli:  # trace=false is shorthand for trace.enabled=false
-        cli["trace.enabled"] = cli.pop("trace")
+    for short, full in ALIASES.items():
+        if short in cli:
+            cli[full] = cli.pop(short)
     selection, specs = _select(registry, chosen, need_learner)
     classes = _section_classes(specs)
     docs = field_docs(classes)

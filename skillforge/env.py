@@ -154,8 +154,55 @@ class RobotTaskEnv(gymnasium.Env):
         info = {"success": bool(quantities["success"]), "quantities": quantities}
         return self.observe(), float(reward), terminated, truncated, info
 
+    # ---- skill-level control: what composed skills drive, beside the task's own action space ----
+    @property
+    def skill_controller(self):
+        """The Cartesian controller skills steer; a task that has its own ``controller`` shares it."""
+        if getattr(self, "controller", None) is None:
+            from skillforge.controller import CartesianController
+
+            self.controller = CartesianController(self.robot)
+            self.controller.reset(self.arm_qpos())
+        return self.controller
+
+    def control_step(self, target_pos: np.ndarray, yaw: float | None = None, gripper_closed: bool | None = None,
+                     max_step: float = 0.03) -> None:
+        """One control period toward a world-frame TCP target (at most ``max_step`` metres of target motion)."""
+        controller = self.skill_controller
+        delta = np.asarray(target_pos, dtype=float) - controller.target_pos
+        distance = float(np.linalg.norm(delta))
+        if distance > max_step:
+            delta *= max_step / distance
+        dyaw = 0.0 if yaw is None else float(np.clip(_wrap(yaw - controller.target_yaw), -0.3, 0.3))
+        self.set_arm_targets(controller.command(self.arm_qpos(), delta, dyaw))
+        if gripper_closed is not None:
+            self.set_gripper(gripper_closed)
+        self.simulate()
+
+    def gripper_opening(self) -> float:
+        """Mean finger joint position: the gripper's current opening in actuator units."""
+        return float(np.mean(self.data.qpos[self.finger_qpos_adr])) if len(self.finger_qpos_adr) else 0.0
+
+    def locate(self, name: str) -> np.ndarray:
+        """World position of a named thing a skill may refer to (``above=NAME``); tasks add their own names."""
+        body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
+        if body < 0:
+            from skillforge.errors import SkillError
+
+            raise SkillError(f"task '{self.task_name}' has nothing called '{name}' to locate; "
+                             f"known: {', '.join(self.locatable()) or 'none'}")
+        return self.data.xpos[body].copy()
+
+    def locatable(self) -> list[str]:
+        """Names ``locate`` understands, for error messages and docs."""
+        return [n for n in self.traced_bodies if not n.startswith(ROBOT_PREFIX)]
+
     def render(self):
         return self.renderer.render(self.data, self.cameras[0].name)
 
     def close(self) -> None:
         self.renderer.close()
+
+
+def _wrap(angle: float) -> float:
+    return float((angle + np.pi) % (2 * np.pi) - np.pi)

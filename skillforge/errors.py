@@ -41,3 +41,7 @@ class CheckpointError(SkillforgeError):
 
 class ActionError(SkillforgeError):
     """An action with the wrong shape or non-finite values."""
+
+
+class SkillError(SkillforgeError):
+    """A skill expression that does not parse, names an unknown skill, or a skill that cannot run."""

@@ -14,9 +14,11 @@ from skillforge.tracing.events import EpisodeEnd, EpisodeStart, StepRecord
 class TracedEnv(gymnasium.Wrapper):
     """Emits episode and step hooks for a :class:`skillforge.env.RobotTaskEnv` and logs episode metrics."""
 
-    def __init__(self, env: gymnasium.Env, run: RunContext) -> None:
+    def __init__(self, env: gymnasium.Env, run: RunContext, auto_end: bool = True) -> None:
+        """``auto_end=False`` leaves ending episodes to the caller (composed skills outlive ``terminated``)."""
         super().__init__(env)
         self.run = run
+        self.auto_end = auto_end
         self.episode = -1
         self.global_step = 0
         self._return = 0.0
@@ -26,7 +28,7 @@ class TracedEnv(gymnasium.Wrapper):
 
     def reset(self, **kwargs: Any):
         if self._open:  # an episode abandoned mid-way still ends in the trace
-            self._end_episode(success=False)
+            self.end_episode(success=False)
         obs, info = self.env.reset(**kwargs)
         self.episode += 1
         self._return, self._length, self._open = 0.0, 0, True
@@ -38,20 +40,24 @@ class TracedEnv(gymnasium.Wrapper):
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
+        self.record_step(action, float(reward), bool(terminated), bool(truncated), info)
+        if (terminated or truncated) and self.auto_end:
+            self.end_episode(success=bool(info.get("success", False)))
+        return obs, reward, terminated, truncated, info
+
+    def record_step(self, action, reward: float, terminated: bool, truncated: bool, info: dict[str, Any]) -> None:
+        """Count and trace one step; also used for skill control steps that bypass ``env.step``."""
         task = self.env.unwrapped
         self.run.emit("step", record=StepRecord(
             episode=self.episode, step=self._length, global_step=self.global_step, model=task.model,
             data=task.data, traced_bodies=task.traced_bodies, action=np.asarray(action, dtype=float),
-            reward=float(reward), success=bool(info.get("success", False)), terminated=bool(terminated),
-            truncated=bool(truncated), images=dict(task.last_images), info=info))
+            reward=reward, success=bool(info.get("success", False)), terminated=terminated,
+            truncated=truncated, images=dict(task.last_images), info=info))
         self.global_step += 1
         self._length += 1
-        self._return += float(reward)
-        if terminated or truncated:
-            self._end_episode(success=bool(info.get("success", False)))
-        return obs, reward, terminated, truncated, info
+        self._return += reward
 
-    def _end_episode(self, success: bool) -> None:
+    def end_episode(self, success: bool) -> None:
         row = {"episode": self.episode, "return": self._return, "length": self._length, "success": success}
         self.episodes.append(row)
         self.run.log_metrics(row)
@@ -62,5 +68,5 @@ class TracedEnv(gymnasium.Wrapper):
 
     def close(self) -> None:
         if self._open:
-            self._end_episode(success=False)
+            self.end_episode(success=False)
         super().close()

@@ -1,0 +1,1 @@
+"""Skill plugins that ship with skillforge."""

@@ -1,0 +1,241 @@
+"""Built-in skills: move_to, open_gripper, close_gripper, lift, place, retreat, policy."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from skillforge.hooks import hookimpl
+from skillforge.skills.base import Outcome, Skill, SkillConfig, SkillResult, as_vector
+
+GRIPPER_SETTLE_STEPS = 3  # control periods a gripper needs before its opening means anything
+
+
+def _target(ex, pos, above: str | None, height: float) -> np.ndarray:
+    base = as_vector(pos, 3, "pos") if pos is not None else ex.task.locate(above)
+    return base + np.array([0.0, 0.0, height])
+
+
+@dataclass(kw_only=True)
+class MoveToConfig(SkillConfig):
+    pos: list[float] | None = field(default=None, metadata={"help": "world TCP target (m); or give above="})
+    above: str | None = field(default=None, metadata={"help": "a thing the task can locate (e.g. nearest, bin)"})
+    height: float = field(default=0.10, metadata={"help": "metres above pos/above"})
+    yaw: float | None = field(default=None, metadata={"help": "tool yaw (rad); None keeps it (or the task's grasp yaw)"})
+    tolerance: float = field(default=0.01, metadata={"help": "done within this distance (m)"})
+
+
+class MoveTo(Skill):
+    """Move the TCP (top-down) to a point or above a named thing, through IK."""
+
+    name = "move_to"
+
+    def check_start(self, ex):
+        if self.config.pos is None and self.config.above is None:
+            return "give pos=[x,y,z] or above=NAME"
+        return None
+
+    def begin(self, ex):
+        self.target = _target(ex, self.config.pos, self.config.above, self.config.height)
+        self.yaw = self.config.yaw
+        if self.yaw is None and self.config.above is not None and hasattr(ex.task, "grasp_yaw"):
+            self.yaw = ex.task.grasp_yaw(self.config.above)  # across the object's narrow side
+
+    def step(self, ex):
+        ex.control(self.target, self.yaw)
+
+    def finished(self, ex):
+        error = float(np.linalg.norm(ex.tcp() - self.target))
+        return SkillResult(Outcome.SUCCESS, f"within {error * 1000:.1f} mm") if error < self.config.tolerance else None
+
+
+@dataclass(kw_only=True)
+class GripperConfig(SkillConfig):
+    max_steps: int = field(default=12, metadata={"help": "control steps before the skill times out"})
+    require_object: bool = field(default=False, metadata={"help": "close: fail when the jaws close on nothing"})
+
+
+class _Gripper(Skill):
+    closed: bool
+
+    def begin(self, ex):
+        self.hold = ex.tcp()
+        self.steps = 0
+        self.last_opening = ex.task.gripper_opening()
+
+    def step(self, ex):
+        self.last_opening = ex.task.gripper_opening()
+        ex.control(self.hold, None, gripper_closed=self.closed)
+        self.steps += 1
+
+    def finished(self, ex):
+        if self.steps < GRIPPER_SETTLE_STEPS:
+            return None
+        opening = ex.task.gripper_opening()
+        if abs(opening - self.last_opening) > 5e-4:
+            return None  # fingers still moving
+        desc = ex.task.robot.description
+        if not self.closed:
+            return SkillResult(Outcome.SUCCESS, "open")
+        empty = abs(opening - desc.gripper_closed) < 2e-3
+        if empty and self.config.require_object:
+            return SkillResult(Outcome.FAILURE, "jaws closed on nothing")
+        return SkillResult(Outcome.SUCCESS, "closed on nothing" if empty else f"holding ({opening * 2000:.0f} mm gap)")
+
+
+class OpenGripper(_Gripper):
+    """Open the jaws and wait until the fingers stop."""
+
+    name = "open_gripper"
+    closed = False
+
+
+class CloseGripper(_Gripper):
+    """Close the jaws and wait until the fingers stop (on an object or fully closed)."""
+
+    name = "close_gripper"
+    closed = True
+
+
+@dataclass(kw_only=True)
+class LiftConfig(SkillConfig):
+    height: float = field(default=0.2, metadata={"help": "metres to lift the TCP"})
+    tolerance: float = field(default=0.01, metadata={"help": "done within this distance (m)"})
+    require_object: bool = field(default=True, metadata={"help": "fail if the jaws are (or become) empty"})
+
+
+class Lift(Skill):
+    """Raise the TCP straight up by ``height``, gripper held closed; fails when it holds nothing."""
+
+    name = "lift"
+
+    def begin(self, ex):
+        self.target = ex.tcp() + np.array([0.0, 0.0, self.config.height])
+
+    def step(self, ex):
+        ex.control(self.target, None)
+
+    def finished(self, ex):
+        desc = ex.task.robot.description
+        if self.config.require_object and abs(ex.task.gripper_opening() - desc.gripper_closed) < 2e-3:
+            return SkillResult(Outcome.FAILURE, "nothing in the gripper")
+        if np.linalg.norm(ex.tcp() - self.target) < self.config.tolerance:
+            return SkillResult(Outcome.SUCCESS, f"lifted {self.config.height:.2f} m")
+        return None
+
+
+@dataclass(kw_only=True)
+class PlaceConfig(SkillConfig):
+    at: str | None = field(default=None, metadata={"help": "a thing the task can locate (e.g. bin)"})
+    pos: list[float] | None = field(default=None, metadata={"help": "or a world point (m)"})
+    height: float = field(default=0.08, metadata={"help": "release height above the point (m)"})
+    clearance: float = field(default=0.25, metadata={"help": "travel height above the point (m)"})
+    max_steps: int = field(default=120, metadata={"help": "control steps before the skill times out"})
+
+
+class Place(Skill):
+    """Carry what is held over a point at a travel height, descend, release."""
+
+    name = "place"
+
+    def check_start(self, ex):
+        return None if (self.config.at or self.config.pos is not None) else "give at=NAME or pos=[x,y,z]"
+
+    def begin(self, ex):
+        self.high = _target(ex, self.config.pos, self.config.at, self.config.clearance)
+        self.low = _target(ex, self.config.pos, self.config.at, self.config.height)
+        self.phase, self.release_steps = "carry", 0
+
+    def step(self, ex):
+        if self.phase == "carry":
+            ex.control(self.high, None)
+            if np.linalg.norm(ex.tcp() - self.high) < 0.02:
+                self.phase = "descend"
+        elif self.phase == "descend":
+            ex.control(self.low, None)
+            if np.linalg.norm(ex.tcp() - self.low) < 0.015:
+                self.phase = "release"
+        else:
+            ex.control(self.low, None, gripper_closed=False)
+            self.release_steps += 1
+
+    def finished(self, ex):
+        if self.phase == "release" and self.release_steps >= GRIPPER_SETTLE_STEPS + 2:
+            return SkillResult(Outcome.SUCCESS, "released")
+        return None
+
+
+@dataclass(kw_only=True)
+class RetreatConfig(SkillConfig):
+    height: float = field(default=0.15, metadata={"help": "metres to move the TCP up"})
+    tolerance: float = field(default=0.01, metadata={"help": "done within this distance (m)"})
+
+
+class Retreat(Skill):
+    """Move straight up, away from what was just handled."""
+
+    name = "retreat"
+
+    def begin(self, ex):
+        self.target = ex.tcp() + np.array([0.0, 0.0, self.config.height])
+
+    def step(self, ex):
+        ex.control(self.target, None)
+
+    def finished(self, ex):
+        if np.linalg.norm(ex.tcp() - self.target) < self.config.tolerance:
+            return SkillResult(Outcome.SUCCESS, "clear")
+        return None
+
+
+@dataclass(kw_only=True)
+class PolicyConfig(SkillConfig):
+    checkpoint: str = field(default="pretrained:grasp", metadata={"help": "run dir, .pt file or pretrained:NAME"})
+    max_steps: int = field(default=40, metadata={"help": "env steps before the skill times out"})
+    device: str = field(default="cpu", metadata={"help": "torch device"})
+
+
+class PolicySkill(Skill):
+    """A trained policy acting in the task's own action space until the task's episode ends."""
+
+    name = "policy"
+
+    def __init__(self, config: PolicyConfig) -> None:
+        super().__init__(config)
+        from skillforge.errors import SkillError
+        from skillforge.plugin_manager import default_registry
+
+        pm, _ = default_registry()
+        self.policy = pm.hook.skillforge_load_policy(source=config.checkpoint, device=config.device)
+        if self.policy is None:
+            raise SkillError(f"policy(checkpoint={config.checkpoint}): no plugin can load it; "
+                             "pass a run directory, a .pt checkpoint or pretrained:NAME")
+
+    def check_start(self, ex):
+        return "the task's episode is already over" if ex.episode_over else None
+
+    def step(self, ex):
+        obs = ex.observe()
+        batch = {k: v[None] for k, v in obs.items()} if isinstance(obs, dict) else obs[None]
+        ex.env_step(self.policy.act(batch)[0])
+
+    def finished(self, ex):
+        if not ex.episode_over:
+            return None
+        if ex.last_info.get("success"):
+            return SkillResult(Outcome.SUCCESS, "the task reported success")
+        return SkillResult(Outcome.FAILURE, "the task's episode ended without success")
+
+
+@hookimpl
+def skillforge_register_skills(registrar) -> None:
+    registrar.add("move_to", MoveTo, MoveToConfig, "move the TCP top-down to pos= or above= a named thing (IK)",
+                  positional=("pos",))
+    registrar.add("open_gripper", OpenGripper, GripperConfig, "open the jaws")
+    registrar.add("close_gripper", CloseGripper, GripperConfig, "close the jaws on what is between them")
+    registrar.add("lift", Lift, LiftConfig, "raise the TCP by height= metres, holding on", positional=("height",))
+    registrar.add("place", Place, PlaceConfig, "carry over at= a named thing, descend and release", positional=("at",))
+    registrar.add("retreat", Retreat, RetreatConfig, "move straight up by height=", positional=("height",))
+    registrar.add("policy", PolicySkill, PolicyConfig, "a trained policy in the task's action space",
+                  positional=("checkpoint",))
