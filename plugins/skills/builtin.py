@@ -131,6 +131,7 @@ class PlaceConfig(SkillConfig):
     pos: list[float] | None = field(default=None, metadata={"help": "or a world point (m)"})
     height: float = field(default=0.08, metadata={"help": "release height above the point (m)"})
     clearance: float = field(default=0.25, metadata={"help": "travel height above the point (m)"})
+    yaw: float | None = field(default=None, metadata={"help": "tool yaw (rad); None: the task's or the current"})
     max_steps: int = field(default=120, metadata={"help": "control steps before the skill times out"})
 
 
@@ -145,19 +146,22 @@ class Place(Skill):
     def begin(self, ex):
         self.high = _target(ex, self.config.pos, self.config.at, self.config.clearance)
         self.low = _target(ex, self.config.pos, self.config.at, self.config.height)
+        self.yaw = self.config.yaw
+        if self.yaw is None and self.config.at is not None and hasattr(ex.task, "place_yaw"):
+            self.yaw = ex.task.place_yaw(self.config.at)
         self.phase, self.release_steps = "carry", 0
 
     def step(self, ex):
         if self.phase == "carry":
-            ex.control(self.high, None)
+            ex.control(self.high, self.yaw)
             if np.linalg.norm(ex.tcp() - self.high) < 0.02:
                 self.phase = "descend"
         elif self.phase == "descend":
-            ex.control(self.low, None)
+            ex.control(self.low, self.yaw)
             if np.linalg.norm(ex.tcp() - self.low) < 0.015:
                 self.phase = "release"
         else:
-            ex.control(self.low, None, gripper_closed=False)
+            ex.control(self.low, self.yaw, gripper_closed=False)
             self.release_steps += 1
 
     def finished(self, ex):

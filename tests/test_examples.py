@@ -1,0 +1,59 @@
+"""Every example runs: the brick-course plugin package installed as a user would, and the plot script."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PICK_AND_LAY = ("move_to(above=brick, height=0.12) > move_to(above=brick, height=0.03) > "
+                "close_gripper(require_object=true) > lift(0.15) > place(at=slot, height=0.035) > "
+                "tap_down(0.005) > open_gripper > retreat(0.1)")
+
+
+@pytest.fixture(scope="module")
+def plugin_site(tmp_path_factory) -> Path:
+    """pip-install examples/brick_course (no deps, no network) into a folder put on PYTHONPATH."""
+    site = tmp_path_factory.mktemp("site")
+    subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation",
+                    "--target", str(site), str(ROOT / "examples" / "brick_course")], check=True, timeout=300,
+                   cwd=tmp_path_factory.mktemp("build"))
+    return site
+
+
+def skillforge(site: Path, *args: str) -> subprocess.CompletedProcess:
+    env = {**os.environ, "PYTHONPATH": str(site)}
+    proc = subprocess.run([sys.executable, "-m", "skillforge.cli", *args], capture_output=True, text=True, env=env,
+                          timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    return proc
+
+
+def test_the_installed_plugin_is_listed_with_its_distribution(plugin_site):
+    out = skillforge(plugin_site, "list", "tasks").stdout
+    assert "brick_course" in out and "skillforge-brick-course 0.1.0" in out
+    assert "tap_down" in skillforge(plugin_site, "list", "skills").stdout
+    assert "brick_alignment" in skillforge(plugin_site, "list", "rewards").stdout
+
+
+def test_composed_skills_lay_the_brick_and_the_recording_shows_the_spans(plugin_site, tmp_path):
+    proc = skillforge(plugin_site, "run", "task=brick_course", "learner=skills", f"skills={PICK_AND_LAY}",
+                      "episodes=2", f"run.root={tmp_path}", "learner.progress=false")
+    run_dir = Path(proc.stdout.strip().splitlines()[-1])
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["success_rate"] == 1.0 and summary["composition_outcomes"] == ["success", "success"]
+    inspected = json.loads(skillforge(plugin_site, "inspect", str(run_dir), "--json").stdout)
+    assert inspected["skill_durations"]["tap_down"]["count"] == 2
+    assert {s["outcome"] for s in inspected["skills"]} == {"success"}
+    png = tmp_path / "plot.png"
+    subprocess.run([sys.executable, str(ROOT / "examples" / "plot_trace.py"), str(run_dir), "--out", str(png)],
+                   check=True, timeout=120)
+    assert png.stat().st_size > 10_000
+
+
+def test_the_custom_reward_is_the_default_and_checked_against_the_task(plugin_site, tmp_path):
+    out = skillforge(plugin_site, "show", "task=brick_course", "learner=skills", "skills=open_gripper").stdout
+    assert "reward: brick_alignment" in out and "success_bonus: 10.0" in out
