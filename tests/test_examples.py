@@ -10,7 +10,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PICK_AND_LAY = ("move_to(above=brick, height=0.12) > move_to(above=brick, height=0.03) > "
-                "close_gripper(require_object=true) > lift(0.15) > place(at=slot, height=0.035) > "
+                "close_gripper(require_object=true) > lift(0.15) > place(at=slot, height=0.035, release=false) > "
                 "tap_down(0.005) > open_gripper > retreat(0.1)")
 
 
@@ -47,6 +47,7 @@ def test_composed_skills_lay_the_brick_and_the_recording_shows_the_spans(plugin_
     assert summary["success_rate"] == 1.0 and summary["composition_outcomes"] == ["success", "success"]
     inspected = json.loads(skillforge(plugin_site, "inspect", str(run_dir), "--json").stdout)
     assert inspected["skill_durations"]["tap_down"]["count"] == 2
+    assert inspected["skill_durations"]["tap_down"]["mean_steps"] >= 2  # it pressed before the release
     assert {s["outcome"] for s in inspected["skills"]} == {"success"}
     png = tmp_path / "plot.png"
     subprocess.run([sys.executable, str(ROOT / "examples" / "plot_trace.py"), str(run_dir), "--out", str(png)],

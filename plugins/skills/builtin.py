@@ -132,6 +132,7 @@ class PlaceConfig(SkillConfig):
     height: float = field(default=0.08, metadata={"help": "release height above the point (m)"})
     clearance: float = field(default=0.25, metadata={"help": "travel height above the point (m)"})
     yaw: float | None = field(default=None, metadata={"help": "tool yaw (rad); None: the task's or the current"})
+    release: bool = field(default=True, metadata={"help": "open the jaws at the end (false: hold there)"})
     max_steps: int = field(default=120, metadata={"help": "control steps before the skill times out"})
 
 
@@ -159,12 +160,14 @@ class Place(Skill):
         elif self.phase == "descend":
             ex.control(self.low, self.yaw)
             if np.linalg.norm(ex.tcp() - self.low) < 0.015:
-                self.phase = "release"
+                self.phase = "release" if self.config.release else "placed"
         else:
             ex.control(self.low, self.yaw, gripper_closed=False)
             self.release_steps += 1
 
     def finished(self, ex):
+        if self.phase == "placed":
+            return SkillResult(Outcome.SUCCESS, "in place, still held")
         if self.phase == "release" and self.release_steps >= GRIPPER_SETTLE_STEPS + 2:
             return SkillResult(Outcome.SUCCESS, "released")
         return None

@@ -242,4 +242,19 @@ def format_summary(summary: dict[str, Any], run_dir: Path | str | None = None) -
                 f"  {skill:<16} {stats['count']:>4}x  mean {stats['mean_s']:.3f} s / {stats['mean_steps']:.1f} steps"
                 f"  ({counts})"
             )
+        lines += ["skill tree (start step, duration, outcome, reason):", *skill_tree_lines(summary["skills"])]
     return "\n".join(lines)
+
+
+def skill_tree_lines(spans: list[dict[str, Any]], limit: int = 200) -> list[str]:
+    """Spans as an indented tree by path (composites before their children), in start order."""
+    ordered = sorted(spans, key=lambda s: (s["start_step"], s["path"].count("/"), s["path"]))
+    lines = []
+    for span in ordered[:limit]:
+        depth = span["path"].count("/")
+        lines.append(f"  {'  ' * depth}{span['skill']:<{max(4, 18 - 2 * depth)}} @{span['start_step']:<5} "
+                     f"{span['duration_steps']:>4} steps {span['duration_s']:.2f} s  {span['outcome']}"
+                     f"{': ' + span['reason'] if span['reason'] else ''}")
+    if len(ordered) > limit:
+        lines.append(f"  ... {len(ordered) - limit} more spans (--json lists them all)")
+    return lines

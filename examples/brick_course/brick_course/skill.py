@@ -21,17 +21,21 @@ class TapDown(Skill):
     name = "tap_down"
 
     def check_start(self, ex):
-        return None if ex.task.gripper_opening() > 1e-3 else "the gripper holds nothing to tap"
+        desc = ex.task.robot.description
+        opening = ex.task.gripper_opening()
+        holding = desc.gripper_closed + 2e-3 < opening < desc.gripper_open - 2e-3
+        return None if holding else "the gripper holds nothing to tap"
 
     def begin(self, ex):
         self.target = ex.tcp() - np.array([0.0, 0.0, self.config.depth])
-        self.previous = ex.tcp()
+        self.previous, self.steps = ex.tcp(), 0
 
     def step(self, ex):
         self.previous = ex.tcp()
         ex.control(self.target, None)
+        self.steps += 1
 
     def finished(self, ex):
-        if np.linalg.norm(ex.tcp() - self.previous) < 5e-4 and ex.steps > 0:
+        if self.steps >= 2 and np.linalg.norm(ex.tcp() - self.previous) < 5e-4:
             return SkillResult(Outcome.SUCCESS, f"bedded at z={ex.tcp()[2]:.3f} m")
         return None
