@@ -29,6 +29,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     pm, registry = _registry()
     resolved = compose(registry, args.overrides)
     run_dir = Run(resolved, registry, pm).execute()
+    if run_dir is None:  # a torchrun rank other than 0: rank 0 reports
+        return 0
     summary = json.loads((run_dir / "summary.json").read_text())
     stats = {k: summary[k] for k in ("episodes", "success_rate", "mean_return") if k in summary}
     print(f"run finished: {json.dumps(stats)}", file=sys.stderr)

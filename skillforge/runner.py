@@ -6,8 +6,10 @@ directory exists, so a mistake costs no directory and no data.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
+import tempfile
 import time
 import traceback
 from pathlib import Path
@@ -43,8 +45,15 @@ class Run:
     def _env_for(self, index: int):
         return self._first_env if index == 0 else self.env_factory(index)
 
-    def execute(self, root: Path | None = None) -> Path:
-        """Run to the end; returns the run directory, which holds the summary even after a failure."""
+    def execute(self, root: Path | None = None) -> Path | None:
+        """Run to the end; returns the run directory, which holds the summary even after a failure.
+
+        Under torchrun only rank 0 owns a run directory; the other ranks run the same learner, write
+        nothing and return None.
+        """
+        if process_rank() != 0:
+            self._execute_follower()
+            return None
         sel = self.resolved.selection
         run_dir = create_run_dir(Path(root or self.resolved.run.root), sel["task"], sel["learner"])
         write_atomic(run_dir / "config.yaml", self.resolved.to_yaml())
@@ -84,6 +93,23 @@ class Run:
                     self.pm.unregister(tracer)
                 write_atomic(run_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
         return run_dir
+
+
+    def _execute_follower(self) -> None:
+        with tempfile.TemporaryDirectory(prefix=f"skillforge-rank{process_rank()}-") as scratch:
+            run = RunContext(run_dir=Path(scratch), config=self.resolved.to_dict(),
+                             trace=dataclasses.replace(self.resolved.trace, enabled=False), hook=None)
+            ctx = LearnerContext(run=run, config=self.resolved, env=self._first_env, make_env=self._env_for,
+                                 env_factory=self.env_factory, seed=self.resolved.seed)
+            try:
+                self.learner.run(ctx)
+            finally:
+                self._first_env.close()
+
+
+def process_rank() -> int:
+    """This process's rank under torchrun (0 when not distributed)."""
+    return int(os.environ.get("RANK", "0"))
 
 
 def _episode_stats(episodes: list[dict[str, Any]]) -> dict[str, Any]:

@@ -1,0 +1,119 @@
+"""Checkpoints: rsl-rl's training state plus our metadata, written atomically, read with ``weights_only``.
+
+A file is rsl-rl's own dict (``actor_state_dict``, ``critic_state_dict``, ``optimizer_state_dict``,
+``iter``, ``infos``), so rsl-rl's ``OnPolicyRunner.load`` reads it too, plus a ``skillforge`` entry
+of plain data: format, versions, the run's resolved config, the PPO numbers, the rsl-rl model
+config, the space summary, iterations, env steps and the learning-curve history. Plain data is all
+``torch.load(..., weights_only=True)`` needs, so a checkpoint can never run code when loaded.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from skillforge.errors import CheckpointError
+
+FORMAT = "skillforge-ppo"
+FORMAT_VERSION = 1
+LATEST = "latest.pt"
+_STATE_KEYS = ("actor_state_dict", "critic_state_dict", "optimizer_state_dict")
+
+
+def checkpoint_name(iteration: int) -> str:
+    """``model_<iterations done>.pt``: resuming from it starts iteration ``iteration`` (counting from 0)."""
+    return f"model_{iteration}.pt"
+
+
+def write_checkpoint(checkpoint_dir: Path, state: dict[str, Any], iteration: int, meta: dict[str, Any]) -> Path:
+    """Write ``model_<iteration>.pt`` and ``latest.pt`` (same bytes), each via a temp file and a rename."""
+    info = {"format": FORMAT, "format_version": FORMAT_VERSION, "iteration": iteration, **meta}
+    payload = {**state, "iter": iteration, "infos": None, "skillforge": plain(info)}
+    buffer = io.BytesIO()
+    torch.save(payload, buffer)
+    data = buffer.getvalue()
+    checkpoint_dir.mkdir(parents=True, exist_ok=True)
+    path = checkpoint_dir / checkpoint_name(iteration)
+    for target in (path, checkpoint_dir / LATEST):
+        _write_atomic(target, data)
+    return path
+
+
+def plain(value: Any) -> Any:
+    """Numpy scalars and arrays as Python numbers and lists, str subclasses (torch.__version__) as str:
+    what a weights-only load accepts."""
+    if isinstance(value, str):
+        return str(value)
+    if isinstance(value, dict):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return value
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    with open(tmp, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+def resolve_checkpoint(source: str | Path) -> Path:
+    """A run directory means its ``checkpoints/latest.pt``; a file means itself."""
+    path = Path(source)
+    if path.is_dir():
+        latest = path / "checkpoints" / LATEST
+        if not latest.is_file():
+            raise CheckpointError(f"{path} has no checkpoints/{LATEST}; pass a ppo run directory that wrote a "
+                                  "checkpoint, or a checkpoints/model_<N>.pt file")
+        return latest
+    if not path.is_file():
+        raise CheckpointError(f"checkpoint {path} not found; pass a ppo run directory or a checkpoints/model_<N>.pt")
+    return path
+
+
+def read_checkpoint(path: Path, device: str = "cpu") -> dict[str, Any]:
+    """The checkpoint's dict; any unreadable, foreign or incomplete file is a one-line ``CheckpointError``."""
+    try:
+        payload = torch.load(path, map_location=device, weights_only=True)
+    except FileNotFoundError as exc:
+        raise CheckpointError(f"checkpoint {path} not found; pass a ppo run directory or model_<N>.pt") from exc
+    except Exception as exc:  # torch raises RuntimeError, UnpicklingError, EOFError... for broken files
+        if "Weights only load failed" in str(exc):
+            raise CheckpointError(f"checkpoint {path} holds objects a weights-only load refuses; it was not written "
+                                  "by learner=ppo, pass one of <run>/checkpoints/*.pt") from exc
+        reason = (str(exc).strip().splitlines() or [type(exc).__name__])[0].split(". ")[0][:160]
+        raise CheckpointError(f"checkpoint {path} is corrupt or truncated ({reason}); use another "
+                              "checkpoints/model_<N>.pt of the run, or train again") from exc
+    meta = payload.get("skillforge") if isinstance(payload, dict) else None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        raise CheckpointError(f"{path} is not a skillforge ppo checkpoint; pass one of <run>/checkpoints/*.pt "
+                              "written by learner=ppo")
+    if meta.get("format_version") != FORMAT_VERSION:
+        raise CheckpointError(f"checkpoint {path} has format version {meta.get('format_version')}, this "
+                              f"skillforge reads {FORMAT_VERSION}; load it with the skillforge version that wrote it")
+    missing = [key for key in _STATE_KEYS if key not in payload]
+    if missing:
+        raise CheckpointError(f"checkpoint {path} lacks {', '.join(missing)}; it is incomplete, use another one")
+    return payload
+
+
+def load_state_or_raise(module: torch.nn.Module, state: dict[str, Any], path: Path, what: str) -> None:
+    """``module.load_state_dict`` with a mismatch reported as a one-line ``CheckpointError``."""
+    try:
+        module.load_state_dict(state, strict=True)
+    except (RuntimeError, KeyError, ValueError) as exc:
+        reason = " ".join(line.strip() for line in str(exc).strip().splitlines()[:2])[:240]
+        raise CheckpointError(f"checkpoint {path} does not fit this {what} ({reason}); use the task and "
+                              "learner config it was trained with (config=<run>/config.yaml)") from exc

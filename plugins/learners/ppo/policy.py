@@ -1,0 +1,61 @@
+"""A trained ppo policy for inference: the actor's mean action on a batch of numpy observations."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from rsl_rl.utils import resolve_class
+
+from skillforge.errors import ConfigError
+from skillforge.plugins.learners.ppo.checkpoint import load_state_or_raise, read_checkpoint
+from skillforge.plugins.learners.ppo.observations import ObservationLayout, layout_from_description
+
+
+class PPOPolicy:
+    """``act(obs)`` -> actions, deterministic (the Gaussian's mean; the env clips to its bounds).
+
+    ``config`` is the resolved config dict of the run that trained it; ``iteration`` its iterations.
+    """
+
+    def __init__(self, actor: torch.nn.Module, layout: ObservationLayout, config: dict[str, Any] | None,
+                 iteration: int, device: str, source: str = "") -> None:
+        self.actor = actor.eval()
+        self.layout = layout
+        self.config = config
+        self.iteration = iteration
+        self.device = device
+        self.source = source
+
+    def act(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        """Actions for a batch (leading dimension = envs); one env's observation gives one action."""
+        batched = self.layout.is_batched(obs)
+        if not batched:
+            obs = {k: np.asarray(v)[None] for k, v in obs.items()}
+        try:
+            td = self.layout.to_tensordict(obs, self.device)
+        except ConfigError as exc:
+            raise ConfigError(f"policy {self.source}: {exc}") from exc
+        with torch.inference_mode():
+            actions = self.actor(td).to("cpu", torch.float32).numpy()
+        return actions if batched else actions[0]
+
+
+def build_actor(model_cfg: dict[str, Any], layout: ObservationLayout, device: str) -> torch.nn.Module:
+    """The actor network of an rsl-rl config (as stored in a checkpoint), freshly initialized."""
+    actor_class, actor_kwargs = resolve_class(model_cfg["actor"])
+    return actor_class(layout.zeros(), model_cfg["obs_groups"], "actor", model_cfg["num_actions"],
+                       **actor_kwargs).to(device)
+
+
+def load_policy(path: Path, device: str = "cpu") -> PPOPolicy:
+    """The policy of a checkpoint file (``plugin.checkpoint_for`` maps run dirs and names to files)."""
+    device = "cuda" if device == "auto" and torch.cuda.is_available() else ("cpu" if device == "auto" else device)
+    payload = read_checkpoint(path, device)
+    meta = payload["skillforge"]
+    layout = layout_from_description(meta["spaces"])
+    actor = build_actor(meta["model"], layout, device)
+    load_state_or_raise(actor, payload["actor_state_dict"], path, "policy")
+    return PPOPolicy(actor, layout, meta.get("config"), int(meta["iteration"]), device, source=str(path))

@@ -1,0 +1,124 @@
+"""rsl-rl's ``OnPolicyRunner`` with what skillforge needs changed, and nothing else.
+
+- Multi-process training on CPU: rsl-rl's ``_configure_multi_gpu`` hard-codes NCCL and
+  ``cuda:LOCAL_RANK`` (NOTES); on CPU we start the same data-parallel path with ``gloo``.
+- Checkpoints are ours (atomic, with metadata, loaded with ``weights_only=True``): the runner's
+  own ``save`` calls inside ``learn()`` are turned off.
+- Each iteration ends in a callback (metrics, progress, checkpoints, budget); rsl-rl's console
+  report is silenced, its TensorBoard writer kept.
+- A shared CNN appears in both actor and critic parameter lists, so rsl-rl's optimizer would hold it
+  twice (torch warns, and Adam steps it twice an update): the optimizer is rebuilt over unique ones.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import torch
+import torch.distributed as dist
+from rsl_rl.runners import OnPolicyRunner
+from rsl_rl.utils.logger import Logger
+
+
+@dataclass(frozen=True)
+class IterationReport:
+    """What rsl-rl knows at the end of an iteration (``it`` counts from 0)."""
+
+    it: int
+    collect_time: float
+    learn_time: float
+    losses: dict[str, float]
+    learning_rate: float
+    action_std: float
+
+
+class _CallbackLogger(Logger):
+    """rsl-rl's logger writing TensorBoard as before, without its console report, then calling back."""
+
+    on_iteration: Callable[[IterationReport], None] = staticmethod(lambda report: None)
+
+    def log(self, **kwargs: Any) -> None:  # type: ignore[override]
+        with contextlib.redirect_stdout(io.StringIO()):
+            super().log(**kwargs)
+        self.on_iteration(IterationReport(
+            it=kwargs["it"], collect_time=kwargs["collect_time"], learn_time=kwargs["learn_time"],
+            losses=dict(kwargs["loss_dict"]), learning_rate=float(kwargs["learning_rate"]),
+            action_std=float(kwargs["action_std"].mean().item())))
+
+
+class SkillforgeRunner(OnPolicyRunner):
+    """An ``OnPolicyRunner`` that trains on CPU under torchrun (gloo) and reports each iteration."""
+
+    def __init__(self, env: Any, train_cfg: dict, log_dir: str | None, device: str,
+                 on_iteration: Callable[[IterationReport], None]) -> None:
+        self.owns_process_group = False
+        self.construction_log = io.StringIO()  # rsl-rl prints the models and observation sets
+        with contextlib.redirect_stdout(self.construction_log):
+            super().__init__(env, train_cfg, log_dir=log_dir, device=device)
+        self.logger = _CallbackLogger(log_dir=log_dir, cfg=self.cfg, env_cfg=env.cfg, num_envs=env.num_envs,
+                                      is_distributed=self.is_distributed, gpu_world_size=self.gpu_world_size,
+                                      gpu_global_rank=self.gpu_global_rank, device=self.device)
+        self.logger.git_status_repos = []  # rsl-rl would diff the enclosing git repository into every run
+        self.logger.on_iteration = on_iteration
+        self._deduplicate_optimizer()
+
+    def _configure_multi_gpu(self) -> None:
+        if int(os.getenv("WORLD_SIZE", "1")) <= 1 or str(self.device).startswith("cuda"):
+            super()._configure_multi_gpu()  # single process, or rsl-rl's own NCCL path on GPUs
+            self.owns_process_group = self.is_distributed
+            return
+        self.gpu_world_size = int(os.environ["WORLD_SIZE"])
+        self.gpu_local_rank = int(os.getenv("LOCAL_RANK", "0"))
+        self.gpu_global_rank = int(os.getenv("RANK", "0"))
+        self.is_distributed = True
+        self.cfg["multi_gpu"] = {"global_rank": self.gpu_global_rank, "local_rank": self.gpu_local_rank,
+                                 "world_size": self.gpu_world_size}
+        if not dist.is_initialized():
+            dist.init_process_group(backend="gloo", rank=self.gpu_global_rank, world_size=self.gpu_world_size)
+            self.owns_process_group = True
+
+    def _deduplicate_optimizer(self) -> None:
+        alg = self.alg
+        params = list(dict.fromkeys(p for group in alg.optimizer.param_groups for p in group["params"]))
+        if len(params) < sum(len(group["params"]) for group in alg.optimizer.param_groups):
+            alg.optimizer = type(alg.optimizer)(params, lr=alg.learning_rate)
+
+    def save(self, path: str, infos: dict | None = None) -> None:
+        """Off: ``learn()`` calls this with rsl-rl's file names; our checkpoints come from the learner."""
+
+    def training_state(self) -> dict[str, Any]:
+        """rsl-rl's saved state (models and optimizer) in its own key names."""
+        return self.alg.save()
+
+    def restore(self, state: dict[str, Any], iteration: int) -> None:
+        """Load models and optimizer; the next iteration is ``iteration`` (iterations done so far)."""
+        self.alg.load(state, None, strict=True)
+        self.current_learning_iteration = iteration
+
+    def close(self) -> None:
+        if self.logger.writer is not None:
+            self.logger.writer.close()
+        if self.owns_process_group and dist.is_initialized():
+            dist.destroy_process_group()
+
+
+def broadcast_flag(value: bool, runner: SkillforgeRunner) -> bool:
+    """Rank 0's ``value`` on every rank, so all ranks stop after the same iteration."""
+    if not runner.is_distributed:
+        return value
+    flag = torch.tensor([1 if value else 0], dtype=torch.int64, device=runner.device)
+    dist.broadcast(flag, src=0)
+    return bool(flag.item())
+
+
+def all_reduce_sum(values: Any, runner: SkillforgeRunner) -> Any:
+    """``values`` (a float array) summed over ranks."""
+    if not runner.is_distributed:
+        return values
+    tensor = torch.as_tensor(values, dtype=torch.float64, device=runner.device)
+    dist.all_reduce(tensor, op=dist.ReduceOp.SUM)
+    return tensor.cpu().numpy()

@@ -1,0 +1,97 @@
+"""Training envs in worker processes, seen by rsl-rl as one ``VecEnv``.
+
+The envs come from :func:`skillforge.plugins.learners.ppo.workers.make_vector_env` (one process
+each); this module turns their numpy batches into the TensorDicts, done flags and time-outs of
+rsl-rl's env contract and counts finished episodes for the metrics.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium
+import numpy as np
+import torch
+from rsl_rl.env import VecEnv
+from tensordict import TensorDict
+
+from skillforge.plugins.learners.ppo.observations import ObservationLayout
+
+SUCCESS_KEY = "/episode/success_rate"  # extras["log"] key: rsl-rl writes "/"-keys to TensorBoard as they are
+
+
+@dataclass
+class EpisodeStats:
+    """Episodes finished since the last ``drain``: count, successes, return and length sums."""
+
+    values: np.ndarray = field(default_factory=lambda: np.zeros(4))
+
+    def add(self, returns: np.ndarray, lengths: np.ndarray, successes: np.ndarray) -> None:
+        self.values += (len(returns), float(np.sum(successes)), float(np.sum(returns)), float(np.sum(lengths)))
+
+    def drain(self) -> np.ndarray:
+        values, self.values = self.values, np.zeros(4)
+        return values
+
+
+def summarize(values: np.ndarray) -> dict[str, float | int]:
+    """Episode count and the success rate, mean return and mean length of ``EpisodeStats`` values."""
+    n = int(values[0])
+    if n == 0:
+        return {"episodes": 0, "success_rate": float("nan"), "mean_reward": float("nan"),
+                "mean_episode_length": float("nan")}
+    return {"episodes": n, "success_rate": float(values[1] / n), "mean_reward": float(values[2] / n),
+            "mean_episode_length": float(values[3] / n)}
+
+
+class TrainingEnvs(VecEnv):
+    """A gymnasium vector env as rsl-rl's ``VecEnv``: TensorDict observations, done flags, time-outs."""
+
+    def __init__(self, envs: gymnasium.vector.VectorEnv, layout: ObservationLayout, seeds: list[int],
+                 max_episode_length: int, device: str = "cpu") -> None:
+        self.envs = envs
+        self.layout = layout
+        self.num_envs = envs.num_envs
+        self.action_shape = envs.single_action_space.shape
+        self.num_actions = int(np.prod(self.action_shape))
+        self.max_episode_length = max_episode_length
+        self.episode_length_buf = torch.zeros(self.num_envs, dtype=torch.long)
+        self.device = device
+        self.cfg: dict[str, Any] = {}
+        self.stats = EpisodeStats()
+        self._returns = np.zeros(self.num_envs)
+        obs, _ = envs.reset(seed=seeds)
+        self._obs = layout.to_tensordict(obs, device)
+
+    def get_observations(self) -> TensorDict:
+        return self._obs
+
+    def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
+        batch = actions.detach().to("cpu", torch.float32).numpy().reshape(self.num_envs, *self.action_shape)
+        obs, rewards, terminated, truncated, info = self.envs.step(batch)
+        done = terminated | truncated
+        self.episode_length_buf += 1
+        self._returns += rewards
+        extras: dict[str, Any] = {"time_outs": torch.from_numpy(truncated & ~terminated).to(self.device)}
+        if done.any():
+            success = _final_success(info, terminated)[done]
+            self.stats.add(self._returns[done], self.episode_length_buf.numpy()[done], success)
+            extras["log"] = {SUCCESS_KEY: torch.as_tensor(success, dtype=torch.float32)}
+            self._returns[done] = 0.0
+            self.episode_length_buf[torch.from_numpy(done)] = 0
+        self._obs = self.layout.to_tensordict(obs, self.device)
+        rewards_t = torch.as_tensor(rewards, dtype=torch.float32, device=self.device)
+        return self._obs, rewards_t, torch.from_numpy(done).to(self.device, torch.long), extras
+
+    def close(self, terminate: bool = False) -> None:
+        """``terminate`` kills the workers instead of waiting for a step they may be in."""
+        self.envs.close(terminate=terminate)
+
+
+def _final_success(info: dict[str, Any], terminated: np.ndarray) -> np.ndarray:
+    """Per env, ``info["success"]`` of the step that ended its episode (a termination if the task has none)."""
+    final = info.get("final_info", {})
+    if "success" in final:
+        return np.asarray(final["success"], dtype=bool) & np.asarray(final.get("_success", True), dtype=bool)
+    return np.asarray(terminated, dtype=bool)

@@ -1,0 +1,48 @@
+"""Env worker processes: each training env steps in its own process, so stepping uses every core.
+
+gymnasium's ``AsyncVectorEnv`` with shared-memory observations; episodes reset in the step they end
+(``AutoresetMode.SAME_STEP``), so the observation after a done is the next episode's first, which
+is what rsl-rl's rollout storage expects. This module imports no torch: a worker unpickles
+:class:`WorkerEnv` from here, and importing torch would cost each worker ~2 s and its memory.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import sys
+from dataclasses import dataclass
+from typing import Callable
+
+import gymnasium
+from gymnasium.vector import AsyncVectorEnv, AutoresetMode, SyncVectorEnv
+
+
+@dataclass(frozen=True)
+class WorkerEnv:
+    """Builds env ``index`` in a worker process, with torch and OpenMP held to one thread there.
+
+    NOTES: torch's default threads and the software renderer fight for the cores (2-3x slower).
+    """
+
+    factory: Callable[[int], gymnasium.Env]
+    index: int
+
+    def __call__(self) -> gymnasium.Env:
+        if multiprocessing.parent_process() is not None:  # not in the learner (gymnasium builds one env there)
+            os.environ["OMP_NUM_THREADS"] = os.environ["MKL_NUM_THREADS"] = "1"
+            if "torch" in sys.modules:
+                sys.modules["torch"].set_num_threads(1)
+        return self.factory(self.index)
+
+
+def make_vector_env(factory: Callable[[int], gymnasium.Env], indices: list[int], *, subprocess: bool = True,
+                    start_method: str = "forkserver") -> gymnasium.vector.VectorEnv:
+    """Envs ``indices`` of a run, each built by ``factory(i)`` in its own worker (or here if not ``subprocess``)."""
+    fns = [WorkerEnv(factory, i) for i in indices]
+    if not subprocess:
+        return SyncVectorEnv(fns, copy=False, autoreset_mode=AutoresetMode.SAME_STEP)
+    return AsyncVectorEnv(fns, shared_memory=True, copy=False, context=start_method,
+                          autoreset_mode=AutoresetMode.SAME_STEP)
+
+

@@ -1,0 +1,72 @@
+"""The grasp task's config: objects, tray, cameras, action scaling and the timing of the scripted grasp.
+
+Heights are measured from the tray floor (where objects rest) except ``lift_threshold``, which is
+measured from the table top as in the paper ("lifted 0.2 m higher than the table").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from skillforge.env import TaskConfig
+
+
+@dataclass(kw_only=True)
+class GraspConfig(TaskConfig):
+    max_steps: int = field(default=20, metadata={"help": "steps before the gripper closes wherever it is"})
+    control_dt: float = field(default=0.1, metadata={"help": "seconds of simulation per env step"})
+    # ---- objects --------------------------------------------------------------------------
+    objects: str = field(default="random", metadata={
+        "help": "object set: random, random_heldout, tools, tools_all, tools_train or dir:PATH"})
+    num_objects: int = field(default=5, metadata={"help": "objects from the set dropped into the tray"})
+    distractors: int = field(default=0, metadata={
+        "help": "extra objects from the 'random' set; lifting one does not count as success"})
+    mesh_scale: float = field(default=1.0, metadata={"help": "dir: sets only: mesh file units to metres"})
+    density: float = field(default=600.0, metadata={"help": "dir: sets only: kg/m^3 for files that give no mass"})
+    object_set_seed: int = field(default=0, metadata={"help": "which procedural family the random sets are"})
+    pool_size: int = field(default=10, metadata={
+        "help": "objects compiled into the model at once; each episode draws num_objects of them"})
+    pool_episodes: int = field(default=5, metadata={
+        "help": "episodes before a new pool is drawn from the set and compiled (1: every episode)"})
+    # ---- tray and workspace ----------------------------------------------------------------
+    tray_center: tuple[float, float] = field(default=(0.58, 0.0), metadata={"help": "tray centre (m, world xy)"})
+    tray_size: tuple[float, float] = field(default=(0.40, 0.40), metadata={"help": "tray inner size (m)"})
+    start_height: float = field(default=0.30, metadata={"help": "TCP height above the tray floor at reset (m)"})
+    start_spread: float = field(default=0.08, metadata={
+        "help": "the TCP starts uniformly within this distance of the tray centre in x and y (m)"})
+    # ---- actions -----------------------------------------------------------------------------
+    auto_descend: bool = field(default=True, metadata={
+        "help": "true: action (dx, dy, dyaw), fixed descent per step; false: (dx, dy, dz, dyaw, close)"})
+    action_scale: float = field(default=0.05, metadata={"help": "metres of TCP motion per unit action"})
+    yaw_scale: float = field(default=0.25, metadata={"help": "radians of gripper yaw per unit action"})
+    descend_step: float = field(default=0.03, metadata={"help": "automatic descent per step (m)"})
+    grasp_height: float = field(default=0.018, metadata={
+        "help": "TCP height above the tray floor where the descent stops and the gripper closes (m)"})
+    # ---- the scripted close-and-lift ---------------------------------------------------------
+    lift_to: float = field(default=0.32, metadata={"help": "TCP height above the table the lift ends at (m)"})
+    lift_threshold: float = field(default=0.2, metadata={
+        "help": "success: a target object's centre of mass ends this far above the table (m)"})
+    settle_time: float = field(default=0.3, metadata={"help": "seconds the dropped objects settle at reset"})
+    close_time: float = field(default=0.15, metadata={"help": "seconds the gripper closes before lifting"})
+    lift_time: float = field(default=0.35, metadata={"help": "seconds the lift takes (minimum-jerk profile)"})
+    hold_time: float = field(default=0.15, metadata={"help": "seconds held at the top before success is judged"})
+    max_slip: float = field(default=0.02, metadata={
+        "help": "an object moving more than this relative to the TCP during the hold slipped (m)"})
+    # ---- observation ------------------------------------------------------------------------
+    image_size: int = field(default=48, metadata={"help": "camera image height and width (px)"})
+    image_obs: bool = field(default=True, metadata={"help": "false: skip rendering, the image stays black"})
+    cameras: int = field(default=1, metadata={"help": "views around the tray, stacked along the channels"})
+    camera_azimuth: float = field(default=30.0, metadata={
+        "help": "first camera's direction from the tray centre (deg, from world +x); others spread evenly"})
+    camera_elevation: float = field(default=55.0, metadata={"help": "camera elevation above the tray (deg)"})
+    camera_distance: float = field(default=0.85, metadata={"help": "camera distance from the tray centre (m)"})
+    camera_fovy: float = field(default=42.0, metadata={"help": "vertical field of view (deg)"})
+    randomize: bool = field(default=False, metadata={
+        "help": "per episode: jitter camera poses, light and the colours of table, tray and objects"})
+    camera_jitter: float = field(default=0.03, metadata={
+        "help": "with randomize: camera position and look-at jitter, uniform per axis (m)"})
+
+    @property
+    def max_objects(self) -> int:
+        """Rows of the privileged observation: targets plus distractors."""
+        return self.num_objects + self.distractors

@@ -1,0 +1,270 @@
+"""The grasp env: a MuJoCo KukaDiverseObjectEnv. Move over the tray, descend, close, lift; success is a held lift.
+
+Each step moves the TCP by (dx, dy, dyaw) and descends a fixed amount; at the bottom (or at the last
+step) the gripper closes, lifts and holds inside that step, and the episode ends. With
+``auto_descend=false`` the action is (dx, dy, dz, dyaw, close) and closing starts the same phase.
+
+Observation (gymnasium Dict):
+    image       uint8 (S, S, 3 * cameras): the tray cameras, stacked along the channels
+    proprio     float32 (7,): TCP position - tray origin (3), sin yaw, cos yaw, gripper opening (0 closed,
+                1 open), fraction of the episode's steps used
+    privileged  float32 (max_objects * 7,): per object (targets, then distractors, zero-padded) its
+                position - tray origin (3) and quaternion wxyz (4), for an asymmetric critic
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import mujoco
+import numpy as np
+
+from skillforge.env import RobotTaskEnv
+from skillforge.errors import ConfigError
+from skillforge.ik import top_down_rotation, yaw_of
+from skillforge.scene import CameraConfig, SceneBuilder
+from skillforge.tasks.grasp.cameras import SceneLook, TrayRenderer, camera_rigs
+from skillforge.tasks.grasp.config import GraspConfig
+from skillforge.tasks.grasp.grasping import GraspOutcome, close_and_lift, settle
+from skillforge.tasks.grasp.pool import ObjectPool, ObjectSource
+from skillforge.tasks.grasp.scene import ObjectSlots, TrayGeometry, add_object_slot, add_table_and_tray
+
+
+_REACH = 10.0  # m: observation bounds; a position beyond (an object flung away) is clipped to them
+_PROPRIO_LOW = np.array([-_REACH] * 3 + [-1.0, -1.0, -0.1, 0.0], np.float32)
+_PROPRIO_HIGH = np.array([_REACH] * 3 + [1.0, 1.0, 1.1, 1.0], np.float32)
+
+
+class GraspEnv(RobotTaskEnv):
+    """Top-down grasping of objects dropped in a tray; see the module docstring for spaces."""
+
+    task_name = "grasp"
+    provides = ("success", "attempted", "grasped", "lift_height", "object_height", "distance", "slip")
+    expert_skill = "top_down_grasp"
+
+    def __init__(self, config: GraspConfig, robot, reward=None, reward_name: str = "",
+                 source: ObjectSource | None = None) -> None:
+        check_config(config)
+        self.tray = TrayGeometry(center=tuple(config.tray_center), inner_size=tuple(config.tray_size))
+        self.rigs = camera_rigs(count=config.cameras, lookat=self.tray.origin, azimuth=config.camera_azimuth,
+                                elevation=config.camera_elevation, distance=config.camera_distance,
+                                fovy=config.camera_fovy, size=config.image_size)
+        self.source = source or ObjectSource.from_config(config)
+        self.pool = ObjectPool.empty()
+        self.target_slots: list[int] = []
+        self.distractor_slots: list[int] = []
+        self.outcome: GraspOutcome | None = None
+        self._renderer: TrayRenderer | None = None
+        self._rest_z = np.zeros(0)
+        super().__init__(config, robot, reward, reward_name)
+        self.config: GraspConfig = config
+        hx, hy = config.tray_size[0] / 2 - 0.02, config.tray_size[1] / 2 - 0.02
+        cx, cy = config.tray_center
+        self.grasp_z = self.tray.floor_z + config.grasp_height
+        self.controller = robot.controller(bounds=((cx - hx, cy - hy, self.grasp_z),
+                                                   (cx + hx, cy + hy, self.tray.floor_z + config.start_height)))
+        size, n_act = config.image_size, 3 if config.auto_descend else 5
+        self.observation_space = gymnasium.spaces.Dict({
+            "image": gymnasium.spaces.Box(0, 255, (size, size, 3 * config.cameras), np.uint8),
+            "proprio": gymnasium.spaces.Box(_PROPRIO_LOW, _PROPRIO_HIGH, dtype=np.float32),
+            "privileged": gymnasium.spaces.Box(-_REACH, _REACH, (config.max_objects * 7,), np.float32),
+        })
+        self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (n_act,), np.float32)
+        self._install(self.model)
+
+    # ---- scene -------------------------------------------------------------------------------
+    def camera_configs(self) -> list[CameraConfig]:
+        return list(self.rigs)
+
+    def build_scene(self, builder: SceneBuilder) -> None:
+        quality = builder.spec.visual.quality  # coarser primitives: 48 px frames look the same, render 3x faster
+        quality.numslices, quality.numstacks, quality.numquads = 12, 6, 1
+        add_table_and_tray(builder.spec, self.tray)
+        builder.attach_robot(self.robot)
+        for rig in self.rigs:
+            builder.add_camera(rig)
+        for slot, obj in enumerate(self.pool.objects):
+            add_object_slot(builder.spec, slot, obj, self.tray)
+
+    def _compile_pool(self, pool: ObjectPool) -> None:
+        self.pool = pool
+        builder = SceneBuilder(None, physics=self.config.physics)
+        self.build_scene(builder)
+        self._install(builder.compile())
+
+    def _install(self, model: mujoco.MjModel) -> None:
+        """Adopt a freshly compiled model: data, indices, slots, cameras."""
+        self.model, self.data = model, mujoco.MjData(model)
+        self._index_robot()
+        self.slots = ObjectSlots(model, self.pool.objects, self.tray)
+        self.traced_bodies = self._traced_bodies()
+        fingers = [model.joint(f"robot/{n}").id for n in self.robot.description.finger_joints]
+        self.finger_bodies = model.jnt_bodyid[fingers].copy()
+        scene_geoms = [model.geom(n).id for n in ("table", "tray_floor", "tray_wall_px", "tray_wall_nx",
+                                                  "tray_wall_py", "tray_wall_ny")]
+        recolour = np.concatenate([np.array(scene_geoms, dtype=int), *self.slots.geom_ids])
+        self.look = SceneLook(model, self.rigs, self.config.camera_jitter, recolour)
+        if self._renderer is not None:
+            self._renderer.bind(model)
+
+    # ---- episodes ------------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        gymnasium.Env.reset(self, seed=seed)
+        rng = self.np_random
+        options = dict(options or {})
+        pool = self.pool.next_for(self.source, self.config, rng, options, fresh=seed is not None)
+        if pool is not self.pool:
+            self._compile_pool(pool)
+        self.target_slots, self.distractor_slots = self.pool.draw(rng, self.config, options)
+        model, data = self.model, self.data
+        mujoco.mj_resetData(model, data)
+        for slot in range(len(self.slots)):
+            self.slots.park(model, data, slot)
+        self._start_arm(rng)
+        self._drop_objects(rng)
+        if self.config.randomize:
+            self.look.randomize(model, rng)
+        mujoco.mj_forward(model, data)
+        settle(self, self.active_slots)
+        self.controller.reset(self.arm_qpos())
+        self._rest_z = np.array([data.xipos[self.slots.body_ids[s], 2] for s in self.target_slots])
+        self.step_count, self.outcome = 0, None
+        return self.observe(), {"objects": [self.slots.objects[s].name for s in self.active_slots]}
+
+    @property
+    def active_slots(self) -> list[int]:
+        return [*self.target_slots, *self.distractor_slots]
+
+    def _start_arm(self, rng: np.random.Generator) -> None:
+        """Teleport the arm to a random top-down pose above the tray, gripper open."""
+        cfg = self.config
+        xy = self.tray.origin[:2] + rng.uniform(-cfg.start_spread, cfg.start_spread, 2)
+        target = np.array([xy[0], xy[1], self.tray.floor_z + cfg.start_height])
+        yaw = float(rng.uniform(-np.pi / 2, np.pi / 2))
+        result = self.robot.ik.solve(self.robot.home_qpos, target - self.robot.base_pos, top_down_rotation(yaw))
+        self.set_arm_qpos(result.q_arm)
+        self.data.qpos[self.finger_qpos_adr] = self.robot.description.gripper_open
+        self.set_gripper(closed=False)
+
+    def _drop_objects(self, rng: np.random.Generator) -> None:
+        """Random yaw and place in the tray; an object that would overlap one already placed goes on top of it."""
+        half = np.asarray(self.config.tray_size) / 2
+        placed: list[tuple[np.ndarray, float, float]] = []  # (xy, radius, top z)
+        for slot in self.active_slots:
+            obj = self.slots.objects[slot]
+            radius, half_height = obj.bounding_radius, obj.half_height
+            reach = np.maximum(half - radius, 0.0)
+            for _ in range(10):
+                xy = self.tray.origin[:2] + rng.uniform(-reach, reach)
+                below = [top for (pxy, pr, top) in placed if np.linalg.norm(xy - pxy) < radius + pr]
+                if not below:
+                    break
+            base = max(below, default=self.tray.floor_z)
+            z = base + half_height + 0.004
+            yaw = rng.uniform(0.0, 2 * np.pi)
+            self.slots.activate(self.model, slot)
+            self.slots.place(self.data, slot, np.array([xy[0], xy[1], z]),
+                             np.array([np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]))
+            placed.append((xy, radius, z + half_height))
+
+    # ---- actions ----------------------------------------------------------------------------
+    def apply_action(self, action: np.ndarray) -> None:
+        cfg = self.config
+        if cfg.auto_descend:
+            dx, dy, dyaw = action
+            dz, close = -cfg.descend_step, False
+        else:
+            dx, dy, dz_unit, dyaw, close_cmd = action
+            dz, close = dz_unit * cfg.action_scale, bool(close_cmd > 0.0)
+        dpos = np.array([dx * cfg.action_scale, dy * cfg.action_scale, dz])
+        self.set_arm_targets(self.controller.command(self.arm_qpos(), dpos, float(dyaw) * cfg.yaw_scale))
+        self.simulate()
+        at_bottom = self.controller.target_pos[2] <= self.grasp_z + 1e-6
+        last_step = self.step_count + 1 >= cfg.max_steps
+        if close or last_step or (cfg.auto_descend and at_bottom):
+            self.outcome = close_and_lift(self)
+
+    def step(self, action):
+        """The base step, except that an episode ends (terminated) with its one grasp attempt."""
+        obs, reward, _, _, info = super().step(action)
+        terminated = self.outcome is not None
+        truncated = self.step_count >= self.config.max_steps and not terminated
+        return obs, reward, terminated, truncated, info
+
+    def expert_action(self) -> np.ndarray:
+        """The scripted top-down expert (see ``expert.py``)."""
+        from skillforge.tasks.grasp.expert import expert_action
+
+        return expert_action(self)
+
+    # ---- observations ------------------------------------------------------------------------
+    def observe(self) -> dict[str, np.ndarray]:
+        cfg = self.config
+        if cfg.image_obs:
+            image = self._render_image()
+            self.last_images = {rig.name: image[:, :, 3 * k:3 * k + 3] for k, rig in enumerate(self.rigs)}
+        else:
+            image = np.zeros(self.observation_space["image"].shape, np.uint8)
+        tcp = self.tcp_pos() - self.tray.origin
+        yaw = yaw_of(self.data.site_xmat[self.tcp_site_id].reshape(3, 3))
+        opening = float(np.mean(self.data.qpos[self.finger_qpos_adr])) / self.robot.description.gripper_open
+        proprio = np.array([*tcp, np.sin(yaw), np.cos(yaw), opening, self.step_count / cfg.max_steps], np.float32)
+        privileged = np.zeros((cfg.max_objects, 7), np.float32)
+        for row, slot in enumerate(self.active_slots):
+            pose = self.slots.pose(self.data, slot)
+            privileged[row, :3] = pose[:3] - self.tray.origin
+            privileged[row, 3:] = pose[3:]
+        return {"image": image, "proprio": np.clip(proprio, _PROPRIO_LOW, _PROPRIO_HIGH),
+                "privileged": np.clip(privileged.ravel(), -_REACH, _REACH)}
+
+    def _render_image(self) -> np.ndarray:
+        if self._renderer is None:
+            self._renderer = TrayRenderer(self.config.image_size, [rig.name for rig in self.rigs])
+            self._renderer.bind(self.model)
+        return self._renderer.render(self.data)
+
+    def quantities(self) -> dict[str, Any]:
+        outcome = self.outcome
+        coms = np.array([self.data.xipos[self.slots.body_ids[s]] for s in self.target_slots])
+        heights = coms[:, 2] - self.tray.table_top
+        return {
+            "success": bool(outcome and outcome.success),
+            "attempted": outcome is not None,
+            "grasped": bool(outcome and outcome.grasped),
+            "lift_height": float(max(0.0, np.max(coms[:, 2] - self._rest_z))),
+            "object_height": float(np.max(heights)),
+            "distance": float(np.min(np.linalg.norm(coms - self.tcp_pos(), axis=1))),
+            "slip": float(outcome.slip) if outcome else 0.0,
+            "lifted_object": outcome.lifted if outcome else "",
+        }
+
+    def render(self):
+        return self._render_image()[:, :, :3]
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        super().close()
+
+
+def check_config(config: GraspConfig) -> None:
+    """Reject configs the env cannot honour, naming the key."""
+    problems = []
+    if config.num_objects < 1:
+        problems.append(f"task.num_objects={config.num_objects} must be >= 1")
+    if config.distractors < 0:
+        problems.append(f"task.distractors={config.distractors} must be >= 0")
+    if config.cameras < 1:
+        problems.append(f"task.cameras={config.cameras} must be >= 1")
+    if not 8 <= config.image_size <= 640:
+        problems.append(f"task.image_size={config.image_size} must be in 8..640")
+    if config.max_steps < 1 or config.pool_episodes < 1:
+        problems.append("task.max_steps and task.pool_episodes must be >= 1")
+    if not 0.0 < config.grasp_height < config.start_height:
+        problems.append(f"task.grasp_height={config.grasp_height} must be in (0, task.start_height)")
+    if config.lift_to <= config.lift_threshold:
+        problems.append(f"task.lift_to={config.lift_to} must exceed task.lift_threshold")
+    if problems:
+        raise ConfigError("; ".join(problems))

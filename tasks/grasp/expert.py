@@ -1,0 +1,145 @@
+"""A scripted top-down grasp: where to put the jaw on an object, and the actions that take it there.
+
+The grasp comes from the object's geometry in the world (privileged, so it is an expert, not a
+policy): candidates along each geom's long horizontal axis (PCA), the jaw closing across it; a
+candidate must fit the open jaw with nothing of the object under a finger, and the one kept holds
+the weight with the least torque (centre-of-mass offset over the height the pads can grip), and
+grasps with another object between or under the fingers come last.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from skillforge.tasks.grasp.env import GraspEnv
+
+MAX_JAW_WIDTH = 0.078  # m: the jaw opens to 88 mm; leave room for the approach
+FINGER_REACH = 0.058  # m: open fingers occupy 44-56 mm either side of the TCP; beyond that nothing is in the way
+PAD_HALF_WIDTH = 0.012  # m: half the pad's width along the object's axis, with a little margin
+
+
+@dataclass(frozen=True)
+class GraspPose:
+    """A top-down grasp: TCP position (x, y) and yaw, the width the jaw must span, and how good it is."""
+
+    xy: np.ndarray
+    yaw: float
+    width: float
+    score: float  # COM offset over contact height: lower holds the weight with less torque
+    blocked: int = 0  # surface points of other objects between or under the fingers
+
+    @property
+    def rank(self) -> tuple[bool, float]:
+        return self.blocked > 0, self.score
+
+
+def _wrap(angle: float) -> float:
+    return float((angle + np.pi) % (2.0 * np.pi) - np.pi)
+
+
+def _in_jaw(points: np.ndarray, centre: np.ndarray, axis: np.ndarray, across: np.ndarray) -> np.ndarray:
+    rel = points[:, :2] - centre
+    return (np.abs(rel @ axis) < PAD_HALF_WIDTH) & (np.abs(rel @ across) < FINGER_REACH)
+
+
+def grasp_at(own: np.ndarray, others: np.ndarray, centre: np.ndarray, axis: np.ndarray,
+             com_xy: np.ndarray) -> GraspPose | None:
+    """The jaw closing across ``axis`` at ``centre``: None when the object there is too wide for it.
+
+    ``own`` are all surface points of the object (world), so another of its parts where a finger would
+    land widens what the jaw must span; points of ``others`` (the other objects) there block it.
+    """
+    across = np.array([-axis[1], axis[0]])
+    between = _in_jaw(own, centre, axis, across)
+    if between.sum() < 3:
+        return None
+    side = (own[between, :2] - centre) @ across
+    lo, hi = side.min(), side.max()
+    if hi - lo > MAX_JAW_WIDTH:
+        return None
+    xy = centre + 0.5 * (lo + hi) * across
+    z = own[between, 2]
+    lever = float(np.clip(z.max() - z.min(), 0.003, 0.03))
+    blocked = int(_in_jaw(others, xy, axis, across).sum()) if len(others) else 0
+    return GraspPose(xy, float(np.arctan2(axis[1], axis[0])), float(hi - lo),
+                     float(np.linalg.norm(com_xy - xy)) / lever, blocked)
+
+
+def part_grasps(part: np.ndarray, own: np.ndarray, others: np.ndarray, com_xy: np.ndarray) -> list[GraspPose]:
+    """Candidate grasps along one part's long horizontal axis (PCA of its footprint)."""
+    xy = part[:, :2]
+    centre = xy.mean(axis=0)
+    spread = xy - centre
+    _, vecs = np.linalg.eigh(spread.T @ spread)
+    axis = vecs[:, 1]
+    along = spread @ axis
+    margin = min(PAD_HALF_WIDTH, 0.25 * (along.max() - along.min()))
+    stations = np.linspace(along.min() + margin, along.max() - margin, 15)
+    poses = (grasp_at(own, others, centre + t * axis, axis, com_xy) for t in stations)
+    return [pose for pose in poses if pose is not None]
+
+
+def _world_parts(env: GraspEnv, slot: int) -> list[np.ndarray]:
+    body = env.slots.body_ids[slot]
+    pos, rot = env.data.xpos[body], env.data.xmat[body].reshape(3, 3)
+    return [local @ rot.T + pos for local in env.slots.part_points(slot)]
+
+
+def object_grasp(env: GraspEnv, slot: int) -> GraspPose | None:
+    """The best grasp on the object in ``slot`` as it lies now: unblocked if it can be, then best-holding."""
+    parts = _world_parts(env, slot)
+    own = np.concatenate(parts)
+    others = [points for other in env.active_slots if other != slot for points in _world_parts(env, other)]
+    other_points = np.concatenate(others) if others else np.zeros((0, 3))
+    com_xy = env.data.xipos[env.slots.body_ids[slot]][:2]
+    candidates = [pose for part in parts for pose in part_grasps(part, own, other_points, com_xy)]
+    return min(candidates, key=lambda pose: pose.rank, default=None)
+
+
+def choose_grasp(env: GraspEnv) -> GraspPose | None:
+    """The grasp on the target object nearest the TCP (in x, y), preferring objects with an unblocked grasp."""
+    tcp_xy = env.controller.target_pos[:2]
+    poses = [pose for pose in (object_grasp(env, slot) for slot in env.target_slots) if pose is not None]
+    return min(poses, key=lambda pose: (pose.blocked > 0, float(np.linalg.norm(pose.xy - tcp_xy))), default=None)
+
+
+def servo_action(env: GraspEnv, xy: np.ndarray, yaw: float) -> np.ndarray:
+    """The action moving the TCP toward ``xy`` with the jaw at ``yaw`` (either way round), then down and closed."""
+    config, target = env.config, env.controller
+    yaw_error = _wrap(yaw - target.target_yaw)
+    if abs(yaw_error) > np.pi / 2:  # the jaw is symmetric: turn the short way
+        yaw_error = _wrap(yaw_error + np.pi)
+    move = (np.asarray(xy) - target.target_pos[:2]) / config.action_scale
+    turn = yaw_error / config.yaw_scale
+    dxy, dyaw = np.clip(move, -1.0, 1.0), float(np.clip(turn, -1.0, 1.0))
+    if config.auto_descend:
+        return np.array([dxy[0], dxy[1], dyaw], dtype=np.float32)
+    aligned = np.linalg.norm(move) * config.action_scale < 0.01 and abs(yaw_error) < 0.05
+    floor = env.tray.floor_z + config.grasp_height
+    at_bottom = target.target_pos[2] <= floor + 1e-4
+    dz = -1.0 if aligned else 0.0
+    close = 1.0 if aligned and at_bottom else -1.0
+    return np.array([dxy[0], dxy[1], dz, dyaw, close], dtype=np.float32)
+
+
+def expert_action(env: GraspEnv) -> np.ndarray:
+    """Servo over the nearest target object's grasp; with none, descend where the gripper is."""
+    pose = choose_grasp(env)
+    if pose is None:
+        return servo_action(env, env.controller.target_pos[:2], env.controller.target_yaw)
+    return servo_action(env, pose.xy, pose.yaw)
+
+
+def scripted_grasp(env: GraspEnv, xy: np.ndarray | None = None, yaw: float | None = None) -> dict[str, Any]:
+    """Run the episode to its end with the expert (or toward a fixed ``xy``/``yaw``); returns the last info."""
+    info: dict[str, Any] = {}
+    for _ in range(env.config.max_steps):
+        action = expert_action(env) if xy is None else servo_action(env, xy, float(yaw or 0.0))
+        _, _, terminated, truncated, info = env.step(action)
+        if terminated or truncated:
+            break
+    return info

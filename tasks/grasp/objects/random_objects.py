@@ -1,0 +1,202 @@
+"""The procedural training family: 1,000 random objects, each a pure function of (seed, index).
+
+The paper trains on 900 random objects and tests on tools it never saw; indices 0-899 are the training
+set and 900-999 are held out. Objects are built on demand (no files, nothing downloaded): random
+convex hulls, bent bars (L, V, U, Z), branched bars (T, +, F), dumbbells and mallets, and blob chains.
+
+Every object stays graspable by an 88 mm jaw: all bars are at most 50 mm thick, all knobs and blobs at
+most 70 mm across, and a hull's middle dimension is at most 70 mm (it rests on its flat side and shows
+the jaw its middle dimension). Overall size 3-20 cm; mass 0.05-1.0 kg, log-uniform between what foam
+(100 kg/m³) and steel (8,000 kg/m³) would weigh at the object's volume; sliding friction 0.5-1.2.
+"""
+
+from __future__ import annotations
+
+import colorsys
+from collections.abc import Callable
+
+import numpy as np
+
+from skillforge.tasks.grasp.objects.model import GeomPart, ObjectModel, centered, parts_bounds
+from skillforge.tasks.grasp.objects.parts import ball, block, rod, yaw_quat
+
+TRAIN_INDICES = range(0, 900)
+HELDOUT_INDICES = range(900, 1000)
+SIZE_RANGE = (0.03, 0.20)  # largest extent (m)
+MASS_RANGE = (0.05, 1.0)  # kg
+FRICTION_RANGE = (0.5, 1.2)
+DENSITY_RANGE = (100.0, 8000.0)  # kg/m³, foam to steel: bounds the mass of a given volume
+MAX_BAR = 0.05  # thickest bar (m)
+MAX_KNOB = 0.07  # widest knob, blob or hull middle dimension (m)
+BAR_KINDS = ("box", "capsule", "cylinder")
+
+
+def random_object(seed: int, index: int) -> ObjectModel:
+    """Object ``index`` of the family for ``seed``: the same pair always gives the same object."""
+    rng = np.random.default_rng([seed, index])
+    family = str(rng.choice(list(FAMILIES), p=list(FAMILIES.values())))
+    colour = _Palette(rng)
+    parts = _fit_size(BUILDERS[family](rng, colour), rng)
+    volume = sum(p.volume for p in parts)
+    low, high = np.clip(np.array(DENSITY_RANGE) * volume, *MASS_RANGE)  # masses a real material could give
+    mass = _log_uniform(rng, low, high) if high > low else float(low)
+    return ObjectModel(name=f"random_{index:04d}", category="random", parts=centered(parts), mass=mass,
+                       friction=(float(rng.uniform(*FRICTION_RANGE)), 0.005, 0.0001),
+                       description=f"procedural {family} (seed {seed}, index {index})")
+
+
+class _Palette:
+    """One hue an object, a little varied per part, so parts of one object look like one thing."""
+
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng = rng
+        self.hue, self.sat, self.val = rng.uniform(0, 1), rng.uniform(0.45, 0.9), rng.uniform(0.55, 0.95)
+
+    def __call__(self) -> dict[str, tuple[float, float, float, float]]:
+        hue = (self.hue + self.rng.uniform(-0.04, 0.04)) % 1.0
+        return {"rgba": (*colorsys.hsv_to_rgb(hue, self.sat, self.val), 1.0)}
+
+
+def _log_uniform(rng: np.random.Generator, low: float, high: float) -> float:
+    return float(np.exp(rng.uniform(np.log(low), np.log(high))))
+
+
+def _fit_size(parts: list[GeomPart], rng: np.random.Generator) -> list[GeomPart]:
+    """Scale an object whose largest extent is outside SIZE_RANGE to a random size just inside it.
+
+    A random target, not the bound itself, so oversized drafts do not pile up at exactly 20 cm.
+    Scaling down never hurts graspability; scaling up happens only to objects under 3 cm.
+    """
+    low, high = parts_bounds(parts)
+    largest = float(np.max(high - low))
+    if largest > SIZE_RANGE[1]:
+        target = rng.uniform(0.6, 1.0) * SIZE_RANGE[1]
+    elif largest < SIZE_RANGE[0]:
+        target = rng.uniform(1.0, 1.5) * SIZE_RANGE[0]
+    else:
+        return parts
+    return [p.scaled(target / largest) for p in parts]
+
+
+def _bar(rng: np.random.Generator, start: np.ndarray, end: np.ndarray, thickness: float, style: dict) -> GeomPart:
+    """A bar of one of the bar kinds between two points; box and cylinder ends overlap their neighbours."""
+    kind = BAR_KINDS[rng.integers(len(BAR_KINDS))]
+    if kind == "capsule":
+        return rod(start, end, thickness / 2, **style)
+    direction = (end - start) / np.linalg.norm(end - start)
+    a, b = start - direction * thickness / 2, end + direction * thickness / 2
+    if kind == "cylinder":
+        return rod(a, b, thickness / 2, kind="cylinder", **style)
+    height = thickness * rng.uniform(0.6, 1.0)  # flat-ish bars lie flat
+    return block((a + b) / 2, (np.linalg.norm(b - a), thickness, height),
+                 yaw=float(np.arctan2(direction[1], direction[0])), **style)
+
+
+def _hull(rng: np.random.Generator, colour: _Palette) -> list[GeomPart]:
+    """The convex hull of 8-32 random points in a box, a ball or on a sphere, stretched to a random shape."""
+    from scipy.spatial import ConvexHull
+
+    length = _log_uniform(rng, *SIZE_RANGE)
+    width = max(rng.uniform(0.3, 1.0) * min(length, MAX_KNOB), 0.016)
+    height = max(rng.uniform(0.25, 1.0) * width, 0.016)
+    n = int(rng.integers(8, 33))
+    shape = rng.integers(3)
+    if shape == 0:
+        points = rng.uniform(-1, 1, (n, 3))
+    else:
+        points = rng.normal(size=(n, 3))
+        points /= np.linalg.norm(points, axis=1, keepdims=True)
+        if shape == 1:
+            points *= rng.uniform(0, 1, (n, 1)) ** (1 / 3)
+    points *= np.array([length, width, height]) / np.ptp(points, axis=0)  # exactly the drawn extents
+    hull = ConvexHull(points)
+    return [GeomPart(kind="mesh", vertices=points[hull.vertices], **colour())]
+
+
+def _chain(rng: np.random.Generator, colour: _Palette) -> list[GeomPart]:
+    """2-4 bars joined end to end with random turns in the plane: L, V, U, Z and zigzag shapes."""
+    thickness = rng.uniform(0.012, 0.045)
+    heading, point, parts = 0.0, np.zeros(3), []
+    for i in range(int(rng.integers(2, 5))):
+        if i:
+            heading += rng.choice([-1, 1]) * rng.uniform(np.radians(40), np.radians(140))
+        end = point + rng.uniform(0.03, 0.12) * np.array([np.cos(heading), np.sin(heading), 0.0])
+        parts.append(_bar(rng, point, end, thickness, colour()))
+        point = end
+    return parts
+
+
+def _branch(rng: np.random.Generator, colour: _Palette) -> list[GeomPart]:
+    """A main bar with 1-3 cross bars: T, +, F and comb shapes."""
+    length, thickness = rng.uniform(0.06, 0.20), rng.uniform(0.012, MAX_BAR)
+    parts = [_bar(rng, np.array([-length / 2, 0, 0]), np.array([length / 2, 0, 0]), thickness, colour())]
+    for _ in range(int(rng.integers(1, 4))):
+        x = rng.uniform(-0.5, 0.5) * length
+        reach = rng.uniform(0.02, 0.10)
+        low = -reach if rng.uniform() < 0.4 else 0.0  # through the main bar (a cross) or out of one side
+        parts.append(_bar(rng, np.array([x, low, 0]), np.array([x, reach, 0]), rng.uniform(0.012, MAX_BAR),
+                          colour()))
+    return parts
+
+
+def _dumbbell(rng: np.random.Generator, colour: _Palette) -> list[GeomPart]:
+    """A thin handle with a heavier knob on one or both ends: dumbbells, mallets, hammer-like objects."""
+    length, radius = rng.uniform(0.05, 0.18), rng.uniform(0.006, 0.02)
+    kind = "capsule" if rng.uniform() < 0.5 else "cylinder"
+    parts = [rod((-length / 2, 0, 0), (length / 2, 0, 0), radius, kind=kind, **colour())]
+    for x in ([length / 2] if rng.uniform() < 0.4 else [-length / 2, length / 2]):
+        parts.append(_knob(rng, np.array([x, 0.0, 0.0]), rng.uniform(1.0, 6.0), colour()))
+    return parts
+
+
+def _knob(rng: np.random.Generator, center: np.ndarray, relative_density: float, style: dict) -> GeomPart:
+    """A sphere, box, ellipsoid or cylinder at most MAX_KNOB across."""
+    half = rng.uniform(0.012, MAX_KNOB / 2, 3)
+    style = {**style, "relative_density": relative_density}
+    choice = rng.integers(4)
+    if choice == 0:
+        return ball(center, half[0], **style)
+    if choice == 1:
+        return GeomPart(kind="box", size=tuple(half), pos=tuple(center), quat=yaw_quat(rng.uniform(0, np.pi)), **style)
+    if choice == 2:
+        return GeomPart(kind="ellipsoid", size=tuple(half), pos=tuple(center), **style)
+    axis = np.eye(3)[rng.integers(3)]
+    return rod(center - axis * half[1], center + axis * half[1], half[0], kind="cylinder", **style)
+
+
+def _cluster(rng: np.random.Generator, colour: _Palette) -> list[GeomPart]:
+    """2-4 overlapping blobs in a row, each turned its own way, all standing on one floor: lumpy objects.
+
+    Blobs turn by a random yaw after lying on a random side (not at any angle), and their bottoms are
+    level, so the object rests as drawn instead of tumbling for seconds after a drop.
+    """
+    parts, x, previous = [], 0.0, 0.0
+    for i in range(int(rng.integers(2, 5))):
+        half = rng.uniform(0.008, MAX_KNOB / 2, 3)
+        kind = ("box", "sphere", "ellipsoid", "capsule", "cylinder")[rng.integers(5)]
+        size = (half[0], 0.0, 0.0) if kind == "sphere" else tuple(half)
+        reach = float(half[0] + half[1]) if kind == "capsule" else float(np.max(half))
+        x += 0.0 if i == 0 else 0.7 * (previous + reach)
+        quat = _quat_mul(yaw_quat(rng.uniform(0, 2 * np.pi)), _SIDES[rng.integers(len(_SIDES))])
+        part = GeomPart(kind=kind, size=size, pos=(x, rng.uniform(-0.01, 0.01), 0.0), quat=quat, **colour())
+        parts.append(part.moved(np.array([0.0, 0.0, part.support(np.array([0.0, 0.0, -1.0]))])))
+        previous = reach
+    return parts
+
+
+_SIDES = ((1.0, 0.0, 0.0, 0.0), (np.sqrt(0.5), np.sqrt(0.5), 0.0, 0.0), (np.sqrt(0.5), 0.0, np.sqrt(0.5), 0.0))
+
+
+def _quat_mul(a: tuple[float, ...], b: tuple[float, ...]) -> tuple[float, float, float, float]:
+    """Hamilton product a·b (wxyz): rotate by b, then by a."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw)
+
+
+# Family shares: hulls are the most varied, so they get the largest share.
+FAMILIES: dict[str, float] = {"hull": 0.35, "chain": 0.2, "branch": 0.15, "dumbbell": 0.15, "cluster": 0.15}
+BUILDERS: dict[str, Callable[[np.random.Generator, _Palette], list[GeomPart]]] = {
+    "hull": _hull, "chain": _chain, "branch": _branch, "dumbbell": _dumbbell, "cluster": _cluster,
+}
