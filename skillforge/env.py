@@ -169,6 +169,8 @@ class RobotTaskEnv(gymnasium.Env):
                      max_step: float = 0.03) -> None:
         """One control period toward a world-frame TCP target (at most ``max_step`` metres of target motion)."""
         controller = self.skill_controller
+        if np.linalg.norm(controller.target_pos - self.tcp_pos()) > 0.05:  # something else moved the arm
+            controller.reset(self.arm_qpos())
         delta = np.asarray(target_pos, dtype=float) - controller.target_pos
         distance = float(np.linalg.norm(delta))
         if distance > max_step:

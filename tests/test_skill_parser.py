@@ -32,10 +32,12 @@ def test_retry_and_repeat_until_take_expressions(registry):
 
 
 def test_values_with_colons_need_no_quotes(registry):
-    from skillforge.skills.parser import _BARE_VALUE
+    from skillforge.skills.parser import _BARE_VALUE, _quote_path
 
-    assert _BARE_VALUE.sub(lambda m: f'="{m.group(1)}"', "policy(checkpoint=pretrained:grasp)") == \
-        'policy(checkpoint="pretrained:grasp")'
+    assert _BARE_VALUE.sub(_quote_path, "policy(checkpoint=pretrained:grasp)") == 'policy(checkpoint="pretrained:grasp")'
+    assert _BARE_VALUE.sub(_quote_path, "policy(checkpoint=/runs/g-ppo/2026-1) > lift(0.2)") == \
+        'policy(checkpoint="/runs/g-ppo/2026-1") > lift(0.2)'
+    assert _BARE_VALUE.sub(_quote_path, "move_to(above=tile, yaw=None)") == "move_to(above=tile, yaw=None)"
 
 
 def test_unknown_skill_names_the_column_and_suggests(registry):

@@ -18,6 +18,9 @@ from skillforge.skills.parser import parse_skills
 class SkillsConfig:
     skills: str = field(default="", metadata={"help": "skill expression or YAML file, e.g. 'move_to(above=nearest) > "
                                                       "close_gripper > lift(0.2)'"})
+    success: str = field(default="task", metadata={
+        "help": "what makes an episode a success: task (its own check), composition (the root skill "
+                "succeeded), or the name of a task quantity that must be truthy (e.g. in_bin)"})
     episodes: int | None = field(default=None, metadata={"help": "episodes to run (default: run.episodes)"})
     progress: bool = field(default=True, metadata={"help": "show a progress bar on stderr"})
 
@@ -43,10 +46,21 @@ class SkillsLearner:
             env.reset(seed=ctx.seed + episode)
             executor = SkillExecutor(env, ctx.run)
             result = executor.run(self.tree, path=f"ep{episode}")
-            success = bool(executor.task.quantities()["success"]) and result.result.ok
+            success = self._judge(executor.task.quantities(), result.result.ok)
             outcomes.append(result.result.outcome.value)
             env.end_episode(success=success)
         return {"skills": self.tree.describe(), "composition_outcomes": outcomes}
+
+    def _judge(self, quantities: dict[str, Any], composition_ok: bool) -> bool:
+        key = self.config.success
+        if key == "composition":
+            return composition_ok
+        if key == "task":
+            return composition_ok and bool(quantities["success"])
+        if key not in quantities:
+            raise ConfigError(f"learner.success={key}: the task has no such quantity; it has "
+                              f"{', '.join(quantities)}, or use task / composition")
+        return composition_ok and bool(quantities[key])
 
 
 @hookimpl

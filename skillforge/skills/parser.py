@@ -27,19 +27,24 @@ from skillforge.registry import Registry
 from skillforge.skills.composite import Fallback, Leaf, Node, RepeatUntil, Retry, Sequence
 
 COMBINATORS = ("sequence", "fallback", "retry", "repeat_until")
-_BARE_VALUE = re.compile(r"=\s*([A-Za-z_][\w\-.]*[:/][\w\-./:]*)")
+_BARE_VALUE = re.compile(r"=\s*([A-Za-z_./~][\w\-./:~]*)")  # quoted only if it holds ':' or '/' (a path, a URI)
 
 
 def parse_skills(text: str, registry: Registry) -> Node:
     """A skill tree from an expression, or from a YAML file when ``text`` names one."""
     if text.strip().endswith((".yaml", ".yml")):
         return load_skill_file(Path(text.strip()), registry)
-    source = _BARE_VALUE.sub(lambda m: f'="{m.group(1)}"', text.strip())
+    source = _BARE_VALUE.sub(_quote_path, text.strip())
     try:
         tree = ast.parse(source, mode="eval").body
     except SyntaxError as exc:
         raise SkillError(f"skill expression {text!r}, column {exc.offset}: {exc.msg}") from exc
     return _Builder(text, registry).node(tree)
+
+
+def _quote_path(match: re.Match) -> str:
+    value = match.group(1)
+    return f'="{value}"' if (":" in value or "/" in value) else match.group(0)
 
 
 def load_skill_file(path: Path, registry: Registry) -> Node:

@@ -31,6 +31,9 @@ class GraspConfig(TaskConfig):
     # ---- tray and workspace ----------------------------------------------------------------
     tray_center: tuple[float, float] = field(default=(0.58, 0.0), metadata={"help": "tray centre (m, world xy)"})
     tray_size: tuple[float, float] = field(default=(0.40, 0.40), metadata={"help": "tray inner size (m)"})
+    bin: bool = field(default=False, metadata={"help": "add a bin beside the tray (a place to put what was grasped)"})
+    bin_pos: tuple[float, float] = field(default=(0.25, -0.45), metadata={
+        "help": "bin centre on the table (m, world xy); outside the default camera's view"})
     start_height: float = field(default=0.30, metadata={"help": "TCP height above the tray floor at reset (m)"})
     start_spread: float = field(default=0.08, metadata={
         "help": "the TCP starts uniformly within this distance of the tray centre in x and y (m)"})

@@ -28,7 +28,7 @@ from skillforge.tasks.grasp.cameras import SceneLook, TrayRenderer, camera_rigs
 from skillforge.tasks.grasp.config import GraspConfig
 from skillforge.tasks.grasp.grasping import GraspOutcome, close_and_lift, settle
 from skillforge.tasks.grasp.pool import ObjectPool, ObjectSource
-from skillforge.tasks.grasp.scene import ObjectSlots, TrayGeometry, add_object_slot, add_table_and_tray
+from skillforge.tasks.grasp.scene import ObjectSlots, TrayGeometry, add_bin, add_object_slot, add_table_and_tray
 
 
 _REACH = 10.0  # m: observation bounds; a position beyond (an object flung away) is clipped to them
@@ -40,7 +40,7 @@ class GraspEnv(RobotTaskEnv):
     """Top-down grasping of objects dropped in a tray; see the module docstring for spaces."""
 
     task_name = "grasp"
-    provides = ("success", "attempted", "grasped", "lift_height", "object_height", "distance", "slip")
+    provides = ("success", "attempted", "grasped", "lift_height", "object_height", "distance", "slip", "in_bin")
     expert_skill = "top_down_grasp"
 
     def __init__(self, config: GraspConfig, robot, reward=None, reward_name: str = "",
@@ -81,6 +81,8 @@ class GraspEnv(RobotTaskEnv):
         quality = builder.spec.visual.quality  # coarser primitives: 48 px frames look the same, render 3x faster
         quality.numslices, quality.numstacks, quality.numquads = 12, 6, 1
         add_table_and_tray(builder.spec, self.tray)
+        if self.config.bin:
+            add_bin(builder.spec, self.tray, tuple(self.config.bin_pos))
         builder.attach_robot(self.robot)
         for rig in self.rigs:
             builder.add_camera(rig)
@@ -128,6 +130,7 @@ class GraspEnv(RobotTaskEnv):
         mujoco.mj_forward(model, data)
         settle(self, self.active_slots)
         self.controller.reset(self.arm_qpos())
+        self._skill_controller = None
         self._rest_z = np.array([data.xipos[self.slots.body_ids[s], 2] for s in self.target_slots])
         self.step_count, self.outcome = 0, None
         return self.observe(), {"objects": [self.slots.objects[s].name for s in self.active_slots]}
@@ -237,7 +240,70 @@ class GraspEnv(RobotTaskEnv):
             "distance": float(np.min(np.linalg.norm(coms - self.tcp_pos(), axis=1))),
             "slip": float(outcome.slip) if outcome else 0.0,
             "lifted_object": outcome.lifted if outcome else "",
+            "in_bin": self._objects_in_bin(coms),
         }
+
+    def _objects_in_bin(self, coms: np.ndarray) -> int:
+        """Target objects whose centre of mass is inside the bin (0 without ``task.bin``)."""
+        if not self.config.bin:
+            return 0
+        centre = np.array([*self.config.bin_pos, self.tray.table_top])
+        rel = coms - centre
+        return int(np.sum((np.abs(rel[:, 0]) < 0.12) & (np.abs(rel[:, 1]) < 0.12) & (rel[:, 2] < 0.12)))
+
+    # ---- what skills may refer to -----------------------------------------------------------
+    @property
+    def skill_controller(self):
+        """Skills may leave the tray (to a bin): their controller has no workspace bounds."""
+        if getattr(self, "_skill_controller", None) is None:
+            self._skill_controller = self.robot.controller()
+            self._skill_controller.reset(self.arm_qpos())
+        return self._skill_controller
+
+    @property
+    def object_set(self):
+        """The configured object set (evaluation iterates over its names)."""
+        return self.source.targets
+
+    def locate(self, name: str) -> np.ndarray:
+        """``nearest``: the expert's grasp point on the nearest target object, at grasp height;
+        ``bin`` (with ``task.bin=true``), ``tray``, or an object's name: its position."""
+        if name == "nearest":
+            from skillforge.tasks.grasp.expert import choose_grasp
+
+            pose = choose_grasp(self)
+            if pose is None:
+                from skillforge.errors import SkillError
+
+                raise SkillError("no target object in the tray to locate as 'nearest'")
+            return np.array([pose.xy[0], pose.xy[1], self.grasp_z])
+        if name == "bin" and self.config.bin:
+            return self.data.xpos[self.model.body("bin").id] + np.array([0.0, 0.0, 0.12])
+        if name == "tray":
+            return self.tray.origin.copy()
+        for slot in self.active_slots:
+            if self.slots.objects[slot].name == name:
+                return self.data.xipos[self.slots.body_ids[slot]].copy()
+        return super().locate(name)
+
+    def locatable(self) -> list[str]:
+        names = ["nearest", "tray", *(["bin"] if self.config.bin else [])]
+        return names + [self.slots.objects[s].name for s in self.active_slots]
+
+    def grasp_yaw(self, name: str) -> float | None:
+        """The jaw yaw the expert would grasp ``nearest`` with, turned the short way from the current yaw."""
+        if name != "nearest":
+            return None
+        from skillforge.tasks.grasp.expert import choose_grasp
+
+        pose = choose_grasp(self)
+        if pose is None:
+            return None
+        current = self.skill_controller.target_yaw
+        error = (pose.yaw - current + np.pi) % (2 * np.pi) - np.pi
+        if abs(error) > np.pi / 2:  # the jaw is symmetric
+            error = (error + 2 * np.pi) % (2 * np.pi) - np.pi
+        return float(current + error)
 
     def render(self):
         return self._render_image()[:, :, :3]

@@ -88,6 +88,19 @@ def add_table_and_tray(spec: mujoco.MjSpec, tray: TrayGeometry) -> None:
                     castshadow=False, diffuse=[0.7, 0.7, 0.7], ambient=[0.25, 0.25, 0.25])
 
 
+def add_bin(spec: mujoco.MjSpec, tray: TrayGeometry, xy: tuple[float, float], half: float = 0.12,
+            height: float = 0.12) -> None:
+    """An open box on the table, as a place to drop objects (``place(at=bin)``)."""
+    body = spec.worldbody.add_body(name="bin", pos=[xy[0], xy[1], tray.table_top])
+    rgba, t = [0.3, 0.5, 0.3, 1], 0.01
+    body.add_geom(name="bin_floor", type=_GEOM.mjGEOM_BOX, size=[half, half, t / 2], pos=[0, 0, t / 2], rgba=rgba)
+    for name, size, pos in (("bin_wall_px", [t / 2, half, height / 2], [half, 0, height / 2]),
+                            ("bin_wall_nx", [t / 2, half, height / 2], [-half, 0, height / 2]),
+                            ("bin_wall_py", [half, t / 2, height / 2], [0, half, height / 2]),
+                            ("bin_wall_ny", [half, t / 2, height / 2], [0, -half, height / 2])):
+        body.add_geom(name=name, type=_GEOM.mjGEOM_BOX, size=size, pos=pos, rgba=rgba)
+
+
 def park_position(slot: int, tray: TrayGeometry) -> np.ndarray:
     """Under the table, one place per slot: out of sight and out of the way."""
     return np.array([tray.center[0] - 0.3 + 0.12 * (slot % 6), tray.center[1] - 0.4 + 0.16 * (slot // 6),

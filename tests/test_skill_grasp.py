@@ -1,0 +1,39 @@
+"""Composed skills on the grasp task: a scripted IK pick with a retry fallback, and a policy skill."""
+
+import json
+from pathlib import Path
+
+from skillforge.cli import main
+from skillforge.tracing.reader import read_skill_spans
+
+PICK_TO_BIN = ("retry(open_gripper > move_to(above=nearest, height=0.1) > move_to(above=nearest, height=0.0) > "
+               "close_gripper(require_object=true) > lift(0.2), n=2) > place(at=bin, height=0.05) > retreat(0.1)")
+
+
+def run(capsys, *args) -> tuple[Path, dict]:
+    assert main(["run", *args, "learner.progress=false"]) == 0
+    run_dir = Path(capsys.readouterr().out.strip().splitlines()[-1])
+    return run_dir, json.loads((run_dir / "summary.json").read_text())
+
+
+def test_scripted_pick_into_the_bin_with_a_retry(tmp_path, capsys):
+    run_dir, summary = run(capsys, "task=grasp", "task.bin=true", "learner=skills", f"skills={PICK_TO_BIN}",
+                           "learner.success=in_bin", "episodes=3", "seed=0", f"run.root={tmp_path}")
+    assert summary["success_rate"] >= 2 / 3  # the expert's grasp point; most picks land in the bin
+    spans = read_skill_spans(run_dir / "trace.rrd")
+    assert any(s["path"].endswith("/retry/try1/sequence/4/lift") for s in spans)
+    assert {s["skill"] for s in spans} >= {"retry", "move_to", "close_gripper", "lift", "place", "retreat"}
+
+
+def test_a_policy_skill_hands_over_to_ik_skills(tmp_path, capsys):
+    trained, _ = run(capsys, "task=grasp", "learner=ppo", "learner.num_envs=1", "learner.rollout_steps=20",
+                     "learner.max_iterations=1", "learner.eval_episodes=0", "learner.subprocess_envs=false",
+                     "trace=false", f"run.root={tmp_path}")
+    run_dir, summary = run(capsys, "task=grasp", "task.bin=true", "learner=skills",
+                           f"skills=policy(checkpoint={trained}) > place(at=bin, height=0.05)",
+                           "learner.success=composition", "episodes=1", f"run.root={tmp_path}")
+    spans = {s["skill"]: s for s in read_skill_spans(run_dir / "trace.rrd")}
+    assert spans["policy"]["duration_steps"] >= 1
+    # an untrained policy rarely grasps; either way the composition ends with a reason
+    assert spans["policy"]["outcome"] in {"success", "failure"} and spans["policy"]["reason"]
+    assert summary["composition_outcomes"][0] in {"success", "failure"}
