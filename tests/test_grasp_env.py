@@ -58,7 +58,7 @@ def test_grasp_is_a_gymnasium_env_id_with_its_defaults():
     env = gymnasium.make("skillforge/Grasp-v0")
     obs, _ = env.reset(seed=0)
     assert env.observation_space.contains(obs) and env.action_space.shape == (3,)
-    assert env.unwrapped.reward_fn.__class__.__name__ == "SparseLift" and env.unwrapped.config.max_steps == 20
+    assert env.unwrapped.reward_fn.__class__.__name__ == "SparseSuccess" and env.unwrapped.config.max_steps == 20
     env.close()
 
 

@@ -5,7 +5,9 @@ import pytest
 import skillforge
 from skillforge.config import compose
 from skillforge.plugin_manager import default_registry
-from skillforge.plugins.rewards.lift import ShapedLift, ShapedLiftConfig, SparseLift, SparseLiftConfig
+from skillforge.plugins.rewards.builtin import SparseSuccess as SparseLift
+from skillforge.plugins.rewards.builtin import SparseSuccessConfig as SparseLiftConfig
+from skillforge.plugins.rewards.lift import ShapedLift, ShapedLiftConfig
 
 IDLE = {"success": False, "grasped": False, "lift_height": 0.0, "distance": 0.3}
 
@@ -33,8 +35,8 @@ def test_shaped_lift_adds_approach_grasp_lift_and_success_terms():
 
 def test_lift_rewards_are_registered_and_fit_the_grasp_task_but_not_reach():
     _, registry = default_registry()
-    for name in ("sparse_lift", "shaped_lift"):
-        assert registry.get("reward", name).plugin.name == "lift_rewards"
+    assert registry.get("reward", "sparse_lift").plugin.name == "rewards"
+    assert registry.get("reward", "shaped_lift").plugin.name == "lift_rewards"
     assert registry.get("task", "grasp").defaults["reward"] == "sparse_lift"
     from skillforge.env_factory import build_env
 

@@ -47,5 +47,7 @@ class NegativeDistance:
 @hookimpl
 def skillforge_register_rewards(registrar) -> None:
     registrar.add("sparse_success", SparseSuccess, SparseSuccessConfig, "1 on success, 0 otherwise")
+    # the grasping paper's reward is the same sparse signal; its own name keeps run configs readable
+    registrar.add("sparse_lift", SparseSuccess, SparseSuccessConfig, "1 when an object is lifted and held, else 0")
     registrar.add("negative_distance", NegativeDistance, NegativeDistanceConfig,
                   "minus the task's distance to its goal, plus a success bonus")

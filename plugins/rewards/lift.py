@@ -1,7 +1,7 @@
 """Rewards for lifting tasks: the paper's sparse reward and a documented dense shaping of it.
 
-``sparse_lift`` is what the paper trains with (1 when an object is grasped and lifted, else 0).
-``shaped_lift`` adds per-step terms a grasp task publishes, so early learning sees a gradient:
+``sparse_lift`` (registered with the other sparse reward in ``builtin.py``) is what the paper trains
+with: 1 when an object is grasped and lifted, else 0. ``shaped_lift`` adds per-step terms a grasp task publishes, so early learning sees a gradient:
 
     r = -w_approach * distance + w_grasp * grasped + w_lift * min(lift_height / lift_target, 1)
         + success_bonus * success
@@ -17,23 +17,6 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from skillforge.hooks import hookimpl
-
-
-@dataclass(kw_only=True)
-class SparseLiftConfig:
-    value: float = field(default=1.0, metadata={"help": "reward when an object is lifted and held"})
-
-
-class SparseLift:
-    """``value`` on the step an object ends lifted and held, else 0."""
-
-    requires = ("success",)
-
-    def __init__(self, config: SparseLiftConfig) -> None:
-        self.config = config
-
-    def __call__(self, quantities: dict[str, Any]) -> float:
-        return self.config.value if quantities["success"] else 0.0
 
 
 @dataclass(kw_only=True)
@@ -62,6 +45,5 @@ class ShapedLift:
 
 @hookimpl
 def skillforge_register_rewards(registrar) -> None:
-    registrar.add("sparse_lift", SparseLift, SparseLiftConfig, "1 when an object is lifted and held, else 0")
     registrar.add("shaped_lift", ShapedLift, ShapedLiftConfig,
                   "approach distance, grasp and lift height shaping plus a success bonus")
