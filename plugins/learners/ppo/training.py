@@ -183,7 +183,7 @@ class Training:
             curves.append(self.history, row)
             self.last_row = row
             self.progress.update(1)
-            self.progress.set_postfix_str(_postfix(row), refresh=False)
+            self.progress.set_postfix_str(_postfix(row, self.config.max_wall_time_s), refresh=False)
         if stop and done != self.config.max_iterations:
             raise _BudgetReached
 
@@ -263,13 +263,17 @@ def _with_row(history: dict[str, list], row: dict[str, Any]) -> dict[str, list]:
     return merged
 
 
-def _postfix(row: dict[str, Any]) -> str:
+def _postfix(row: dict[str, Any], wall_budget_s: float | None = None) -> str:
+    """Speed and success; with a wall-time budget also the time left, since the bar's ETA counts iterations."""
     success = row.get("success_rate")
     text = f"{row['steps_per_s']:.0f} steps/s"
     if success is not None and not (isinstance(success, float) and math.isnan(success)):
         text += f", success {success:.2f}"
     if "eval_success_rate" in row:
         text += f", eval {row['eval_success_rate']:.2f}"
+    if wall_budget_s is not None:
+        left = max(0, int(wall_budget_s - row["wall_time"]))
+        text += f", budget left {left // 3600}:{left // 60 % 60:02d}:{left % 60:02d}"
     return text
 
 
