@@ -58,3 +58,13 @@ def test_composed_skills_lay_the_brick_and_the_recording_shows_the_spans(plugin_
 def test_the_custom_reward_is_the_default_and_checked_against_the_task(plugin_site, tmp_path):
     out = skillforge(plugin_site, "show", "task=brick_course", "learner=skills", "skills=open_gripper").stdout
     assert "reward: brick_alignment" in out and "success_bonus: 10.0" in out
+
+
+def test_the_plugin_task_trains_with_ppo(plugin_site, tmp_path):
+    proc = skillforge(plugin_site, "run", "task=brick_course", "learner=ppo", "learner.num_envs=1",
+                      "learner.rollout_steps=32", "learner.max_iterations=2", "learner.eval_episodes=1",
+                      "learner.progress=false", "task.max_steps=16", f"run.root={tmp_path}")
+    run_dir = Path(proc.stdout.strip().splitlines()[-1])
+    assert (run_dir / "checkpoints" / "latest.pt").is_file() and (run_dir / "learning_curve.png").is_file()
+    rows = [json.loads(line) for line in (run_dir / "metrics.jsonl").read_text().splitlines()]
+    assert [r["iteration"] for r in rows if "iteration" in r] == [1, 2]
