@@ -45,3 +45,14 @@ def test_trials_are_seeded_so_worker_processes_give_the_same_outcomes(tmp_path, 
 def test_unknown_policy_source_is_a_clear_error(capsys):
     assert main(["eval", "nonexistent-run-dir", "task=reach", "trials=1"]) == 2
     assert "no plugin can load a policy from 'nonexistent-run-dir'" in capsys.readouterr().err
+
+
+def test_eval_on_the_tools_gives_a_row_per_test_tool_with_its_category(tmp_path, capsys):
+    result = _eval(capsys, "random", "task=grasp", "task.objects=tools", "trials=2", "workers=0", "record=1",
+                   "baseline=false", f"root={tmp_path}")
+    assert set(result["per_object"]) == {"hammer", "pipe", "scissors", "clamp", "rebar", "cordless_drill"}
+    assert {r["category"] for r in result["per_object"].values()} == {
+        "rod", "cylindrical", "flat", "clamp", "slender", "drill"}
+    assert all(r["trials"] == 2 for r in result["per_object"].values())
+    table = (tmp_path / "eval-grasp-random").glob("*/eval.md").__next__().read_text()
+    assert "| hammer | rod | 2 |" in table
