@@ -127,3 +127,23 @@ def test_view_without_a_display_says_how_to_open_the_file(reach_run, capsys, mon
 def test_inspect_of_a_missing_run_is_a_one_line_error(tmp_path, capsys):
     assert main(["inspect", str(tmp_path / "nope")]) == 2
     assert "not found" in capsys.readouterr().err
+
+
+def test_sigterm_ends_a_run_like_ctrl_c_and_the_summary_is_written(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    proc = subprocess.Popen([sys.executable, "-m", "skillforge.cli", "run", "task=reach", "learner=scripted",
+                             "episodes=100000", f"run.root={tmp_path}", "learner.progress=false"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while not list(tmp_path.glob("reach-scripted/*/metrics.jsonl")) and time.time() < deadline:
+        time.sleep(0.2)
+    os.kill(proc.pid, signal.SIGTERM)
+    proc.communicate(timeout=60)
+    (summary_file,) = tmp_path.glob("reach-scripted/*/summary.json")
+    summary = json.loads(summary_file.read_text())
+    assert summary["status"] == "interrupted" and summary["episodes"] >= 1
