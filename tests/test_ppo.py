@@ -305,3 +305,22 @@ def test_two_processes_train_data_parallel_on_cpu_with_gloo_and_end_identical(tm
     assert (written[0] / "checkpoints" / "latest.pt").is_file()
     rows = metric_rows(written[0])
     assert [r["steps"] for r in rows] == [32, 64]  # both ranks' rollouts count
+
+
+def test_actor_obs_chooses_what_the_actor_sees_and_unknown_groups_are_named():
+    from skillforge.errors import ConfigError
+    from skillforge.plugins.learners.ppo.observations import ObservationLayout
+
+    import gymnasium
+    import numpy as np
+
+    space = gymnasium.spaces.Dict({
+        "image": gymnasium.spaces.Box(0, 255, (8, 8, 3), np.uint8),
+        "proprio": gymnasium.spaces.Box(-1, 1, (3,), np.float32),
+        "privileged": gymnasium.spaces.Box(-1, 1, (4,), np.float32)})
+    layout = ObservationLayout.from_space(space)
+    assert layout.model_groups(True) == {"actor": ["image", "proprio"], "critic": ["image", "proprio", "privileged"]}
+    assert layout.model_groups(True, ["proprio", "privileged"]) == {
+        "actor": ["proprio", "privileged"], "critic": ["proprio", "privileged"]}
+    with pytest.raises(ConfigError, match="learner.actor_obs names depth"):
+        layout.model_groups(True, ["depth"])

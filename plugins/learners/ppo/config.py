@@ -87,6 +87,8 @@ class PPOConfig:
     eval_episodes: int = _key(2, "traced deterministic episodes with env 0 at every checkpoint (0: none)")
     torch_threads: int = _key(1, "torch threads of the learner during updates (0: cores / local processes)")
     asymmetric_critic: bool = _key(True, "the critic also sees the 'privileged' observation group when there is one")
+    actor_obs: list[str] | None = _key(None, "observation groups the actor sees (null: all but 'privileged'); "
+                                             "e.g. [proprio,privileged] for a state-based diagnostic")
     device: str = _key("auto", "torch device: auto | cpu | cuda (under torchrun: cuda:LOCAL_RANK)")
     resume: str | None = _key(None, "continue from a run directory or checkpoint file (writes a new run directory)")
     progress: bool = _key(True, "show a progress bar on stderr")

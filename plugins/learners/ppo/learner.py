@@ -30,9 +30,9 @@ class PPOLearner:
 
 
 def build_train_cfg(hp: Hyperparameters, layout: ObservationLayout, num_envs: int, num_actions: int,
-                    asymmetric_critic: bool) -> dict[str, Any]:
+                    asymmetric_critic: bool, actor_obs: list[str] | None = None) -> dict[str, Any]:
     """rsl-rl 5.5's runner config: algorithm, actor and critic (CNNModel when they see an image)."""
-    groups = layout.model_groups(asymmetric_critic)
+    groups = layout.model_groups(asymmetric_critic, actor_obs)
 
     def model(names: list[str], actor: bool) -> dict[str, Any]:
         cfg: dict[str, Any] = {"class_name": "rsl_rl.models:MLPModel", "hidden_dims": list(hp.hidden_dims),

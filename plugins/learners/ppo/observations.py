@@ -54,8 +54,15 @@ class ObservationLayout:
     def names(self) -> list[str]:
         return [g.name for g in self.groups]
 
-    def model_groups(self, asymmetric_critic: bool) -> dict[str, list[str]]:
-        """rsl-rl's ``obs_groups``: the actor never sees ``privileged``; the critic may."""
+    def model_groups(self, asymmetric_critic: bool, actor_obs: list[str] | None = None) -> dict[str, list[str]]:
+        """rsl-rl's ``obs_groups``: by default the actor never sees ``privileged``; the critic may."""
+        unknown = [n for n in actor_obs or [] if n not in self.names]
+        if unknown:
+            raise ConfigError(f"learner.actor_obs names {', '.join(unknown)}; the task observes {', '.join(self.names)}")
+        if actor_obs:
+            critic = list(dict.fromkeys([*actor_obs, *([PRIVILEGED] if asymmetric_critic and PRIVILEGED in self.names
+                                                     else [])]))
+            return {"actor": list(actor_obs), "critic": critic}
         actor = [n for n in self.names if n != PRIVILEGED]
         if not actor:
             raise ConfigError(f"the observation has only a '{PRIVILEGED}' group; the actor needs another one")

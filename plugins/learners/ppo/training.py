@@ -49,7 +49,8 @@ class Training:
         self.layout = ObservationLayout.from_space(ctx.env.observation_space)
         self.spaces = describe_spaces(ctx.env.observation_space, ctx.env.action_space)
         self.num_actions = int(np.prod(ctx.env.action_space.shape))
-        self.train_cfg = build_train_cfg(hp, self.layout, config.num_envs, self.num_actions, config.asymmetric_critic)
+        self.train_cfg = build_train_cfg(hp, self.layout, config.num_envs, self.num_actions, config.asymmetric_critic,
+                                         config.actor_obs)
         self.history = curves.new_history()
         self.start_iteration, self.env_steps = 0, 0
         self.last_row: dict[str, Any] = {}
