@@ -324,3 +324,19 @@ def test_actor_obs_chooses_what_the_actor_sees_and_unknown_groups_are_named():
         "actor": ["proprio", "privileged"], "critic": ["proprio", "privileged"]}
     with pytest.raises(ConfigError, match="learner.actor_obs names depth"):
         layout.model_groups(True, ["depth"])
+
+
+def test_a_policy_only_export_acts_the_same_is_smaller_and_cannot_be_resumed(ppo_run, tmp_path, capsys):
+    from skillforge.errors import CheckpointError
+    from skillforge.plugins.learners.ppo.checkpoint import read_checkpoint
+    from skillforge.plugins.learners.ppo.export import main as export_main
+    from skillforge.plugins.learners.ppo.policy import load_policy
+
+    exported = tmp_path / "pretrained" / "reach.pt"
+    assert export_main([str(ppo_run), str(exported)]) == 0
+    latest = ppo_run / "checkpoints" / "latest.pt"
+    assert exported.stat().st_size < latest.stat().st_size
+    obs = reach_obs()
+    np.testing.assert_array_equal(load_policy(exported).act(obs), load_policy(latest).act(obs))
+    with pytest.raises(CheckpointError, match="lacks critic_state_dict"):
+        read_checkpoint(exported)

@@ -44,6 +44,17 @@ def write_checkpoint(checkpoint_dir: Path, state: dict[str, Any], iteration: int
     return path
 
 
+def export_policy(source: Path, target: Path) -> Path:
+    """A policy-only copy of a checkpoint (actor weights and metadata): what ships as ``pretrained:NAME``."""
+    payload = read_checkpoint(source)
+    meta = {**payload["skillforge"], "policy_only": True, "exported_from": str(source)}
+    buffer = io.BytesIO()
+    torch.save({"actor_state_dict": payload["actor_state_dict"], "skillforge": plain(meta)}, buffer)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    _write_atomic(target, buffer.getvalue())
+    return target
+
+
 def plain(value: Any) -> Any:
     """Numpy scalars and arrays as Python numbers and lists, str subclasses (torch.__version__) as str:
     what a weights-only load accepts."""
@@ -83,8 +94,11 @@ def resolve_checkpoint(source: str | Path) -> Path:
     return path
 
 
-def read_checkpoint(path: Path, device: str = "cpu") -> dict[str, Any]:
-    """The checkpoint's dict; any unreadable, foreign or incomplete file is a one-line ``CheckpointError``."""
+def read_checkpoint(path: Path, device: str = "cpu", for_training: bool = True) -> dict[str, Any]:
+    """The checkpoint's dict; any unreadable, foreign or incomplete file is a one-line ``CheckpointError``.
+
+    ``for_training=False`` accepts a policy-only export (the actor without critic and optimizer).
+    """
     try:
         payload = torch.load(path, map_location=device, weights_only=True)
     except FileNotFoundError as exc:
@@ -103,7 +117,7 @@ def read_checkpoint(path: Path, device: str = "cpu") -> dict[str, Any]:
     if meta.get("format_version") != FORMAT_VERSION:
         raise CheckpointError(f"checkpoint {path} has format version {meta.get('format_version')}, this "
                               f"skillforge reads {FORMAT_VERSION}; load it with the skillforge version that wrote it")
-    missing = [key for key in _STATE_KEYS if key not in payload]
+    missing = [key for key in (_STATE_KEYS if for_training else ("actor_state_dict",)) if key not in payload]
     if missing:
         raise CheckpointError(f"checkpoint {path} lacks {', '.join(missing)}; it is incomplete, use another one")
     return payload

@@ -53,7 +53,7 @@ def build_actor(model_cfg: dict[str, Any], layout: ObservationLayout, device: st
 def load_policy(path: Path, device: str = "cpu") -> PPOPolicy:
     """The policy of a checkpoint file (``plugin.checkpoint_for`` maps run dirs and names to files)."""
     device = "cuda" if device == "auto" and torch.cuda.is_available() else ("cpu" if device == "auto" else device)
-    payload = read_checkpoint(path, device)
+    payload = read_checkpoint(path, device, for_training=False)
     meta = payload["skillforge"]
     layout = layout_from_description(meta["spaces"])
     actor = build_actor(meta["model"], layout, device)

@@ -1,0 +1,33 @@
+"""Write a policy-only copy of a PPO checkpoint (what ships as ``pretrained:NAME``):
+
+    .venv/bin/python -m skillforge.plugins.learners.ppo.export runs/grasp-ppo/<stamp> plugins/learners/ppo/pretrained/grasp.pt
+
+The critic and the optimizer state are dropped (a fifth of the size); the copy evaluates and acts
+exactly like the original but cannot be resumed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from skillforge.errors import SkillforgeError
+from skillforge.plugins.learners.ppo.checkpoint import export_policy, resolve_checkpoint
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("source", help="a ppo run directory or checkpoint file")
+    parser.add_argument("target", type=Path, help="the .pt file to write")
+    args = parser.parse_args(argv)
+    try:
+        print(export_policy(resolve_checkpoint(args.source), args.target))
+    except SkillforgeError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
