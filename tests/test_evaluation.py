@@ -56,3 +56,15 @@ def test_eval_on_the_tools_gives_a_row_per_test_tool_with_its_category(tmp_path,
     assert all(r["trials"] == 2 for r in result["per_object"].values())
     table = (tmp_path / "eval-grasp-random").glob("*/eval.md").__next__().read_text()
     assert "| hammer | rod | 2 |" in table
+
+
+RESULTS_TABLE = {  # docs/RESULTS.md, pretrained:grasp, 100 seeded trials per tool: 95% Wilson intervals
+    "hammer": (0.0853, 0.2214), "pipe": (0.1755, 0.343), "scissors": (0.0018, 0.0545),
+    "clamp": (0.0625, 0.1863), "rebar": (0.0776, 0.2098), "cordless_drill": (0.0055, 0.07)}
+
+
+def test_the_shipped_checkpoint_reproduces_its_results_table_within_the_intervals(tmp_path, capsys):
+    result = _eval(capsys, "pretrained:grasp", "task.objects=tools", "trials=100", "workers=2", "record=0",
+                   "baseline=false", f"root={tmp_path}")
+    for tool, (lo, hi) in RESULTS_TABLE.items():
+        assert lo <= result["per_object"][tool]["success_rate"] <= hi, tool
