@@ -37,3 +37,22 @@ def test_a_policy_skill_hands_over_to_ik_skills(tmp_path, capsys):
     # an untrained policy rarely grasps; either way the composition ends with a reason
     assert spans["policy"]["outcome"] in {"success", "failure"} and spans["policy"]["reason"]
     assert summary["composition_outcomes"][0] in {"success", "failure"}
+
+
+FALLBACK_PICK = ("(open_gripper > move_to(above=nearest, height=0.1, yaw_offset=1.5708) > "
+                 "move_to(above=nearest, height=0.0, yaw_offset=1.5708) > close_gripper(require_object=true) > lift(0.2)) | "
+                 "(open_gripper > move_to(above=nearest, height=0.1) > move_to(above=nearest, height=0.0) > "
+                 "close_gripper(require_object=true) > lift(0.2))")
+
+
+def test_a_failed_grasp_falls_back_to_a_grasp_at_another_pose(tmp_path, capsys):
+    """The first attempt closes the jaw along the tool (turned 90 degrees from the expert's pose) and
+    mostly fails on long tools; the fallback then grasps across it."""
+    run_dir, summary = run(capsys, "task=grasp", "learner=skills", f"skills={FALLBACK_PICK}", "episodes=4",
+                           "learner.success=composition", f"run.root={tmp_path}", "task.objects=tools",
+                           "task.num_objects=1")
+    spans = read_skill_spans(run_dir / "trace.rrd")
+    first_failed = [s for s in spans if s["path"].endswith("/fallback/0/sequence") and s["outcome"] == "failure"]
+    second = [s for s in spans if s["path"].endswith("/fallback/1/sequence")]
+    assert len(second) == len(first_failed) >= 1  # the other pose runs exactly when the first attempt failed
+    assert any(s["outcome"] == "success" for s in second)

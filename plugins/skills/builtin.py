@@ -24,6 +24,7 @@ class MoveToConfig(SkillConfig):
     height: float = field(default=0.10, metadata={"help": "metres above pos/above"})
     yaw: float | None = field(default=None, metadata={"help": "tool yaw (rad); None keeps it (or the task's grasp yaw)"})
     tolerance: float = field(default=0.01, metadata={"help": "done within this distance (m)"})
+    yaw_offset: float = field(default=0.0, metadata={"help": "added to the yaw (rad): approach at another pose"})
 
 
 class MoveTo(Skill):
@@ -41,6 +42,9 @@ class MoveTo(Skill):
         self.yaw = self.config.yaw
         if self.yaw is None and self.config.above is not None and hasattr(ex.task, "grasp_yaw"):
             self.yaw = ex.task.grasp_yaw(self.config.above)  # across the object's narrow side
+        if self.config.yaw_offset:
+            base = self.yaw if self.yaw is not None else ex.task.skill_controller.target_yaw
+            self.yaw = base + self.config.yaw_offset
 
     def step(self, ex):
         ex.control(self.target, self.yaw)
