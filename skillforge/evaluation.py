@@ -117,7 +117,8 @@ def evaluate(source: str, factory: EnvFactory, cfg: EvalConfig, *, distractors: 
     out = create_run_dir(Path(cfg.root), f"eval-{task_name}", source.replace("/", "_").replace(":", "-")[-40:])
     jobs = [(s, obj, cfg.seed + t) for s in sources for obj in objects for t in range(cfg.trials)]
     traced = [j for j in jobs if j[0] == source and j[2] - cfg.seed < cfg.record]
-    rest = [j for j in jobs if j not in set(traced)]
+    traced_set = set(traced)
+    rest = [j for j in jobs if j not in traced_set]
     outcomes: dict[str, dict[str, list[bool]]] = {s: {str(o): [] for o in objects} for s in sources}
     started = time.perf_counter()
     bar = tqdm(total=len(jobs), desc="trials", unit="trial", disable=not progress)

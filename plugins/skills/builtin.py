@@ -125,7 +125,7 @@ class Lift(Skill):
         if self.config.require_object and abs(ex.task.gripper_opening() - desc.gripper_closed) < 2e-3:
             return SkillResult(Outcome.FAILURE, "nothing in the gripper")
         if np.linalg.norm(ex.tcp() - self.target) < self.config.tolerance:
-            return SkillResult(Outcome.SUCCESS, f"lifted {self.config.height:.2f} m")
+            return SkillResult(Outcome.SUCCESS, f"up {self.config.height:.2f} m")
         return None
 
 
@@ -178,26 +178,15 @@ class Place(Skill):
 
 
 @dataclass(kw_only=True)
-class RetreatConfig(SkillConfig):
+class RetreatConfig(LiftConfig):
     height: float = field(default=0.15, metadata={"help": "metres to move the TCP up"})
-    tolerance: float = field(default=0.01, metadata={"help": "done within this distance (m)"})
+    require_object: bool = field(default=False, metadata={"help": "fail if the jaws are (or become) empty"})
 
 
-class Retreat(Skill):
-    """Move straight up, away from what was just handled."""
+class Retreat(Lift):
+    """Move straight up, away from what was just handled: a lift that needs nothing in the jaws."""
 
     name = "retreat"
-
-    def begin(self, ex):
-        self.target = ex.tcp() + np.array([0.0, 0.0, self.config.height])
-
-    def step(self, ex):
-        ex.control(self.target, None)
-
-    def finished(self, ex):
-        if np.linalg.norm(ex.tcp() - self.target) < self.config.tolerance:
-            return SkillResult(Outcome.SUCCESS, "clear")
-        return None
 
 
 @dataclass(kw_only=True)
