@@ -50,7 +50,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     from skillforge.config import compose, parse_overrides
     from skillforge.env_factory import EnvFactory
     from skillforge.errors import ConfigError
-    from skillforge.evaluation import EvalConfig, evaluate
+    from skillforge.evaluation import EvalConfig, evaluate, load_policy
 
     pm, registry = _registry()
     eval_keys = {f.name for f in dataclasses.fields(EvalConfig)}
@@ -62,12 +62,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
                                                        OmegaConf.from_dotlist(eval_overrides)))
     except Exception as exc:
         raise ConfigError(f"eval option: {str(exc).splitlines()[0]}") from exc
-    policy = None
-    if args.source != "random":
-        policy = pm.hook.skillforge_load_policy(source=args.source, device=eval_cfg.device)
-        if policy is None:
-            raise ConfigError(f"no plugin can load a policy from '{args.source}'; pass a run directory, "
-                              "a checkpoint .pt, pretrained:NAME or random")
+    # loaded once here: a trained policy carries the config of the run that trained it
+    policy = None if args.source == "random" else load_policy(args.source, None, eval_cfg.device)
     resolved = compose(registry, overrides, base_config=getattr(policy, "config", None), need_learner=False)
     distractors = int(getattr(resolved.task, "distractors", 0) or 0)
     result, out = evaluate(args.source, EnvFactory(resolved.to_dict()), eval_cfg, distractors=distractors,

@@ -54,7 +54,8 @@ class RandomPolicy:
         return self.rng.uniform(self.space.low, self.space.high, (batch, *self.space.shape)).astype(np.float32)
 
 
-def load_policy(source: str, env: gymnasium.Env, device: str = "cpu", seed: int = 0):
+def load_policy(source: str, env: gymnasium.Env | None, device: str = "cpu", seed: int = 0):
+    """``random`` (needs ``env`` for its action space) or whatever a plugin's ``skillforge_load_policy`` accepts."""
     if source == "random":
         return RandomPolicy(env.action_space, seed)
     from skillforge.plugin_manager import default_registry
