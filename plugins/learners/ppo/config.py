@@ -89,6 +89,14 @@ class PPOConfig:
     asymmetric_critic: bool = _key(True, "the critic also sees the 'privileged' observation group when there is one")
     actor_obs: list[str] | None = _key(None, "observation groups the actor sees (null: all but 'privileged'); "
                                              "e.g. [proprio,privileged] for a state-based diagnostic")
+    warm_start_iterations: int = _key(0, "first iterations imitate the task's expert_action() by DAgger, then PPO "
+                                         "(0: PPO from the start); they count toward max_iterations")
+    warm_start_beta: float = _key(0.5, "share of the expert's own actions executed in the first warm-start iteration "
+                                       "(falls linearly to 0 at the last)")
+    warm_start_updates: int = _key(100, "minibatches of imitation per warm-start iteration, drawn from all data so far")
+    warm_start_lr: float = _key(1e-3, "Adam learning rate of the imitation")
+    warm_start_std: float | None = _key(None, "policy std set when PPO takes over from the warm start "
+                                             "(null: keep the preset's init_std)")
     device: str = _key("auto", "torch device: auto | cpu | cuda (under torchrun: cuda:LOCAL_RANK)")
     resume: str | None = _key(None, "continue from a run directory or checkpoint file (writes a new run directory)")
     progress: bool = _key(True, "show a progress bar on stderr")
@@ -136,6 +144,9 @@ def _check(hp: Hyperparameters, config: PPOConfig) -> None:
         raise ConfigError(f"learner.schedule={hp.schedule} is unknown; choose adaptive or fixed")
     if not (len(hp.cnn_channels) == len(hp.cnn_kernels) == len(hp.cnn_strides)) or not hp.cnn_channels:
         raise ConfigError("learner.cnn_channels, cnn_kernels and cnn_strides must be non-empty lists of one length")
+    if not 0 <= config.warm_start_iterations <= config.max_iterations:
+        raise ConfigError(f"learner.warm_start_iterations={config.warm_start_iterations} must be in "
+                          f"0..learner.max_iterations ({config.max_iterations})")
     if config.max_iterations < 1 or config.save_every < 1:
         raise ConfigError("learner.max_iterations and learner.save_every must be at least 1")
     if config.start_method not in ("forkserver", "spawn", "fork"):

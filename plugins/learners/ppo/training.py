@@ -57,6 +57,10 @@ class Training:
         self.last_eval: dict[str, float] | None = None
         self.latest_checkpoint: str | None = None
         self.resumed = self._read_resume()
+        self.warm_start_left = max(0, config.warm_start_iterations - self.start_iteration)
+        if self.warm_start_left and not callable(getattr(ctx.env.unwrapped, "expert_action", None)):
+            raise ConfigError(f"learner.warm_start_iterations={config.warm_start_iterations} imitates the task's "
+                              f"expert_action(), and task '{ctx.config.selection['task']}' has none; set it to 0")
 
     # ---- setup ----------------------------------------------------------------------------
     def _read_resume(self) -> dict[str, Any] | None:
@@ -86,7 +90,7 @@ class Training:
         n = self.config.num_envs
         indices = [self.rank * n + i for i in range(n)]  # env i of rank r: global index r*n + i
         vector = make_vector_env(self.ctx.env_factory, indices, subprocess=self.config.subprocess_envs,
-                                 start_method=self.config.start_method)
+                                 start_method=self.config.start_method, expert_labels=self.warm_start_left > 0)
         max_steps = int(getattr(self.ctx.config.task, "max_steps", 0) or 0)
         return TrainingEnvs(vector, self.layout, [self.ctx.seed + i for i in indices], max_steps)
 
@@ -118,7 +122,10 @@ class Training:
                                  desc="ppo", file=sys.stderr, dynamic_ncols=True,
                                  disable=not (self.main and self.config.progress))
             try:
-                runner.learn(self.config.max_iterations - self.start_iteration)
+                done = self._warm_start(runner, envs)
+                if done < self.config.max_iterations:
+                    runner.current_learning_iteration = done
+                    runner.learn(self.config.max_iterations - done)
                 stop_reason = "max_iterations"
             except _BudgetReached:
                 stop_reason = "max_wall_time_s"
@@ -160,9 +167,50 @@ class Training:
 
         runner.alg.update = update_with_threads  # type: ignore[method-assign]
 
+    def _warm_start(self, runner: SkillforgeRunner, envs: TrainingEnvs) -> int:
+        """The DAgger iterations before PPO (``imitation.py``); returns the iterations done after them."""
+        done = self.start_iteration
+        if self.warm_start_left <= 0:
+            return done
+        from skillforge.plugins.learners.ppo.imitation import DaggerWarmStart
+
+        cfg, actor = self.config, runner.alg.get_policy()
+        dagger = DaggerWarmStart(actor, envs, self.layout, iterations=cfg.warm_start_iterations,
+                                 steps_per_env=self.train_cfg["num_steps_per_env"], updates=cfg.warm_start_updates,
+                                 batch_size=self.hp.minibatch_size, learning_rate=cfg.warm_start_lr,
+                                 beta=cfg.warm_start_beta, seed=self.ctx.seed + self.rank, device=self.device)
+        threads = self._update_threads()
+        std = getattr(getattr(actor, "distribution", None), "std_param", None)  # the policy's scalar std
+        for index in range(self.start_iteration, cfg.warm_start_iterations):
+            started = time.monotonic()
+            beta = dagger.collect(index)
+            collected = time.monotonic()
+            torch.set_num_threads(threads)
+            try:
+                loss = dagger.fit()
+            finally:
+                torch.set_num_threads(1)
+            done = index + 1
+            self._end_iteration(done, collected - started, time.monotonic() - collected, {
+                "phase": "dagger", "losses": {"imitation": loss if math.isfinite(loss) else None},
+                "expert_share": beta, "demonstrations": len(dagger.data), "learning_rate": cfg.warm_start_lr,
+                "action_std": float(std.mean().item()) if std is not None else None})
+        envs.label_with_expert(False)
+        if cfg.warm_start_std is not None:
+            if std is None:
+                raise ConfigError("learner.warm_start_std needs the actor's scalar std parameter")
+            with torch.no_grad():
+                std.fill_(cfg.warm_start_std)
+        return done
+
     # ---- each iteration -------------------------------------------------------------------
     def on_iteration(self, report: IterationReport) -> None:
-        done = report.it + 1
+        self._end_iteration(report.it + 1, report.collect_time, report.learn_time, {
+            "phase": "ppo", "losses": {k: (v if math.isfinite(v) else None) for k, v in report.losses.items()},
+            "learning_rate": report.learning_rate, "action_std": report.action_std})
+
+    def _end_iteration(self, done: int, collect_time: float, learn_time: float, details: dict[str, Any]) -> None:
+        """Metrics row, progress, checkpoint every ``save_every`` and the budget check, for either phase."""
         per_iteration = self.hp.rollout_steps * self.world
         self.env_steps += per_iteration
         episodes = summarize(all_reduce_sum(self.envs.stats.drain(), self.runner))
@@ -172,10 +220,8 @@ class Training:
         last = stop or done == self.config.max_iterations
         row: dict[str, Any] = {
             "iteration": done, "steps": self.env_steps,
-            "steps_per_s": per_iteration / max(report.collect_time + report.learn_time, 1e-9),
-            **episodes, "collect_time_s": report.collect_time, "learn_time_s": report.learn_time,
-            "losses": {k: (v if math.isfinite(v) else None) for k, v in report.losses.items()},
-            "learning_rate": report.learning_rate, "action_std": report.action_std, "wall_time": elapsed,
+            "steps_per_s": per_iteration / max(collect_time + learn_time, 1e-9),
+            **episodes, "collect_time_s": collect_time, "learn_time_s": learn_time, **details, "wall_time": elapsed,
         }
         if self.main:
             if done % self.config.save_every == 0 or last:

@@ -17,6 +17,7 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 from skillforge.plugins.learners.ppo.observations import ObservationLayout
+from skillforge.plugins.learners.ppo.workers import EXPERT_KEY
 
 SUCCESS_KEY = "/episode/success_rate"  # extras["log"] key: rsl-rl writes "/"-keys to TensorBoard as they are
 
@@ -61,8 +62,21 @@ class TrainingEnvs(VecEnv):
         self.cfg: dict[str, Any] = {}
         self.stats = EpisodeStats()
         self._returns = np.zeros(self.num_envs)
-        obs, _ = envs.reset(seed=seeds)
-        self._obs = layout.to_tensordict(obs, device)
+        obs, info = envs.reset(seed=seeds)
+        self._take(obs, info)
+
+    def _take(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> None:
+        """The observation batch (shared-memory views: copied by the conversion) and its expert labels."""
+        self._obs = self.layout.to_tensordict(obs, self.device)
+        self.numpy_obs = obs  # views, valid until the next step: copy what is kept
+        labels = info.get(EXPERT_KEY)
+        self.expert_actions = None if labels is None else np.asarray(labels, np.float32).reshape(self.num_envs, -1)
+
+    def label_with_expert(self, on: bool) -> None:
+        """Start or stop the workers' expert labelling (the envs must be built with ``expert_labels``)."""
+        self.envs.call("label", on)
+        if not on:
+            self.expert_actions = None
 
     def get_observations(self) -> TensorDict:
         return self._obs
@@ -80,7 +94,7 @@ class TrainingEnvs(VecEnv):
             extras["log"] = {SUCCESS_KEY: torch.as_tensor(success, dtype=torch.float32)}
             self._returns[done] = 0.0
             self.episode_length_buf[torch.from_numpy(done)] = 0
-        self._obs = self.layout.to_tensordict(obs, self.device)
+        self._take(obs, info)
         rewards_t = torch.as_tensor(rewards, dtype=torch.float32, device=self.device)
         return self._obs, rewards_t, torch.from_numpy(done).to(self.device, torch.long), extras
 

@@ -1,0 +1,103 @@
+"""Warm start by DAgger: the actor imitates the task's scripted expert, then PPO takes over.
+
+Each warm-start iteration rolls out ``rollout_steps`` env steps. Per env and step the expert's action
+is executed with probability beta (falling linearly from ``warm_start_beta`` to 0 over the warm
+start), the actor's mean action otherwise; every visited observation is stored with the expert's
+action for it (DAgger's aggregated data set), and the actor's mean is then regressed onto those
+labels (mean squared error) for ``warm_start_updates`` minibatches drawn from the whole set.
+
+The expert (``expert_action()`` of the task) may read the simulator's state; the actor sees only its
+own observation groups, so what it learns is a policy from pixels. Why not rsl-rl's
+``Distillation``: it takes one gradient step per time step over the env batch (2 samples with two
+worker envs) and needs a teacher network, where ours is a scripted expert run in the workers.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+from tensordict import TensorDict
+
+from skillforge.errors import ConfigError
+from skillforge.plugins.learners.ppo.observations import ObservationLayout
+
+
+class DemonstrationSet:
+    """The aggregated (observation, expert action) pairs; images stay uint8 (7 kB a 48x48x3 sample)."""
+
+    def __init__(self, layout: ObservationLayout, num_actions: int, capacity: int) -> None:
+        self.layout, self.capacity = layout, capacity
+        self.labels = np.zeros((capacity, num_actions), np.float32)
+        self.columns: dict[str, np.ndarray] = {}
+        self.size = 0
+        self._next = 0
+
+    def __len__(self) -> int:
+        return self.size
+
+    def add(self, obs: dict[str, np.ndarray], labels: np.ndarray) -> None:
+        """A batch (leading env dimension) of observations and their labels; the oldest go when full."""
+        count = len(labels)
+        rows = (self._next + np.arange(count)) % self.capacity
+        for group in self.layout.groups:
+            batch = np.asarray(obs[group.name])
+            if group.name not in self.columns:
+                self.columns[group.name] = np.zeros((self.capacity, *batch.shape[1:]), batch.dtype)
+            self.columns[group.name][rows] = batch
+        self.labels[rows] = labels
+        self._next = int((self._next + count) % self.capacity)
+        self.size = min(self.size + count, self.capacity)
+
+    def sample(self, batch: int, rng: np.random.Generator, device: str) -> tuple[TensorDict, torch.Tensor]:
+        rows = rng.integers(0, self.size, size=min(batch, self.size))
+        obs = self.layout.to_tensordict({name: column[rows] for name, column in self.columns.items()}, device)
+        return obs, torch.from_numpy(self.labels[rows]).to(device)
+
+
+class DaggerWarmStart:
+    """Collects with the expert/actor mixture and fits the actor's mean to the expert's labels."""
+
+    def __init__(self, actor: torch.nn.Module, envs, layout: ObservationLayout, *, iterations: int,
+                 steps_per_env: int, updates: int, batch_size: int, learning_rate: float, beta: float,
+                 seed: int, device: str) -> None:
+        if not 0.0 <= beta <= 1.0:
+            raise ConfigError(f"learner.warm_start_beta={beta} must be in [0, 1]")
+        if envs.expert_actions is None:
+            raise ConfigError("the warm start's envs give no expert labels; build them with expert_labels=True")
+        self.actor, self.envs, self.layout = actor, envs, layout
+        self.iterations, self.steps_per_env, self.updates = iterations, steps_per_env, updates
+        self.batch_size, self.beta0, self.device = batch_size, beta, device
+        self.data = DemonstrationSet(layout, envs.num_actions, iterations * steps_per_env * envs.num_envs)
+        self.optimizer = torch.optim.Adam([p for p in actor.parameters() if p.requires_grad], lr=learning_rate)
+        self.rng = np.random.default_rng(seed)
+
+    def beta(self, iteration: int) -> float:
+        """The expert's share of executed actions: ``beta`` at the first iteration, 0 after the last."""
+        return self.beta0 * max(0.0, 1.0 - iteration / max(self.iterations - 1, 1))
+
+    def collect(self, iteration: int) -> float:
+        """One rollout of ``steps_per_env`` steps into the data set; returns the expert's share used."""
+        beta = self.beta(iteration)
+        envs, actor = self.envs, self.actor
+        for _ in range(self.steps_per_env):
+            obs, labels = envs.get_observations(), envs.expert_actions
+            self.data.add(envs.numpy_obs, labels)
+            with torch.no_grad():  # not inference_mode: the normalizer's buffers are used in backward later
+                actor.update_normalization(obs)
+                own = actor(obs).to("cpu", torch.float32).numpy()
+            take_expert = self.rng.random(len(labels)) < beta
+            envs.step(torch.from_numpy(np.where(take_expert[:, None], labels, own).astype(np.float32)))
+        return beta
+
+    def fit(self) -> float:
+        """``updates`` minibatches of regression of the actor's mean onto the labels; the mean loss."""
+        losses = []
+        for _ in range(self.updates):
+            batch, target = self.data.sample(self.batch_size, self.rng, self.device)
+            loss = torch.nn.functional.mse_loss(self.actor(batch), target)
+            self.optimizer.zero_grad()
+            loss.backward()
+            torch.nn.utils.clip_grad_norm_(self.actor.parameters(), 1.0)
+            self.optimizer.step()
+            losses.append(loss.item())
+        return float(np.mean(losses)) if losses else float("nan")

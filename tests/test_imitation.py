@@ -1,0 +1,132 @@
+"""The ppo learner's DAgger warm start: expert labels from the workers, the aggregated set, the hand-over to PPO."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from skillforge.cli import main
+from skillforge.config import compose
+from skillforge.env_factory import EnvFactory
+from skillforge.errors import ConfigError
+from skillforge.plugin_manager import default_registry
+from skillforge.plugins.learners.ppo.imitation import DaggerWarmStart, DemonstrationSet
+from skillforge.plugins.learners.ppo.learner import build_train_cfg
+from skillforge.plugins.learners.ppo.config import resolve_hyperparameters
+from skillforge.plugins.learners.ppo.observations import ObservationLayout
+from skillforge.plugins.learners.ppo.runner import SkillforgeRunner
+from skillforge.plugins.learners.ppo.vec_env import TrainingEnvs
+from skillforge.plugins.learners.ppo.workers import EXPERT_KEY, ExpertLabels, make_vector_env
+
+REACH = ["task=reach", "learner=ppo", "learner.num_envs=2", "learner.rollout_steps=16", "learner.minibatch_size=8",
+         "learner.num_epochs=2", "learner.eval_episodes=0", "learner.progress=false", "task.max_steps=6", "seed=3"]
+
+
+def reach_envs(labels: bool = True):
+    _, registry = default_registry()
+    cfg = compose(registry, REACH)
+    vector = make_vector_env(EnvFactory(cfg.to_dict()), [0, 1], subprocess=False, expert_labels=labels)
+    layout = ObservationLayout.from_space(vector.single_observation_space)
+    return cfg, layout, TrainingEnvs(vector, layout, seeds=[3, 4], max_episode_length=6)
+
+
+def test_the_expert_label_belongs_to_the_observation_it_comes_with():
+    import gymnasium
+
+    env = ExpertLabels(gymnasium.make("skillforge/Reach-v0"))
+    _, info = env.reset(seed=1)
+    np.testing.assert_allclose(info[EXPERT_KEY], env.unwrapped.expert_action())
+    _, _, _, _, info = env.step(info[EXPERT_KEY])
+    np.testing.assert_allclose(info[EXPERT_KEY], env.unwrapped.expert_action())
+    env.label(False)
+    assert EXPERT_KEY not in env.step(np.zeros(4, np.float32))[4]
+    env.close()
+
+
+def test_training_envs_carry_labels_and_can_stop_the_labelling():
+    _, _, envs = reach_envs()
+    assert envs.expert_actions.shape == (2, 4)
+    envs.step(torch.zeros(2, 4))
+    assert envs.expert_actions.shape == (2, 4)
+    envs.label_with_expert(False)
+    envs.step(torch.zeros(2, 4))
+    assert envs.expert_actions is None
+    envs.close()
+
+
+def test_the_demonstration_set_keeps_uint8_images_and_replaces_the_oldest_when_full():
+    import gymnasium
+
+    space = gymnasium.spaces.Dict({"image": gymnasium.spaces.Box(0, 255, (4, 4, 3), np.uint8),
+                                   "proprio": gymnasium.spaces.Box(-1, 1, (2,), np.float32)})
+    layout = ObservationLayout.from_space(space)
+    data = DemonstrationSet(layout, num_actions=1, capacity=5)
+    for k in range(3):  # 6 samples into 5 rows: the first is gone
+        obs = {"image": np.full((2, 4, 4, 3), 10 * k, np.uint8), "proprio": np.full((2, 2), k, np.float32)}
+        data.add(obs, np.array([[2 * k], [2 * k + 1]], np.float32))
+    assert len(data) == 5 and data.columns["image"].dtype == np.uint8
+    assert sorted(data.labels[:, 0].tolist()) == [1, 2, 3, 4, 5]
+    batch, labels = data.sample(64, np.random.default_rng(0), "cpu")
+    assert batch["image"].shape == (5, 3, 4, 4)  # never more rows than stored
+    # each sampled image matches its label's row: image value 10k belongs to labels 2k and 2k+1
+    np.testing.assert_allclose(batch["image"][:, 0, 0, 0].numpy() * 255, 10 * (labels[:, 0].numpy() // 2), atol=1e-3)
+
+
+def test_beta_falls_linearly_from_its_start_to_zero_at_the_last_iteration():
+    cfg, layout, envs = reach_envs()
+    hp = resolve_hyperparameters(cfg.learner)
+    runner = SkillforgeRunner(envs, build_train_cfg(hp, layout, 2, 4, True), None, "cpu", lambda report: None)
+    dagger = DaggerWarmStart(runner.alg.get_policy(), envs, layout, iterations=5, steps_per_env=2, updates=1,
+                             batch_size=4, learning_rate=1e-3, beta=0.8, seed=0, device="cpu")
+    assert [round(dagger.beta(i), 3) for i in range(5)] == [0.8, 0.6, 0.4, 0.2, 0.0]
+    with pytest.raises(ConfigError, match="warm_start_beta"):
+        DaggerWarmStart(runner.alg.get_policy(), envs, layout, iterations=5, steps_per_env=2, updates=1,
+                        batch_size=4, learning_rate=1e-3, beta=1.5, seed=0, device="cpu")
+    envs.close()
+
+
+def test_imitation_fits_the_expert_on_the_states_it_visited():
+    """Reach's expert is a clipped straight line to the target: a few hundred minibatches cut the error."""
+    cfg, layout, envs = reach_envs()
+    hp = resolve_hyperparameters(cfg.learner)
+    torch.manual_seed(0)
+    runner = SkillforgeRunner(envs, build_train_cfg(hp, layout, 2, 4, True), None, "cpu", lambda report: None)
+    dagger = DaggerWarmStart(runner.alg.get_policy(), envs, layout, iterations=4, steps_per_env=30, updates=0,
+                             batch_size=32, learning_rate=3e-3, beta=1.0, seed=0, device="cpu")
+    for k in range(4):
+        dagger.collect(k)
+    assert len(dagger.data) == 240
+    dagger.updates = 1
+    before = np.mean([dagger.fit() for _ in range(10)])
+    dagger.updates = 300
+    dagger.fit()
+    dagger.updates = 1
+    after = np.mean([dagger.fit() for _ in range(10)])
+    assert after < 0.3 * before, (before, after)
+    envs.close()
+
+
+def test_a_warm_started_run_imitates_first_then_trains_ppo(tmp_path, capsys):
+    assert main(["run", *REACH, "learner.warm_start_iterations=2", "learner.max_iterations=3",
+                 "learner.warm_start_updates=3", "learner.warm_start_std=0.2", "learner.save_every=2",
+                 "trace=false", f"run.root={tmp_path}"]) == 0
+    run_dir = Path(capsys.readouterr().out.strip().splitlines()[-1])
+    rows = [json.loads(line) for line in (run_dir / "metrics.jsonl").read_text().splitlines()]
+    rows = [r for r in rows if "iteration" in r]
+    assert [(r["iteration"], r["phase"]) for r in rows] == [(1, "dagger"), (2, "dagger"), (3, "ppo")]
+    assert rows[0]["losses"]["imitation"] > 0 and rows[1]["demonstrations"] == 32
+    assert rows[0]["expert_share"] == 0.5 and rows[1]["expert_share"] == 0.0
+    assert abs(rows[2]["action_std"] - 0.2) < 0.05  # PPO starts from the std the warm start set
+    assert (run_dir / "checkpoints" / "model_2.pt").is_file() and (run_dir / "checkpoints" / "model_3.pt").is_file()
+
+
+def test_a_warm_start_on_a_task_without_an_expert_names_the_task_and_the_fix(tmp_path, capsys, monkeypatch):
+    from skillforge.tasks.reach.env import ReachEnv
+
+    monkeypatch.delattr(ReachEnv, "expert_action")
+    assert main(["run", *REACH, "learner.warm_start_iterations=1", "learner.max_iterations=2", "trace=false",
+                 f"run.root={tmp_path}"]) != 0
+    err = capsys.readouterr().err
+    assert "expert_action()" in err and "task 'reach'" in err and "warm_start_iterations" in err
