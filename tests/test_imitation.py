@@ -130,3 +130,43 @@ def test_a_warm_start_on_a_task_without_an_expert_names_the_task_and_the_fix(tmp
                  f"run.root={tmp_path}"]) != 0
     err = capsys.readouterr().err
     assert "expert_action()" in err and "task 'reach'" in err and "warm_start_iterations" in err
+
+
+# ---- the keypoint encoder -----------------------------------------------------------------
+def test_the_soft_argmax_finds_a_bright_spot_where_it_is():
+    from skillforge.plugins.learners.ppo.models import SpatialSoftmaxEncoder
+
+    encoder = SpatialSoftmaxEncoder((9, 9), 3, output_channels=[1], kernel_size=[1], stride=[1])
+    with torch.no_grad():
+        encoder.features[0].weight.fill_(20.0)
+        encoder.features[0].bias.zero_()
+    image = torch.zeros(2, 3, 9, 9)
+    image[0, :, 2, 6] = 1.0  # row 2, column 6
+    image[1, :, 8, 0] = 1.0
+    with torch.no_grad():
+        out = encoder(image)
+    assert encoder.output_dim == 3 and out.shape == (2, 3)
+    np.testing.assert_allclose(out[0, :2].numpy(), [0.5, -0.5], atol=0.02)  # x from the column, y from the row
+    np.testing.assert_allclose(out[1, :2].numpy(), [-1.0, 1.0], atol=0.02)
+
+
+def test_keypoint_actors_train_export_and_load_like_the_flat_cnn(tmp_path, capsys):
+    assert main(["run", "task=grasp", "learner=ppo", "task.num_objects=1", "learner.image_encoder=keypoints",
+                 "learner.cnn_kernels=[8,3]", "learner.cnn_strides=[4,1]", "learner.cnn_channels=[8,8]",
+                 "learner.rollout_steps=8", "learner.minibatch_size=4", "learner.max_iterations=2",
+                 "learner.warm_start_iterations=1", "learner.warm_start_updates=2", "learner.eval_episodes=0",
+                 "learner.progress=false", "learner.subprocess_envs=false", "task.pool_size=2",
+                 "trace=false", f"run.root={tmp_path}"]) == 0
+    run_dir = Path(capsys.readouterr().out.strip().splitlines()[-1])
+    from skillforge.plugins.learners.ppo.models import KeypointCNNModel
+    from skillforge.plugins.learners.ppo.policy import load_policy
+
+    policy = load_policy(run_dir / "checkpoints" / "model_2.pt")
+    assert isinstance(policy.actor, KeypointCNNModel)
+    obs = {"image": np.zeros((48, 48, 3), np.uint8), "proprio": np.zeros(7, np.float32),
+           "privileged": np.zeros(7, np.float32)}
+    assert policy.act(obs).shape == (3,)
+    from skillforge.plugins.learners.ppo.config import PPOConfig
+
+    with pytest.raises(ConfigError, match="image_encoder=resnet is unknown"):
+        resolve_hyperparameters(PPOConfig(image_encoder="resnet"))

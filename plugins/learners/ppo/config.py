@@ -36,6 +36,7 @@ class Hyperparameters:
     max_grad_norm: float
     init_std: float
     share_cnn: bool
+    image_encoder: str
     cnn_channels: tuple[int, ...]
     cnn_kernels: tuple[int, ...]
     cnn_strides: tuple[int, ...]
@@ -51,7 +52,7 @@ class Hyperparameters:
 DEFAULT = Hyperparameters(
     gamma=0.99, lam=0.95, learning_rate=3e-4, schedule="fixed", desired_kl=0.01, clip_param=0.2,
     rollout_steps=1024, num_epochs=5, minibatch_size=256, entropy_coef=0.005, value_loss_coef=1.0,
-    max_grad_norm=1.0, init_std=0.6, share_cnn=False, cnn_channels=(16, 32, 32), cnn_kernels=(8, 4, 3),
+    max_grad_norm=1.0, init_std=0.6, share_cnn=False, image_encoder="flatten", cnn_channels=(16, 32, 32), cnn_kernels=(8, 4, 3),
     cnn_strides=(4, 2, 1), hidden_dims=(256, 128), obs_normalization=True,
 )
 
@@ -115,6 +116,8 @@ class PPOConfig:
     max_grad_norm: float | None = _preset_key("max_grad_norm", "gradient norm clip")
     init_std: float | None = _preset_key("init_std", "initial std of the Gaussian policy")
     share_cnn: bool | None = _preset_key("share_cnn", "actor and critic share one CNN encoder")
+    image_encoder: str | None = _preset_key("image_encoder", "flatten (rsl-rl's CNN) | keypoints (spatial soft-argmax, "
+                                                             "models.py)")
     cnn_channels: list[int] | None = _preset_key("cnn_channels", "output channels of each conv layer")
     cnn_kernels: list[int] | None = _preset_key("cnn_kernels", "kernel size of each conv layer")
     cnn_strides: list[int] | None = _preset_key("cnn_strides", "stride of each conv layer")
@@ -140,6 +143,8 @@ def _check(hp: Hyperparameters, config: PPOConfig) -> None:
     if hp.rollout_steps % config.num_envs:
         raise ConfigError(f"learner.rollout_steps={hp.rollout_steps} is not a multiple of learner.num_envs="
                           f"{config.num_envs}; change one of them (rollout = num_steps_per_env × num_envs)")
+    if hp.image_encoder not in ("flatten", "keypoints"):
+        raise ConfigError(f"learner.image_encoder={hp.image_encoder} is unknown; choose flatten or keypoints")
     if hp.schedule not in ("adaptive", "fixed"):
         raise ConfigError(f"learner.schedule={hp.schedule} is unknown; choose adaptive or fixed")
     if not (len(hp.cnn_channels) == len(hp.cnn_kernels) == len(hp.cnn_strides)) or not hp.cnn_channels:

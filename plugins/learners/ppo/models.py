@@ -3,9 +3,8 @@
 Grasping from a fixed camera is mostly *where*: where the object lies relative to the gripper. A
 flattened conv map makes the MLP learn that geometry from scratch; a spatial soft-argmax (Levine et
 al. 2016, "End-to-End Training of Deep Visuomotor Policies") gives each feature channel's expected
-image position directly, and the MLP subtracts the gripper's position from the proprio group. In our
-offline check (docs/RESULTS.md) it fit the scripted expert's actions several times better than the
-flattened Nature-CNN at the same number of gradient steps.
+image position directly, and the MLP subtracts the gripper's position from the proprio group.
+docs/RESULTS.md has the offline comparison with the flattened CNN that chose it.
 
 ``KeypointCNNModel`` is rsl-rl's ``CNNModel`` with this encoder in place of its ``CNN``: the MLP head,
 distribution, normalization, export and state-dict layout are rsl-rl's own.
