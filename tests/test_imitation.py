@@ -119,7 +119,11 @@ def test_a_warm_started_run_imitates_first_then_trains_ppo(tmp_path, capsys):
     assert rows[0]["losses"]["imitation"] > 0 and rows[1]["demonstrations"] == 32
     assert rows[0]["expert_share"] == 0.5 and rows[1]["expert_share"] == 0.0
     assert abs(rows[2]["action_std"] - 0.2) < 0.05  # PPO starts from the std the warm start set
-    assert (run_dir / "checkpoints" / "model_2.pt").is_file() and (run_dir / "checkpoints" / "model_3.pt").is_file()
+    from skillforge.plugins.learners.ppo.checkpoint import read_checkpoint
+
+    history = read_checkpoint(run_dir / "checkpoints" / "model_3.pt", "cpu")["skillforge"]["history"]
+    assert history["phase"] == ["dagger", "dagger", "ppo"]  # the learning curve shades the warm start
+    assert (run_dir / "learning_curve.png").is_file()
 
 
 def test_a_warm_start_on_a_task_without_an_expert_names_the_task_and_the_fix(tmp_path, capsys, monkeypatch):

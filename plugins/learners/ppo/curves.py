@@ -8,7 +8,7 @@ from pathlib import Path
 
 from skillforge.errors import SkillforgeError
 
-HISTORY_KEYS = ("iteration", "steps", "success_rate", "mean_reward", "eval_success_rate")
+HISTORY_KEYS = ("iteration", "steps", "success_rate", "mean_reward", "eval_success_rate", "phase")
 
 
 def new_history() -> dict[str, list]:
@@ -17,8 +17,10 @@ def new_history() -> dict[str, list]:
 
 
 def append(history: dict[str, list], row: dict) -> None:
+    rows = len(history.get("iteration", []))
     for key in HISTORY_KEYS:
         value = row.get(key)
+        history.setdefault(key, [None] * rows)  # a resumed older run lacks newer columns
         history[key].append(None if isinstance(value, float) and not math.isfinite(value) else value)
 
 
@@ -34,9 +36,14 @@ def write_learning_curve(path: Path, history: dict[str, list], title: str = "") 
     steps = history["steps"]
     _plot(top, steps, history["success_rate"], "training episodes")
     _plot(top, steps, history.get("eval_success_rate", []), "deterministic evaluation", marker="o")
+    warm = [s for s, phase in zip(steps, history.get("phase", [])) if phase == "dagger"]
+    if warm:
+        for axis in (top, bottom):
+            axis.axvspan(0, max(warm), color="tab:green", alpha=0.08, label="DAgger warm start" if axis is top else None)
     top.set_ylabel("success rate")
     top.set_ylim(-0.05, 1.05)
-    top.legend(loc="upper left", fontsize=8)
+    if top.get_legend_handles_labels()[0]:
+        top.legend(loc="upper left", fontsize=8)
     _plot(bottom, steps, history["mean_reward"], "mean episode reward")
     bottom.set_ylabel("mean episode reward")
     bottom.set_xlabel("env steps")
