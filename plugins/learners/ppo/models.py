@@ -12,6 +12,8 @@ distribution, normalization, export and state-dict layout are rsl-rl's own.
 
 from __future__ import annotations
 
+import contextlib
+import io
 from typing import Any
 
 import torch
@@ -54,6 +56,7 @@ class KeypointCNNModel(CNNModel):
 
     def __init__(self, obs, obs_groups: dict[str, list[str]], obs_set: str, output_dim: int,
                  keypoint_cfg: dict[str, Any] | None = None, cnns: nn.ModuleDict | None = None, **kwargs: Any) -> None:
+        built_here = cnns is None
         if cnns is None:
             if keypoint_cfg is None:
                 raise ValueError("KeypointCNNModel needs keypoint_cfg (output_channels, kernel_size, stride)")
@@ -61,4 +64,6 @@ class KeypointCNNModel(CNNModel):
             cnns = nn.ModuleDict({
                 group: SpatialSoftmaxEncoder(self.obs_dims_2d[i], self.obs_channels_2d[i], **keypoint_cfg)
                 for i, group in enumerate(self.obs_groups_2d)})
-        super().__init__(obs, obs_groups, obs_set, output_dim, cnns=cnns, **kwargs)
+        quiet = contextlib.redirect_stdout(io.StringIO()) if built_here else contextlib.nullcontext()
+        with quiet:  # rsl-rl announces "Sharing CNN encoders" for any encoder it did not build itself
+            super().__init__(obs, obs_groups, obs_set, output_dim, cnns=cnns, **kwargs)
