@@ -8,8 +8,9 @@ labels (mean squared error) for ``warm_start_updates`` minibatches drawn from th
 
 The expert (``expert_action()`` of the task) may read the simulator's state; the actor sees only its
 own observation groups, so what it learns is a policy from pixels. Why not rsl-rl's
-``Distillation``: it takes one gradient step per time step over the env batch (2 samples with two
-worker envs) and needs a teacher network, where ours is a scripted expert run in the workers.
+``Distillation``: its batches are single time steps of the env batch (2 samples with two worker
+envs), each rollout is dropped after its update (no aggregated set), and its teacher is a network,
+where ours is a scripted expert run in the workers.
 """
 
 from __future__ import annotations
