@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 import torch
+from rsl_rl.utils import reduce_gradients_in_buckets
 from tensordict import TensorDict
 
 from skillforge.errors import ConfigError
@@ -98,6 +99,8 @@ class DaggerWarmStart:
             loss = torch.nn.functional.mse_loss(self.actor(batch), target)
             self.optimizer.zero_grad()
             loss.backward()
+            if torch.distributed.is_initialized():  # under torchrun: average over ranks, as rsl-rl's PPO does
+                reduce_gradients_in_buckets(self.actor.parameters(), torch.distributed.get_world_size(), 25.0)
             torch.nn.utils.clip_grad_norm_(self.actor.parameters(), 1.0)
             self.optimizer.step()
             losses.append(loss.item())
