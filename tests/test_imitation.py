@@ -1,30 +1,25 @@
 """The ppo learner's DAgger warm start: expert labels from the workers, the aggregated set, the hand-over to PPO."""
 
 import json
-import os
-import re
-import shutil
-import socket
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
+from skillforge.plugins.learners.ppo.config import resolve_hyperparameters
+from skillforge.plugins.learners.ppo.imitation import DaggerWarmStart, DemonstrationSet
+from skillforge.plugins.learners.ppo.learner import build_train_cfg
+from skillforge.plugins.learners.ppo.observations import ObservationLayout
+from skillforge.plugins.learners.ppo.runner import SkillforgeRunner
+from skillforge.plugins.learners.ppo.vec_env import TrainingEnvs
+from skillforge.plugins.learners.ppo.workers import EXPERT_KEY, ExpertLabels, make_vector_env
+from torchrun_helpers import run_two_ranks, torchrun
 
 from skillforge.cli import main
 from skillforge.config import compose
 from skillforge.env_factory import EnvFactory
 from skillforge.errors import ConfigError
 from skillforge.plugin_manager import default_registry
-from skillforge.plugins.learners.ppo.imitation import DaggerWarmStart, DemonstrationSet
-from skillforge.plugins.learners.ppo.learner import build_train_cfg
-from skillforge.plugins.learners.ppo.config import resolve_hyperparameters
-from skillforge.plugins.learners.ppo.observations import ObservationLayout
-from skillforge.plugins.learners.ppo.runner import SkillforgeRunner
-from skillforge.plugins.learners.ppo.vec_env import TrainingEnvs
-from skillforge.plugins.learners.ppo.workers import EXPERT_KEY, ExpertLabels, make_vector_env
 
 REACH = ["task=reach", "learner=ppo", "learner.num_envs=2", "learner.rollout_steps=16", "learner.minibatch_size=8",
          "learner.num_epochs=2", "learner.eval_episodes=0", "learner.progress=false", "task.max_steps=6", "seed=3"]
@@ -182,19 +177,11 @@ def test_keypoint_actors_train_export_and_load_like_the_flat_cnn(tmp_path, capsy
         resolve_hyperparameters(PPOConfig(image_encoder="resnet"))
 
 
-@pytest.mark.skipif(shutil.which("torchrun") is None and not Path(sys.executable).with_name("torchrun").exists(),
-                    reason="torchrun is not installed")
+@pytest.mark.skipif(torchrun() is None, reason="torchrun is not installed")
 def test_two_processes_imitate_in_sync_under_torchrun(tmp_path):
     """Only warm-start iterations (PPO's start-of-learn broadcast never runs): ranks stay equal by themselves."""
-    torchrun = shutil.which("torchrun") or str(Path(sys.executable).with_name("torchrun"))
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
-    args = [torchrun, "--nproc_per_node=2", f"--master_port={port}", "-m", "skillforge.cli", "run", *REACH,
-            "learner.num_envs=1", "learner.max_iterations=2", "learner.warm_start_iterations=2",
-            "learner.warm_start_updates=3", f"run.root={tmp_path}"]
-    proc = subprocess.run(args, capture_output=True, text=True, timeout=120, cwd=tmp_path,
-                          env={**os.environ, "OMP_NUM_THREADS": "1"})
+    proc, digests = run_two_ranks(["run", *REACH, "learner.num_envs=1", "learner.max_iterations=2",
+                                   "learner.warm_start_iterations=2", "learner.warm_start_updates=3",
+                                   f"run.root={tmp_path}"], tmp_path)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    digests = dict(re.findall(r"\[rank (\d)/2\] parameter digest ([0-9a-f]+)", proc.stderr))
     assert set(digests) == {"0", "1"} and digests["0"] == digests["1"]

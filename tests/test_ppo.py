@@ -1,12 +1,7 @@
 """The ppo learner: rsl-rl's PPO on reach through the real CLI, checkpoints, resume, the policy loader, torchrun."""
 
 import json
-import os
-import re
 import shutil
-import socket
-import subprocess
-import sys
 from pathlib import Path
 
 import gymnasium
@@ -14,11 +9,6 @@ import numpy as np
 import pytest
 import torch
 import yaml
-
-import skillforge
-from skillforge.cli import main
-from skillforge.config import compose
-from skillforge.plugin_manager import default_registry
 from skillforge.plugins.learners.ppo import plugin as ppo_plugin
 from skillforge.plugins.learners.ppo.checkpoint import read_checkpoint, write_checkpoint
 from skillforge.plugins.learners.ppo.config import PAPER, resolve_hyperparameters
@@ -28,6 +18,12 @@ from skillforge.plugins.learners.ppo.policy import load_policy
 from skillforge.plugins.learners.ppo.runner import SkillforgeRunner
 from skillforge.plugins.learners.ppo.vec_env import SUCCESS_KEY, TrainingEnvs
 from skillforge.plugins.learners.ppo.workers import make_vector_env
+from torchrun_helpers import run_two_ranks, torchrun
+
+import skillforge
+from skillforge.cli import main
+from skillforge.config import compose
+from skillforge.plugin_manager import default_registry
 from skillforge.tracing.reader import summarize
 
 TINY = ["task=reach", "learner=ppo", "learner.num_envs=2", "learner.rollout_steps=16", "learner.minibatch_size=8",
@@ -280,25 +276,11 @@ def test_an_interrupted_run_still_draws_its_learning_curve(tmp_path, capsys, mon
 
 
 # ---- scale-out ------------------------------------------------------------------------------
-def _torchrun() -> str | None:
-    local = Path(sys.executable).with_name("torchrun")
-    return str(local) if local.is_file() else shutil.which("torchrun")
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@pytest.mark.skipif(_torchrun() is None, reason="torchrun is not installed")
+@pytest.mark.skipif(torchrun() is None, reason="torchrun is not installed")
 def test_two_processes_train_data_parallel_on_cpu_with_gloo_and_end_identical(tmp_path):
-    args = [_torchrun(), "--nproc_per_node=2", f"--master_port={_free_port()}", "-m", "skillforge.cli", "run",
-            *TINY, "learner.num_envs=1", "learner.max_iterations=2", f"run.root={tmp_path}"]
-    proc = subprocess.run(args, capture_output=True, text=True, timeout=120, cwd=tmp_path,
-                          env={**os.environ, "OMP_NUM_THREADS": "1"})
+    proc, digests = run_two_ranks(["run", *TINY, "learner.num_envs=1", "learner.max_iterations=2",
+                                   f"run.root={tmp_path}"], tmp_path)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    digests = dict(re.findall(r"\[rank (\d)/2\] parameter digest ([0-9a-f]+)", proc.stderr))
     assert set(digests) == {"0", "1"} and digests["0"] == digests["1"]
     written = list((tmp_path / "reach-ppo").iterdir())
     assert len(written) == 1  # only rank 0 has a run directory
@@ -308,11 +290,11 @@ def test_two_processes_train_data_parallel_on_cpu_with_gloo_and_end_identical(tm
 
 
 def test_actor_obs_chooses_what_the_actor_sees_and_unknown_groups_are_named():
-    from skillforge.errors import ConfigError
-    from skillforge.plugins.learners.ppo.observations import ObservationLayout
-
     import gymnasium
     import numpy as np
+    from skillforge.plugins.learners.ppo.observations import ObservationLayout
+
+    from skillforge.errors import ConfigError
 
     space = gymnasium.spaces.Dict({
         "image": gymnasium.spaces.Box(0, 255, (8, 8, 3), np.uint8),
@@ -327,10 +309,11 @@ def test_actor_obs_chooses_what_the_actor_sees_and_unknown_groups_are_named():
 
 
 def test_a_policy_only_export_acts_the_same_is_smaller_and_cannot_be_resumed(ppo_run, tmp_path, capsys):
-    from skillforge.errors import CheckpointError
     from skillforge.plugins.learners.ppo.checkpoint import read_checkpoint
     from skillforge.plugins.learners.ppo.export import main as export_main
     from skillforge.plugins.learners.ppo.policy import load_policy
+
+    from skillforge.errors import CheckpointError
 
     exported = tmp_path / "pretrained" / "reach.pt"
     assert export_main([str(ppo_run), str(exported)]) == 0

@@ -18,10 +18,10 @@ from __future__ import annotations
 import numpy as np
 import torch
 from rsl_rl.utils import reduce_gradients_in_buckets
+from skillforge.plugins.learners.ppo.observations import ObservationLayout
 from tensordict import TensorDict
 
 from skillforge.errors import ConfigError
-from skillforge.plugins.learners.ppo.observations import ObservationLayout
 
 
 class DemonstrationSet:

@@ -37,14 +37,13 @@ def build_train_cfg(hp: Hyperparameters, layout: ObservationLayout, num_envs: in
     def model(names: list[str], actor: bool) -> dict[str, Any]:
         cfg: dict[str, Any] = {"class_name": "rsl_rl.models:MLPModel", "hidden_dims": list(hp.hidden_dims),
                                "activation": "elu", "obs_normalization": hp.obs_normalization}
-        if layout.has_images(names) and hp.image_encoder == "keypoints":
-            cfg["class_name"] = "skillforge.plugins.learners.ppo.models:KeypointCNNModel"
-            cfg["keypoint_cfg"] = {"output_channels": list(hp.cnn_channels), "kernel_size": list(hp.cnn_kernels),
-                                   "stride": list(hp.cnn_strides), "activation": "elu"}
-        elif layout.has_images(names):
-            cfg["class_name"] = "rsl_rl.models:CNNModel"
-            cfg["cnn_cfg"] = {"output_channels": list(hp.cnn_channels), "kernel_size": list(hp.cnn_kernels),
-                              "stride": list(hp.cnn_strides), "activation": "elu", "flatten": True}
+        if layout.has_images(names):
+            conv = {"output_channels": list(hp.cnn_channels), "kernel_size": list(hp.cnn_kernels),
+                    "stride": list(hp.cnn_strides), "activation": "elu"}
+            if hp.image_encoder == "keypoints":
+                cfg.update(class_name="skillforge.plugins.learners.ppo.models:KeypointCNNModel", keypoint_cfg=conv)
+            else:
+                cfg.update(class_name="rsl_rl.models:CNNModel", cnn_cfg={**conv, "flatten": True})
         if actor:
             cfg["distribution_cfg"] = {"class_name": "rsl_rl.modules:GaussianDistribution",
                                        "init_std": hp.init_std, "std_type": "scalar"}

@@ -18,6 +18,7 @@ from typing import Any
 
 import torch
 from rsl_rl.models import CNNModel
+from rsl_rl.utils import resolve_nn_activation
 from torch import nn
 
 
@@ -30,11 +31,10 @@ class SpatialSoftmaxEncoder(nn.Module):
     def __init__(self, input_dim: tuple[int, int], input_channels: int, output_channels: list[int],
                  kernel_size: list[int], stride: list[int], activation: str = "elu") -> None:
         super().__init__()
-        act = {"elu": nn.ELU, "relu": nn.ReLU}[activation]
         layers: list[nn.Module] = []
         channels, (h, w) = input_channels, tuple(int(v) for v in input_dim)
         for out, k, s in zip(output_channels, kernel_size, stride):
-            layers += [nn.Conv2d(channels, out, k, s, padding=k // 2), act()]
+            layers += [nn.Conv2d(channels, out, k, s, padding=k // 2), resolve_nn_activation(activation)]
             channels, h, w = out, (h + 2 * (k // 2) - k) // s + 1, (w + 2 * (k // 2) - k) // s + 1
         self.features = nn.Sequential(*layers[:-1])  # soft-argmax reads the last conv's raw response
         self.temperature = nn.Parameter(torch.ones(1))
