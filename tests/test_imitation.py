@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 from skillforge.plugins.learners.ppo.config import resolve_hyperparameters
-from skillforge.plugins.learners.ppo.imitation import DaggerWarmStart, DemonstrationSet
+from skillforge.plugins.learners.ppo.imitation import DaggerWarmStart, DemonstrationSet, random_shift
 from skillforge.plugins.learners.ppo.learner import build_train_cfg
 from skillforge.plugins.learners.ppo.observations import ObservationLayout
 from skillforge.plugins.learners.ppo.runner import SkillforgeRunner
@@ -73,6 +73,35 @@ def test_the_demonstration_set_keeps_uint8_images_and_replaces_the_oldest_when_f
     assert batch["image"].shape == (5, 3, 4, 4)  # never more rows than stored
     # each sampled image matches its label's row: image value 10k belongs to labels 2k and 2k+1
     np.testing.assert_allclose(batch["image"][:, 0, 0, 0].numpy() * 255, 10 * (labels[:, 0].numpy() // 2), atol=1e-3)
+
+
+def test_a_random_shift_moves_each_image_by_at_most_its_pixels_and_keeps_the_rest():
+    images = np.zeros((200, 12, 12, 3), np.uint8)
+    images[:, 6, 5] = 255  # one bright pixel at row 6, column 5
+    shifted = random_shift(images, 2, np.random.default_rng(0))
+    assert shifted.shape == images.shape and shifted.dtype == np.uint8
+    rows, cols = np.nonzero(shifted[..., 0])[1:]
+    assert len(rows) == 200  # the pixel is never pushed out or duplicated
+    assert set(rows - 6) == set(cols - 5) == {-2, -1, 0, 1, 2}  # every offset up to 2 px, none beyond
+    assert random_shift(images, 0, np.random.default_rng(0)) is images
+
+
+def test_the_demonstration_set_shifts_images_only_when_asked():
+    import gymnasium
+
+    space = gymnasium.spaces.Dict({"image": gymnasium.spaces.Box(0, 255, (8, 8, 3), np.uint8),
+                                   "proprio": gymnasium.spaces.Box(-1, 1, (2,), np.float32)})
+    layout = ObservationLayout.from_space(space)
+    image = np.zeros((1, 8, 8, 3), np.uint8)
+    image[0, 4, 4] = 255
+    plain, shifted = DemonstrationSet(layout, 1, 1), DemonstrationSet(layout, 1, 1, image_shift=3)
+    for data in (plain, shifted):
+        data.add({"image": image, "proprio": np.ones((1, 2), np.float32)}, np.zeros((1, 1), np.float32))
+    rng = np.random.default_rng(1)
+    assert all(plain.sample(1, rng, "cpu")[0]["image"][0, 0, 4, 4] == 1.0 for _ in range(20))
+    assert any(shifted.sample(1, rng, "cpu")[0]["image"][0, 0, 4, 4] == 0.0 for _ in range(20))
+    with pytest.raises(ConfigError, match="warm_start_shift=-1"):
+        DemonstrationSet(layout, 1, 1, image_shift=-1)
 
 
 def test_beta_falls_linearly_from_its_start_to_zero_at_the_last_iteration():

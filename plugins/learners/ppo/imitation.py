@@ -4,7 +4,9 @@ Each warm-start iteration rolls out ``rollout_steps`` env steps. Per env and ste
 is executed with probability beta (falling linearly from ``warm_start_beta`` to 0 over the warm
 start), the actor's mean action otherwise; every visited observation is stored with the expert's
 action for it (DAgger's aggregated data set), and the actor's mean is then regressed onto those
-labels (mean squared error) for ``warm_start_updates`` minibatches drawn from the whole set.
+labels (mean squared error) for ``warm_start_updates`` minibatches drawn from the whole set. Each
+minibatch's images may be shifted by a few random pixels (``warm_start_shift``, DrQ's augmentation):
+without it the actor memorizes which turn goes with which object and does not learn the turn.
 
 The expert (``expert_action()`` of the task) may read the simulator's state; the actor sees only its
 own observation groups, so what it learns is a policy from pixels. Why not rsl-rl's
@@ -24,11 +26,25 @@ from tensordict import TensorDict
 from skillforge.errors import ConfigError
 
 
+def random_shift(images: np.ndarray, pixels: int, rng: np.random.Generator) -> np.ndarray:
+    """Each HxWxC image moved by up to ``pixels`` in x and y, the border repeated into the gap."""
+    if pixels <= 0:
+        return images
+    count, height, width = images.shape[:3]
+    padded = np.pad(images, ((0, 0), (pixels, pixels), (pixels, pixels), (0, 0)), mode="edge")
+    rows = rng.integers(0, 2 * pixels + 1, count)[:, None] + np.arange(height)
+    cols = rng.integers(0, 2 * pixels + 1, count)[:, None] + np.arange(width)
+    return padded[np.arange(count)[:, None, None], rows[:, :, None], cols[:, None, :]]
+
+
 class DemonstrationSet:
     """The aggregated (observation, expert action) pairs; images stay uint8 (7 kB a 48x48x3 sample)."""
 
-    def __init__(self, layout: ObservationLayout, num_actions: int, capacity: int) -> None:
-        self.layout, self.capacity = layout, capacity
+    def __init__(self, layout: ObservationLayout, num_actions: int, capacity: int, image_shift: int = 0) -> None:
+        if image_shift < 0:
+            raise ConfigError(f"learner.warm_start_shift={image_shift} must be a number of pixels >= 0")
+        self.layout, self.capacity, self.image_shift = layout, capacity, image_shift
+        self._images = {g.name for g in layout.groups if g.image}
         self.labels = np.zeros((capacity, num_actions), np.float32)
         self.columns: dict[str, np.ndarray] = {}
         self.size = 0
@@ -52,7 +68,10 @@ class DemonstrationSet:
 
     def sample(self, batch: int, rng: np.random.Generator, device: str) -> tuple[TensorDict, torch.Tensor]:
         rows = rng.integers(0, self.size, size=min(batch, self.size))
-        obs = self.layout.to_tensordict({name: column[rows] for name, column in self.columns.items()}, device)
+        obs = {name: column[rows] for name, column in self.columns.items()}
+        for name in self._images & obs.keys():
+            obs[name] = random_shift(obs[name], self.image_shift, rng)
+        obs = self.layout.to_tensordict(obs, device)
         return obs, torch.from_numpy(self.labels[rows]).to(device)
 
 
@@ -61,7 +80,7 @@ class DaggerWarmStart:
 
     def __init__(self, actor: torch.nn.Module, envs, layout: ObservationLayout, *, iterations: int,
                  steps_per_env: int, updates: int, batch_size: int, learning_rate: float, beta: float,
-                 seed: int, device: str) -> None:
+                 seed: int, device: str, image_shift: int = 0) -> None:
         if not 0.0 <= beta <= 1.0:
             raise ConfigError(f"learner.warm_start_beta={beta} must be in [0, 1]")
         if envs.expert_actions is None:
@@ -69,7 +88,8 @@ class DaggerWarmStart:
         self.actor, self.envs, self.layout = actor, envs, layout
         self.iterations, self.steps_per_env, self.updates = iterations, steps_per_env, updates
         self.batch_size, self.beta0, self.device = batch_size, beta, device
-        self.data = DemonstrationSet(layout, envs.num_actions, iterations * steps_per_env * envs.num_envs)
+        self.data = DemonstrationSet(layout, envs.num_actions, iterations * steps_per_env * envs.num_envs,
+                                     image_shift)
         self.optimizer = torch.optim.Adam([p for p in actor.parameters() if p.requires_grad], lr=learning_rate)
         self.rng = np.random.default_rng(seed)
 

@@ -178,7 +178,8 @@ class Training:
         dagger = DaggerWarmStart(actor, envs, self.layout, iterations=cfg.warm_start_iterations,
                                  steps_per_env=self.train_cfg["num_steps_per_env"], updates=cfg.warm_start_updates,
                                  batch_size=self.hp.minibatch_size, learning_rate=cfg.warm_start_lr,
-                                 beta=cfg.warm_start_beta, seed=self.ctx.seed + self.rank, device=self.device)
+                                 beta=cfg.warm_start_beta, seed=self.ctx.seed + self.rank, device=self.device,
+                                 image_shift=cfg.warm_start_shift)
         if runner.is_distributed:  # every rank starts from rank 0's models, and averages its gradients
             runner.alg.broadcast_parameters()
         threads = self._update_threads()
