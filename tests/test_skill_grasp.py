@@ -3,6 +3,8 @@
 import json
 from pathlib import Path
 
+import pytest
+
 from skillforge.cli import main
 from skillforge.tracing.reader import read_skill_spans
 
@@ -25,10 +27,18 @@ def test_scripted_pick_into_the_bin_with_a_retry(tmp_path, capsys):
     assert {s["skill"] for s in spans} >= {"retry", "move_to", "close_gripper", "lift", "place", "retreat"}
 
 
-def test_a_policy_skill_hands_over_to_ik_skills(tmp_path, capsys):
-    trained, _ = run(capsys, "task=grasp", "learner=ppo", "learner.num_envs=1", "learner.rollout_steps=20",
-                     "learner.max_iterations=1", "learner.eval_episodes=0", "learner.subprocess_envs=false",
-                     "trace=false", f"run.root={tmp_path}")
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory) -> Path:
+    """A one-iteration ppo run at the default camera: an untrained policy, but a real checkpoint."""
+    root = tmp_path_factory.mktemp("trained")
+    assert main(["run", "task=grasp", "learner=ppo", "learner.num_envs=1", "learner.rollout_steps=20",
+                 "learner.max_iterations=1", "learner.eval_episodes=0", "learner.subprocess_envs=false",
+                 "learner.progress=false", "trace=false", f"run.root={root}"]) == 0
+    (summary,) = root.rglob("summary.json")
+    return summary.parent
+
+
+def test_a_policy_skill_hands_over_to_ik_skills(trained, tmp_path, capsys):
     run_dir, summary = run(capsys, "task=grasp", "task.bin=true", "learner=skills",
                            f"skills=policy(checkpoint={trained}) > place(at=bin, height=0.05)",
                            "learner.success=composition", "episodes=1", f"run.root={tmp_path}")
@@ -37,6 +47,15 @@ def test_a_policy_skill_hands_over_to_ik_skills(tmp_path, capsys):
     # an untrained policy rarely grasps; either way the composition ends with a reason
     assert spans["policy"]["outcome"] in {"success", "failure"} and spans["policy"]["reason"]
     assert summary["composition_outcomes"][0] in {"success", "failure"}
+
+
+def test_a_policy_skill_refuses_a_camera_it_was_not_trained_with(trained, tmp_path, capsys):
+    args = ["run", "task=grasp", "task.camera_distance=0.66", "learner=skills", "episodes=1",
+            "learner.progress=false", f"run.root={tmp_path}"]
+    assert main([*args, f"skills=policy(checkpoint={trained})"]) != 0
+    error = capsys.readouterr().err
+    assert "task.camera_distance=0.66" in error and "pass task.camera_distance=0.85" in error
+    assert main([*args, f"skills=policy(checkpoint={trained}, check_view=false)"]) == 0  # on the user's word
 
 
 FALLBACK_PICK = ("(open_gripper > move_to(above=nearest, height=0.1, yaw_offset=1.5708) > "

@@ -194,10 +194,30 @@ class PolicyConfig(SkillConfig):
     checkpoint: str = field(default="pretrained:grasp", metadata={"help": "run dir, .pt file or pretrained:NAME"})
     max_steps: int = field(default=40, metadata={"help": "env steps before the skill times out"})
     device: str = field(default="cpu", metadata={"help": "torch device"})
+    check_view: bool = field(default=True, metadata={
+        "help": "refuse to start when the task's camera or image keys differ from the policy's training run"})
+
+
+VIEW_KEYS = ("image_size", "cameras", "randomize")  # plus every task key starting with camera_
+
+
+def view_mismatch(trained: dict, task_config) -> dict[str, tuple]:
+    """Task keys that shape the image and differ between the policy's training run and ``task_config``."""
+    differ = {}
+    for key, value in trained.items():
+        if (key in VIEW_KEYS or key.startswith("camera_")) and hasattr(task_config, key):
+            now = getattr(task_config, key)
+            if (list(now) if isinstance(now, tuple) else now) != value:
+                differ[key] = (value, now)
+    return differ
 
 
 class PolicySkill(Skill):
-    """A trained policy acting in the task's own action space until the task's episode ends."""
+    """A trained policy acting in the task's own action space until the task's episode ends.
+
+    A policy sees only pixels of its training camera, so a task whose camera or image keys differ
+    from the training run's is refused at the start with the overrides that match it.
+    """
 
     name = "policy"
 
@@ -213,7 +233,20 @@ class PolicySkill(Skill):
                              "pass a run directory, a .pt checkpoint or pretrained:NAME")
 
     def check_start(self, ex):
+        if self.config.check_view:
+            self._check_view(ex.task.config)
         return "the task's episode is already over" if ex.episode_over else None
+
+    def _check_view(self, task_config) -> None:
+        from skillforge.errors import SkillError
+
+        trained = (getattr(self.policy, "config", None) or {}).get("task") or {}
+        differ = view_mismatch(trained, task_config)
+        if differ:
+            fix = " ".join(f"task.{key}={trained_value}" for key, (trained_value, _) in differ.items())
+            now = ", ".join(f"task.{key}={value}" for key, (_, value) in differ.items())
+            raise SkillError(f"policy(checkpoint={self.config.checkpoint}) was trained with another view than this "
+                             f"task's ({now}); pass {fix}, or policy(..., check_view=false) to run it anyway")
 
     def step(self, ex):
         obs = ex.observe()
