@@ -15,7 +15,7 @@ if not (_os.environ.get("DISPLAY") or _os.environ.get("WAYLAND_DISPLAY")):
 # compete with torch for the cores; set LP_NUM_THREADS yourself to override.
 _os.environ.setdefault("LP_NUM_THREADS", "0")
 
-from skillforge.errors import (  # noqa: E402
+from skillforge.errors import (
     ActionError,
     CheckpointError,
     ConfigError,
@@ -28,13 +28,24 @@ from skillforge.errors import (  # noqa: E402
     SkillforgeError,
     UnknownComponentError,
 )
-from skillforge.hooks import hookimpl  # noqa: E402
+from skillforge.hooks import hookimpl
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "ActionError", "CheckpointError", "ConfigError", "IKError", "PluginError", "RobotModelError",
-    "RunDirectoryError", "SceneError", "SkillError", "SkillforgeError", "UnknownComponentError", "hookimpl", "__version__",
+    "ActionError",
+    "CheckpointError",
+    "ConfigError",
+    "IKError",
+    "PluginError",
+    "RobotModelError",
+    "RunDirectoryError",
+    "SceneError",
+    "SkillError",
+    "SkillforgeError",
+    "UnknownComponentError",
+    "__version__",
+    "hookimpl",
 ]
 
 
@@ -46,7 +57,7 @@ def _register_gym_envs() -> None:
         from skillforge.plugin_manager import default_registry
 
         default_registry()
-    except Exception:  # a broken plugin is reported by `skillforge plugins`, not at import
+    except Exception:  # noqa: BLE001, S110 - a broken plugin is reported by `skillforge plugins`, not at import
         pass
 
 

@@ -10,7 +10,7 @@ import signal
 import subprocess
 import sys
 import threading
-from typing import Sequence
+from collections.abc import Sequence
 
 from skillforge.errors import SkillforgeError
 from skillforge.registry import KINDS

@@ -224,7 +224,7 @@ def describe(resolved: ResolvedConfig) -> str:
     """The resolved config as YAML-like text with each field's type and help, for ``skillforge show``."""
     docs = field_docs(_section_classes(resolved.specs))
     data = resolved.to_dict()
-    lines = [f"select:  # components; change with task=, learner=, robot=, reward="]
+    lines = ["select:  # components; change with task=, learner=, robot=, reward="]
     lines += [f"  {k}: {v}" for k, v in data["select"].items()]
     lines.append(f"seed: {data['seed']}  # int: {docs['seed'][2]}")
 

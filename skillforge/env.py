@@ -8,7 +8,7 @@ shares: the robot's joint addressing in the scene, its controller, cameras, step
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium
 import mujoco
@@ -33,7 +33,7 @@ class TaskConfig:
 class RobotTaskEnv(gymnasium.Env):
     """A robot task in MuJoCo. Subclasses fill in the task; this class does the plumbing."""
 
-    metadata = {"render_modes": ["rgb_array"]}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"]}
     task_name = "task"
     provides: tuple[str, ...] = ("success",)  # quantities a reward may read
 
@@ -58,7 +58,7 @@ class RobotTaskEnv(gymnasium.Env):
     # ---- what a task provides -------------------------------------------------------------
     def world_file(self):  # -> Path | None
         """The task's MJCF world, or None to start from an empty spec."""
-        return None
+        return
 
     def build_scene(self, builder: SceneBuilder) -> None:
         builder.add_ground_and_light()
@@ -88,7 +88,7 @@ class RobotTaskEnv(gymnasium.Env):
     # ---- robot plumbing ---------------------------------------------------------------------
     def _index_robot(self) -> None:
         desc = self.robot.description
-        joint = lambda n: self.model.joint(ROBOT_PREFIX + n)  # noqa: E731
+        joint = lambda n: self.model.joint(ROBOT_PREFIX + n)
         self.arm_qpos_adr = np.array([joint(n).qposadr[0] for n in desc.arm_joints])
         self.arm_qvel_adr = np.array([joint(n).dofadr[0] for n in desc.arm_joints])
         self.arm_ctrl_ids = np.array([self.model.actuator(ROBOT_PREFIX + n).id for n in desc.arm_actuators])

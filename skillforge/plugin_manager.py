@@ -52,7 +52,7 @@ def load_plugins(pm: pluggy.PluginManager) -> list[PluginInfo]:
         info = PluginInfo(name=ep.name, module=ep.value, distribution=_distribution(ep))
         try:
             pm.register(ep.load(), name=ep.name)
-        except Exception as exc:  # a broken plugin must not take the others down
+        except Exception as exc:  # noqa: BLE001 - a broken plugin must not take the others down
             info = PluginInfo(name=ep.name, module=ep.value, distribution=info.distribution, error=_one_line(exc))
         infos.append(info)
     return infos
@@ -79,7 +79,7 @@ def build_registry(pm: pluggy.PluginManager, plugins: list[PluginInfo]) -> Regis
                 impl.function(registrar=Registrar(registry, kind, info))
             except PluginError:
                 raise  # a name clash is the user's to resolve, not a plugin to skip
-            except Exception as exc:
+            except Exception as exc:  # noqa: BLE001 - reported as the plugin's error
                 by_name[info.name] = PluginInfo(
                     name=info.name, module=info.module, distribution=info.distribution,
                     error=f"registering {kind}s: {_one_line(exc)}",

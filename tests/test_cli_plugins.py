@@ -4,7 +4,6 @@ import json
 import os
 import subprocess
 import sys
-import textwrap
 from pathlib import Path
 
 import pytest
@@ -13,7 +12,7 @@ import pytest
 def skillforge(*args, env_extra=None, check=True):
     env = {**os.environ, **(env_extra or {})}
     proc = subprocess.run([sys.executable, "-m", "skillforge.cli", *args], capture_output=True, text=True,
-                          env=env, timeout=120)
+                          env=env, timeout=120, check=False)
     if check and proc.returncode != 0:
         raise AssertionError(f"skillforge {' '.join(args)} failed: {proc.stderr}")
     return proc
@@ -49,8 +48,8 @@ def test_a_broken_plugin_is_reported_in_one_line_and_the_others_still_load(broke
     env = {"PYTHONPATH": str(broken_plugin_path)}
     out = skillforge("plugins", env_extra=env).stdout
     broken = [line for line in out.splitlines() if line.startswith("brokentask")]
-    assert broken == ["brokentask  BROKEN  sf_broken_plugin (sf-broken-plugin 0.3): "
-                      "ImportError: needs the frobnicator package"]
+    assert broken == [("brokentask  BROKEN  sf_broken_plugin (sf-broken-plugin 0.3): "
+                       "ImportError: needs the frobnicator package")]
     assert "reach  ok" in out
     assert "reach" in skillforge("list", "tasks", env_extra=env).stdout
 

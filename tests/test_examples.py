@@ -27,7 +27,7 @@ def plugin_site(tmp_path_factory) -> Path:
 def skillforge(site: Path, *args: str) -> subprocess.CompletedProcess:
     env = {**os.environ, "PYTHONPATH": str(site)}
     proc = subprocess.run([sys.executable, "-m", "skillforge.cli", *args], capture_output=True, text=True, env=env,
-                          timeout=600)
+                          timeout=600, check=False)
     assert proc.returncode == 0, proc.stderr
     return proc
 

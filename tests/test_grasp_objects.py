@@ -7,12 +7,18 @@ import mujoco
 import numpy as np
 import pytest
 import trimesh
-
-from skillforge import ConfigError, SceneError
 from skillforge.tasks.grasp.objects import (
-    ALL_TOOLS, CATEGORIES, TEST_TOOLS, TRAIN_TOOLS, GeomPart, ObjectModel, load_object_set,
+    ALL_TOOLS,
+    CATEGORIES,
+    TEST_TOOLS,
+    TRAIN_TOOLS,
+    GeomPart,
+    ObjectModel,
+    load_object_set,
 )
 from skillforge.tasks.grasp.objects.mesh_dir import cache_dir
+
+from skillforge import ConfigError, SceneError
 
 JAW_OPENING = 0.088
 PAD_FORCE, PAD_FRICTION = 20.0, 1.0

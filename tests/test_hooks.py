@@ -11,6 +11,7 @@ from skillforge.plugin_manager import build_registry, default_registry, new_plug
 from skillforge.registry import PluginInfo
 from skillforge.runner import Run
 
+
 @dataclass(kw_only=True)
 class _Config:
     pass

@@ -37,7 +37,7 @@ def test_every_two_records_half_the_episodes_and_only_their_steps(tmp_path):
     assert summary["steps"] == 10
     assert summary["success_rate"] == 1.0
     assert summary["mean_return"] == pytest.approx((truth.returns[0] + truth.returns[2]) / 2)
-    recorded = list(range(0, 5)) + list(range(10, 15))
+    recorded = list(range(5)) + list(range(10, 15))
     assert read_transforms(run.trace_path, "tool")[0].tolist() == recorded
     assert read_images(run.trace_path, "front")[0].tolist() == recorded
     assert {span["episode"] for span in summary["skills"]} == {0, 2}

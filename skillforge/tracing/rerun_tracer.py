@@ -38,7 +38,7 @@ _COLOR_MODELS = {1: "L", 3: "RGB", 4: "RGBA"}
 class _Rows:
     """Rows waiting to be sent for one group of entities: a global step and a value per row."""
 
-    __slots__ = ("steps", "values", "n")
+    __slots__ = ("n", "steps", "values")
 
     def __init__(self, shape: tuple[int, ...], dtype: Any, capacity: int) -> None:
         self.steps = np.empty(capacity, dtype=np.int64)

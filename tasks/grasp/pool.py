@@ -8,14 +8,15 @@ A reset with a seed always draws a new pool, so a seed alone fixes what an episo
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable, Protocol
+from typing import Any, Protocol
 
 import numpy as np
-
-from skillforge.errors import ConfigError
 from skillforge.tasks.grasp.config import GraspConfig
 from skillforge.tasks.grasp.scene import GraspObject
+
+from skillforge.errors import ConfigError
 
 
 class ObjectCatalog(Protocol):

@@ -12,8 +12,9 @@ import argparse
 import sys
 from pathlib import Path
 
-from skillforge.errors import SkillforgeError
 from skillforge.plugins.learners.ppo.checkpoint import export_policy, resolve_checkpoint
+
+from skillforge.errors import SkillforgeError
 
 
 def main(argv: list[str] | None = None) -> int:

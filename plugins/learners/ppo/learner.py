@@ -11,9 +11,10 @@ import copy
 import os
 from typing import Any
 
-from skillforge.learner import LearnerContext
 from skillforge.plugins.learners.ppo.config import Hyperparameters, PPOConfig, num_mini_batches, resolve_hyperparameters
 from skillforge.plugins.learners.ppo.observations import ObservationLayout
+
+from skillforge.learner import LearnerContext
 
 
 class PPOLearner:

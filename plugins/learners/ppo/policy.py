@@ -8,10 +8,10 @@ from typing import Any
 import numpy as np
 import torch
 from rsl_rl.utils import resolve_class
-
-from skillforge.errors import ConfigError
 from skillforge.plugins.learners.ppo.checkpoint import load_state_or_raise, read_checkpoint
 from skillforge.plugins.learners.ppo.observations import ObservationLayout, layout_from_description
+
+from skillforge.errors import ConfigError
 
 
 class PPOPolicy:

@@ -18,11 +18,6 @@ from typing import Any
 
 import numpy as np
 import torch
-from tqdm import tqdm
-
-import skillforge
-from skillforge.errors import CheckpointError, ConfigError
-from skillforge.learner import LearnerContext
 from skillforge.plugins.learners.ppo import curves
 from skillforge.plugins.learners.ppo.checkpoint import read_checkpoint, resolve_checkpoint, write_checkpoint
 from skillforge.plugins.learners.ppo.config import Hyperparameters, PPOConfig, as_dict
@@ -31,6 +26,11 @@ from skillforge.plugins.learners.ppo.observations import ObservationLayout, desc
 from skillforge.plugins.learners.ppo.runner import IterationReport, SkillforgeRunner, all_reduce_sum, broadcast_flag
 from skillforge.plugins.learners.ppo.vec_env import TrainingEnvs, summarize
 from skillforge.plugins.learners.ppo.workers import make_vector_env
+from tqdm import tqdm
+
+import skillforge
+from skillforge.errors import CheckpointError, ConfigError
+from skillforge.learner import LearnerContext
 
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes use seeds no training env starts from
 

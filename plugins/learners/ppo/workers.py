@@ -11,12 +11,11 @@ from __future__ import annotations
 import multiprocessing
 import os
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import gymnasium
 from gymnasium.vector import AsyncVectorEnv, AutoresetMode, SyncVectorEnv
-
 
 EXPERT_KEY = "expert_action"  # info key of the expert's action for the observation returned with it
 

@@ -20,9 +20,9 @@ import os
 from pathlib import Path
 
 import numpy as np
+from skillforge.tasks.grasp.objects.model import GeomPart, ObjectModel, centered, hull_volume, parts_bounds
 
 from skillforge.errors import SceneError
-from skillforge.tasks.grasp.objects.model import GeomPart, ObjectModel, centered, hull_volume, parts_bounds
 
 MESH_SUFFIXES = (".obj", ".stl")
 MJCF_SUFFIXES = (".xml",)
@@ -111,7 +111,7 @@ def _mesh_parts(path: Path, mesh_scale: float) -> tuple[list[GeomPart], float]:
     try:
         with np.errstate(all="ignore"):  # trimesh divides by a flat mesh's zero volume
             hull = mesh.convex_hull
-    except Exception:
+    except Exception:  # noqa: BLE001 - any failure means no usable hull, reported below
         hull = None
     if hull is None or extents.min() <= 1e-3 * extents.max() or not hull.volume > 0:
         raise SceneError(f"{path} is flat or degenerate (no 3-D volume); export a solid mesh")

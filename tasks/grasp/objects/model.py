@@ -185,8 +185,8 @@ class GeomPart:
 
 
 def _replace(part: GeomPart, **changes: object) -> GeomPart:
-    fields = dict(kind=part.kind, size=part.size, pos=part.pos, quat=part.quat, vertices=part.vertices,
-                  rgba=part.rgba, relative_density=part.relative_density)
+    fields = {"kind": part.kind, "size": part.size, "pos": part.pos, "quat": part.quat, "vertices": part.vertices,
+              "rgba": part.rgba, "relative_density": part.relative_density}
     fields.update(changes)
     return GeomPart(**fields)  # type: ignore[arg-type]
 

@@ -11,7 +11,6 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-
 from skillforge.tasks.grasp.objects.model import GeomPart
 
 Vec = Sequence[float] | np.ndarray

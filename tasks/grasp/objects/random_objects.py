@@ -16,11 +16,10 @@ import colorsys
 from collections.abc import Callable
 
 import numpy as np
-
 from skillforge.tasks.grasp.objects.model import GeomPart, ObjectModel, centered, parts_bounds
 from skillforge.tasks.grasp.objects.parts import ball, block, rod, yaw_quat
 
-TRAIN_INDICES = range(0, 900)
+TRAIN_INDICES = range(900)
 HELDOUT_INDICES = range(900, 1000)
 SIZE_RANGE = (0.03, 0.20)  # largest extent (m)
 MASS_RANGE = (0.05, 1.0)  # kg
