@@ -293,16 +293,13 @@ class GraspEnv(RobotTaskEnv):
         """The jaw yaw the expert would grasp ``nearest`` with, turned the short way from the current yaw."""
         if name != "nearest":
             return None
-        from skillforge.tasks.grasp.expert import choose_grasp
+        from skillforge.tasks.grasp.expert import choose_grasp, turn_needed
 
         pose = choose_grasp(self)
         if pose is None:
             return None
         current = self.skill_controller.target_yaw
-        error = (pose.yaw - current + np.pi) % (2 * np.pi) - np.pi
-        if abs(error) > np.pi / 2:  # the jaw is symmetric
-            error = (error + 2 * np.pi) % (2 * np.pi) - np.pi
-        return float(current + error)
+        return float(current + turn_needed(pose.yaw, current))
 
     def render(self):
         return self._render_image()[:, :, :3]

@@ -41,6 +41,12 @@ def _wrap(angle: float) -> float:
     return float((angle + np.pi) % (2.0 * np.pi) - np.pi)
 
 
+def turn_needed(yaw: float, current: float) -> float:
+    """The jaw's turn from ``current`` to ``yaw`` the short way (the jaw is symmetric): in [-pi/2, pi/2]."""
+    error = _wrap(yaw - current)
+    return _wrap(error + np.pi) if abs(error) > np.pi / 2 else error
+
+
 def _in_jaw(points: np.ndarray, centre: np.ndarray, axis: np.ndarray, across: np.ndarray) -> np.ndarray:
     rel = points[:, :2] - centre
     return (np.abs(rel @ axis) < PAD_HALF_WIDTH) & (np.abs(rel @ across) < FINGER_REACH)
@@ -110,9 +116,7 @@ def choose_grasp(env: GraspEnv) -> GraspPose | None:
 def servo_action(env: GraspEnv, xy: np.ndarray, yaw: float) -> np.ndarray:
     """The action moving the TCP toward ``xy`` with the jaw at ``yaw`` (either way round), then down and closed."""
     config, target = env.config, env.controller
-    yaw_error = _wrap(yaw - target.target_yaw)
-    if abs(yaw_error) > np.pi / 2:  # the jaw is symmetric: turn the short way
-        yaw_error = _wrap(yaw_error + np.pi)
+    yaw_error = turn_needed(yaw, target.target_yaw)
     move = (np.asarray(xy) - target.target_pos[:2]) / config.action_scale
     turn = yaw_error / config.yaw_scale
     dxy, dyaw = np.clip(move, -1.0, 1.0), float(np.clip(turn, -1.0, 1.0))

@@ -1,0 +1,82 @@
+"""Where a grasp policy misses: per object, its position and yaw error at the close, against the expert.
+
+For each object of the set (each alone in the tray, the same seeded trials as ``skillforge eval``),
+the policy plays the episode; the expert's grasp pose (``expert.choose_grasp``, read from the
+simulator) is taken before the last step and compared with where the policy closed the jaw (the
+controller's target after it: the close and lift do not move it in x, y or yaw). Prints per object
+the success rate and the median position (cm) and yaw (deg, the jaw being symmetric) errors, split
+by success and failure. Run:
+
+    python benchmarks/grasp_errors.py pretrained:grasp [--trials 20] [--objects tools] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+
+def measure(source: str, objects: str, trials: int, seed: int) -> dict[str, dict]:
+    from skillforge.config import compose
+    from skillforge.env_factory import EnvFactory
+    from skillforge.evaluation import load_policy, trial_options
+    from skillforge.plugin_manager import default_registry
+    from skillforge.tasks.grasp.expert import choose_grasp, turn_needed
+
+    _, registry = default_registry()
+    policy = load_policy(source, None)
+    resolved = compose(registry, [f"task.objects={objects}"], base_config=getattr(policy, "config", None),
+                       need_learner=False)
+    env = EnvFactory(resolved.to_dict())(0)
+    task = env.unwrapped
+    results: dict[str, dict] = {}
+    for name in task.object_set.names():
+        rows = []
+        for trial in range(trials):
+            obs, _ = env.reset(seed=seed + trial, options=trial_options(name, 0))
+            while True:
+                pose = choose_grasp(task)
+                obs, _, terminated, truncated, info = env.step(policy.act({k: v[None] for k, v in obs.items()})[0])
+                if terminated or truncated:
+                    break
+            target = task.controller
+            if pose is None:
+                continue
+            rows.append((bool(info.get("success")), 100 * float(np.linalg.norm(target.target_pos[:2] - pose.xy)),
+                         abs(np.degrees(turn_needed(pose.yaw, target.target_yaw)))))
+        ok = np.array([r[0] for r in rows], bool)
+        position, yaw = np.array([r[1] for r in rows]), np.array([r[2] for r in rows])
+
+        def median(values: np.ndarray, where: np.ndarray) -> float | None:
+            return round(float(np.median(values[where])), 1) if where.any() else None
+
+        results[name] = {"trials": len(rows), "success_rate": round(float(ok.mean()), 3) if len(ok) else None,
+                         "position_cm": {"success": median(position, ok), "failure": median(position, ~ok)},
+                         "yaw_deg": {"success": median(yaw, ok), "failure": median(yaw, ~ok)}}
+    env.close()
+    return results
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("source", help="run directory, checkpoint or pretrained:NAME")
+    parser.add_argument("--objects", default="tools")
+    parser.add_argument("--trials", type=int, default=20)
+    parser.add_argument("--seed", type=int, default=0, help="the first trial's seed (skillforge eval's seed=)")
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+    results = measure(args.source, args.objects, args.trials, args.seed)
+    if args.json:
+        print(json.dumps(results, indent=2))
+        return
+    print("| object | success | position error, cm (success / failure) | yaw error, deg (success / failure) |")
+    print("|---|---|---|---|")
+    for name, r in results.items():
+        print(f"| {name} | {r['success_rate']:.0%} of {r['trials']} | {r['position_cm']['success']} / "
+              f"{r['position_cm']['failure']} | {r['yaw_deg']['success']} / {r['yaw_deg']['failure']} |")
+
+
+if __name__ == "__main__":
+    main()
