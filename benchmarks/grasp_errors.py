@@ -19,11 +19,12 @@ import numpy as np
 
 
 def measure(source: str, objects: str, trials: int, seed: int) -> dict[str, dict]:
+    from skillforge.tasks.grasp.expert import choose_grasp, turn_needed
+
     from skillforge.config import compose
     from skillforge.env_factory import EnvFactory
     from skillforge.evaluation import load_policy, trial_options
     from skillforge.plugin_manager import default_registry
-    from skillforge.tasks.grasp.expert import choose_grasp, turn_needed
 
     _, registry = default_registry()
     policy = load_policy(source, None)
