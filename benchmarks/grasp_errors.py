@@ -65,7 +65,7 @@ def main() -> None:
     parser.add_argument("source", help="run directory, checkpoint or pretrained:NAME")
     parser.add_argument("--objects", default="tools")
     parser.add_argument("--trials", type=int, default=20)
-    parser.add_argument("--seed", type=int, default=0, help="the first trial's seed (skillforge eval's seed=)")
+    parser.add_argument("--seed", type=int, default=10_000, help="the first trial's seed (skillforge eval's seed=)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     results = measure(args.source, args.objects, args.trials, args.seed)
