@@ -1,5 +1,6 @@
 """The grasp task's object sets: procedural family, construction tools, user folders, and how they simulate."""
 
+import colorsys
 import json
 import time
 
@@ -81,13 +82,30 @@ def test_the_family_holds_1000_distinct_shapes_and_training_never_sees_the_held_
 
 def test_random_objects_stay_in_the_documented_ranges_and_fit_the_jaw(random_family):
     for obj in random_family:
-        assert 0.03 - 1e-9 <= 2 * obj.half_extents.max() <= 0.20 + 1e-9, obj.name
-        assert 0.05 - 1e-9 <= obj.mass <= 1.0 and 0.5 <= obj.friction[0] <= 1.2, obj.name
+        assert 0.03 - 1e-9 <= 2 * obj.half_extents.max() <= 0.30 + 1e-9, obj.name
+        assert 0.05 - 1e-9 <= obj.mass <= 1.5 and 0.5 <= obj.friction[0] <= 1.2, obj.name
         assert 1 <= len(obj.parts) <= 4 and obj.category == "random"
         assert all(len(p.vertices) <= 64 for p in obj.parts if p.kind == "mesh")
         assert _grasp_width(obj, min_pad_length=0.01) <= 0.075, obj.name
     kinds = {p.kind for obj in random_family for p in obj.parts}
     assert kinds == {"box", "sphere", "capsule", "cylinder", "ellipsoid", "mesh"}
+
+
+def test_random_parts_weigh_what_their_material_looks_like(random_family):
+    """Density follows the look (steel is grey and heavy, foam light): what a policy can learn to balance."""
+    from skillforge.tasks.grasp.objects.random_objects import MATERIALS
+
+    steel_low = MATERIALS["steel"][0][0]
+    mixed = 0
+    for obj in random_family:
+        densities = [p.relative_density for p in obj.parts]
+        assert all(any(lo <= d <= hi for (lo, hi), *_ in MATERIALS.values()) for d in densities), obj.name
+        for part in obj.parts:
+            _, saturation, _ = colorsys.rgb_to_hsv(*part.rgba[:3])
+            if part.relative_density >= steel_low:
+                assert saturation <= 0.08 + 1e-6, obj.name
+        mixed += len(obj.parts) > 1 and max(densities) > 2 * min(densities)
+    assert mixed > 200  # about half the multi-part objects are of several materials
 
 
 def test_objects_are_built_lazily_and_cheaply():

@@ -6,8 +6,11 @@ convex hulls, bent bars (L, V, U, Z), branched bars (T, +, F), dumbbells and mal
 
 Every object stays graspable by an 88 mm jaw: all bars are at most 50 mm thick, all knobs and blobs at
 most 70 mm across, and a hull's middle dimension is at most 70 mm (it rests on its flat side and shows
-the jaw its middle dimension). Overall size 3-20 cm; mass 0.05-1.0 kg, log-uniform between what foam
-(100 kg/m³) and steel (8,000 kg/m³) would weigh at the object's volume; sliding friction 0.5-1.2.
+the jaw its middle dimension). Overall size 3-30 cm, the span of hand tools (the 0.40 m tray holds it).
+Parts are made of materials (steel, aluminium, plastic, rubber, wood, foam), each with its density
+range and its look: half the objects are one material, the others draw one per part, so a grey steel
+head on a wooden handle is as heavy as it looks and a grasp must balance it. Mass is what the
+materials weigh, kept within 0.05-1.5 kg; sliding friction 0.5-1.2.
 """
 
 from __future__ import annotations
@@ -21,10 +24,9 @@ from skillforge.tasks.grasp.objects.parts import ball, block, rod, yaw_quat
 
 TRAIN_INDICES = range(900)
 HELDOUT_INDICES = range(900, 1000)
-SIZE_RANGE = (0.03, 0.20)  # largest extent (m)
-MASS_RANGE = (0.05, 1.0)  # kg
+SIZE_RANGE = (0.03, 0.30)  # largest extent (m)
+MASS_RANGE = (0.05, 1.5)  # kg; the jaw holds 1.5 kg at the lowest friction with a margin (tools.py)
 FRICTION_RANGE = (0.5, 1.2)
-DENSITY_RANGE = (100.0, 8000.0)  # kg/m³, foam to steel: bounds the mass of a given volume
 MAX_BAR = 0.05  # thickest bar (m)
 MAX_KNOB = 0.07  # widest knob, blob or hull middle dimension (m)
 BAR_KINDS = ("box", "capsule", "cylinder")
@@ -34,26 +36,56 @@ def random_object(seed: int, index: int) -> ObjectModel:
     """Object ``index`` of the family for ``seed``: the same pair always gives the same object."""
     rng = np.random.default_rng([seed, index])
     family = str(rng.choice(list(FAMILIES), p=list(FAMILIES.values())))
-    colour = _Palette(rng)
-    parts = _fit_size(BUILDERS[family](rng, colour), rng)
-    volume = sum(p.volume for p in parts)
-    low, high = np.clip(np.array(DENSITY_RANGE) * volume, *MASS_RANGE)  # masses a real material could give
-    mass = _log_uniform(rng, low, high) if high > low else float(low)
-    return ObjectModel(name=f"random_{index:04d}", category="random", parts=centered(parts), mass=mass,
-                       friction=(float(rng.uniform(*FRICTION_RANGE)), 0.005, 0.0001),
+    parts = _fit_size(BUILDERS[family](rng, _Materials(rng)), rng)
+    return ObjectModel(name=f"random_{index:04d}", category="random", parts=centered(parts),
+                       mass=_mass(parts, rng), friction=(float(rng.uniform(*FRICTION_RANGE)), 0.005, 0.0001),
                        description=f"procedural {family} (seed {seed}, index {index})")
 
 
-class _Palette:
-    """One hue an object, a little varied per part, so parts of one object look like one thing."""
+# name: density (kg/m³), hue, saturation and value ranges of its colour (HSV)
+MATERIALS: dict[str, tuple[tuple[float, float], ...]] = {
+    "steel": ((7700.0, 8000.0), (0.0, 1.0), (0.0, 0.08), (0.25, 0.7)),
+    "aluminium": ((2600.0, 2800.0), (0.0, 1.0), (0.0, 0.06), (0.7, 0.88)),
+    "plastic": ((900.0, 1400.0), (0.0, 1.0), (0.5, 0.9), (0.5, 0.95)),
+    "rubber": ((1000.0, 1300.0), (0.0, 1.0), (0.0, 0.5), (0.08, 0.22)),
+    "wood": ((450.0, 850.0), (0.05, 0.12), (0.35, 0.7), (0.4, 0.8)),
+    "foam": ((40.0, 200.0), (0.0, 1.0), (0.15, 0.5), (0.7, 0.95)),
+}
+
+
+class _Materials:
+    """What each part is made of: its density and colour.
+
+    An object is one material (its parts a little varied in shade) or, half the time, a material per
+    part: a steel head, a rubber grip. Densities are relative (``GeomPart.relative_density``) until
+    :func:`_mass` weighs the whole.
+    """
 
     def __init__(self, rng: np.random.Generator) -> None:
         self.rng = rng
-        self.hue, self.sat, self.val = rng.uniform(0, 1), rng.uniform(0.45, 0.9), rng.uniform(0.55, 0.95)
+        self.mixed = bool(rng.uniform() < 0.5)
+        self.single = self._draw()
 
-    def __call__(self) -> dict[str, tuple[float, float, float, float]]:
-        hue = (self.hue + self.rng.uniform(-0.04, 0.04)) % 1.0
-        return {"rgba": (*colorsys.hsv_to_rgb(hue, self.sat, self.val), 1.0)}
+    def _draw(self) -> tuple[float, ...]:
+        ranges = MATERIALS[str(self.rng.choice(list(MATERIALS)))]
+        return tuple(float(self.rng.uniform(*r)) for r in ranges)
+
+    def __call__(self) -> dict[str, object]:
+        density, hue, sat, val = self._draw() if self.mixed else self.single
+        hue = (hue + self.rng.uniform(-0.02, 0.02)) % 1.0
+        val = float(np.clip(val + self.rng.uniform(-0.04, 0.04), 0.0, 1.0))
+        return {"rgba": (*colorsys.hsv_to_rgb(hue, sat, val), 1.0), "relative_density": density}
+
+
+def _mass(parts: list[GeomPart], rng: np.random.Generator) -> float:
+    """What the parts' materials weigh, brought into MASS_RANGE (a random value just inside the bound crossed)."""
+    mass = float(sum(p.relative_density * p.volume for p in parts))
+    low, high = MASS_RANGE
+    if mass > high:
+        return float(rng.uniform(0.6, 1.0) * high)
+    if mass < low:
+        return float(rng.uniform(1.0, 1.5) * low)
+    return mass
 
 
 def _log_uniform(rng: np.random.Generator, low: float, high: float) -> float:
@@ -63,7 +95,7 @@ def _log_uniform(rng: np.random.Generator, low: float, high: float) -> float:
 def _fit_size(parts: list[GeomPart], rng: np.random.Generator) -> list[GeomPart]:
     """Scale an object whose largest extent is outside SIZE_RANGE to a random size just inside it.
 
-    A random target, not the bound itself, so oversized drafts do not pile up at exactly 20 cm.
+    A random target, not the bound itself, so oversized drafts do not pile up at exactly 30 cm.
     Scaling down never hurts graspability; scaling up happens only to objects under 3 cm.
     """
     low, high = parts_bounds(parts)
@@ -91,7 +123,7 @@ def _bar(rng: np.random.Generator, start: np.ndarray, end: np.ndarray, thickness
                  yaw=float(np.arctan2(direction[1], direction[0])), **style)
 
 
-def _hull(rng: np.random.Generator, colour: _Palette) -> list[GeomPart]:
+def _hull(rng: np.random.Generator, colour: _Materials) -> list[GeomPart]:
     """The convex hull of 8-32 random points in a box, a ball or on a sphere, stretched to a random shape."""
     from scipy.spatial import ConvexHull
 
@@ -112,47 +144,49 @@ def _hull(rng: np.random.Generator, colour: _Palette) -> list[GeomPart]:
     return [GeomPart(kind="mesh", vertices=points[hull.vertices], **colour())]
 
 
-def _chain(rng: np.random.Generator, colour: _Palette) -> list[GeomPart]:
+def _chain(rng: np.random.Generator, colour: _Materials) -> list[GeomPart]:
     """2-4 bars joined end to end with random turns in the plane: L, V, U, Z and zigzag shapes."""
     thickness = rng.uniform(0.012, 0.045)
     heading, point, parts = 0.0, np.zeros(3), []
     for i in range(int(rng.integers(2, 5))):
         if i:
             heading += rng.choice([-1, 1]) * rng.uniform(np.radians(40), np.radians(140))
-        end = point + rng.uniform(0.03, 0.12) * np.array([np.cos(heading), np.sin(heading), 0.0])
+        end = point + rng.uniform(0.03, 0.16) * np.array([np.cos(heading), np.sin(heading), 0.0])
         parts.append(_bar(rng, point, end, thickness, colour()))
         point = end
     return parts
 
 
-def _branch(rng: np.random.Generator, colour: _Palette) -> list[GeomPart]:
+def _branch(rng: np.random.Generator, colour: _Materials) -> list[GeomPart]:
     """A main bar with 1-3 cross bars: T, +, F and comb shapes."""
-    length, thickness = rng.uniform(0.06, 0.20), rng.uniform(0.012, MAX_BAR)
+    length, thickness = rng.uniform(0.06, 0.30), rng.uniform(0.012, MAX_BAR)
     parts = [_bar(rng, np.array([-length / 2, 0, 0]), np.array([length / 2, 0, 0]), thickness, colour())]
     for _ in range(int(rng.integers(1, 4))):
         x = rng.uniform(-0.5, 0.5) * length
-        reach = rng.uniform(0.02, 0.10)
+        reach = rng.uniform(0.02, 0.12)
         low = -reach if rng.uniform() < 0.4 else 0.0  # through the main bar (a cross) or out of one side
         parts.append(_bar(rng, np.array([x, low, 0]), np.array([x, reach, 0]), rng.uniform(0.012, MAX_BAR),
                           colour()))
     return parts
 
 
-def _dumbbell(rng: np.random.Generator, colour: _Palette) -> list[GeomPart]:
-    """A thin handle with a heavier knob on one or both ends: dumbbells, mallets, hammer-like objects."""
-    length, radius = rng.uniform(0.05, 0.18), rng.uniform(0.006, 0.02)
+def _dumbbell(rng: np.random.Generator, colour: _Materials) -> list[GeomPart]:
+    """A thin handle with a knob on one or both ends: dumbbells, mallets, hammer-like objects."""
+    length, radius = rng.uniform(0.05, 0.26), rng.uniform(0.006, 0.02)
     kind = "capsule" if rng.uniform() < 0.5 else "cylinder"
     parts = [rod((-length / 2, 0, 0), (length / 2, 0, 0), radius, kind=kind, **colour())]
     for x in ([length / 2] if rng.uniform() < 0.4 else [-length / 2, length / 2]):
-        parts.append(_knob(rng, np.array([x, 0.0, 0.0]), rng.uniform(1.0, 6.0), colour()))
+        parts.append(_knob(rng, np.array([x, 0.0, 0.0]), colour()))
     return parts
 
 
-def _knob(rng: np.random.Generator, center: np.ndarray, relative_density: float, style: dict) -> GeomPart:
-    """A sphere, box, ellipsoid or cylinder at most MAX_KNOB across."""
+def _knob(rng: np.random.Generator, center: np.ndarray, style: dict) -> GeomPart:
+    """A sphere, box, ellipsoid or cylinder at most MAX_KNOB across, or a head bar across the handle (a hammer's)."""
     half = rng.uniform(0.012, MAX_KNOB / 2, 3)
-    style = {**style, "relative_density": relative_density}
-    choice = rng.integers(4)
+    choice = rng.integers(5)
+    if choice == 4:
+        across = (rng.uniform(0.006, MAX_BAR / 2), rng.uniform(0.03, 0.08), rng.uniform(0.006, MAX_BAR / 2))
+        return GeomPart(kind="box", size=across, pos=tuple(center), **style)
     if choice == 0:
         return ball(center, half[0], **style)
     if choice == 1:
@@ -163,7 +197,7 @@ def _knob(rng: np.random.Generator, center: np.ndarray, relative_density: float,
     return rod(center - axis * half[1], center + axis * half[1], half[0], kind="cylinder", **style)
 
 
-def _cluster(rng: np.random.Generator, colour: _Palette) -> list[GeomPart]:
+def _cluster(rng: np.random.Generator, colour: _Materials) -> list[GeomPart]:
     """2-4 overlapping blobs in a row, each turned its own way, all standing on one floor: lumpy objects.
 
     Blobs turn by a random yaw after lying on a random side (not at any angle), and their bottoms are
@@ -196,6 +230,6 @@ def _quat_mul(a: tuple[float, ...], b: tuple[float, ...]) -> tuple[float, float,
 
 # Family shares: hulls are the most varied, so they get the largest share.
 FAMILIES: dict[str, float] = {"hull": 0.35, "chain": 0.2, "branch": 0.15, "dumbbell": 0.15, "cluster": 0.15}
-BUILDERS: dict[str, Callable[[np.random.Generator, _Palette], list[GeomPart]]] = {
+BUILDERS: dict[str, Callable[[np.random.Generator, _Materials], list[GeomPart]]] = {
     "hull": _hull, "chain": _chain, "branch": _branch, "dumbbell": _dumbbell, "cluster": _cluster,
 }
