@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 import torch
+from numpy.lib.stride_tricks import sliding_window_view
 from rsl_rl.utils import reduce_gradients_in_buckets
 from skillforge.plugins.learners.ppo.observations import ObservationLayout
 from tensordict import TensorDict
@@ -32,9 +33,9 @@ def random_shift(images: np.ndarray, pixels: int, rng: np.random.Generator) -> n
         return images
     count, height, width = images.shape[:3]
     padded = np.pad(images, ((0, 0), (pixels, pixels), (pixels, pixels), (0, 0)), mode="edge")
-    rows = rng.integers(0, 2 * pixels + 1, count)[:, None] + np.arange(height)
-    cols = rng.integers(0, 2 * pixels + 1, count)[:, None] + np.arange(width)
-    return padded[np.arange(count)[:, None, None], rows[:, :, None], cols[:, None, :]]
+    windows = sliding_window_view(padded, (height, width), axis=(1, 2))  # a view: (N, 2p+1, 2p+1, C, H, W)
+    rows, cols = rng.integers(0, 2 * pixels + 1, count), rng.integers(0, 2 * pixels + 1, count)
+    return np.ascontiguousarray(windows[np.arange(count), rows, cols].transpose(0, 2, 3, 1))
 
 
 class DemonstrationSet:
