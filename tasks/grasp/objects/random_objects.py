@@ -2,7 +2,8 @@
 
 The paper trains on 900 random objects and tests on tools it never saw; indices 0-899 are the training
 set and 900-999 are held out. Objects are built on demand (no files, nothing downloaded): random
-convex hulls, bent bars (L, V, U, Z), branched bars (T, +, F), dumbbells and mallets, and blob chains.
+convex hulls, bent bars (L, V, U, Z), branched bars (T, +, F), dumbbells and mallets, blob chains
+and flat plates.
 
 Every object stays graspable by an 88 mm jaw: all bars are at most 50 mm thick, all knobs and blobs at
 most 70 mm across, and a hull's middle dimension is at most 70 mm (it rests on its flat side and shows
@@ -20,7 +21,7 @@ from collections.abc import Callable
 
 import numpy as np
 from skillforge.tasks.grasp.objects.model import GeomPart, ObjectModel, centered, parts_bounds
-from skillforge.tasks.grasp.objects.parts import ball, block, rod, yaw_quat
+from skillforge.tasks.grasp.objects.parts import ball, block, plate, rod, yaw_quat
 
 TRAIN_INDICES = range(900)
 HELDOUT_INDICES = range(900, 1000)
@@ -217,6 +218,24 @@ def _cluster(rng: np.random.Generator, colour: _Materials) -> list[GeomPart]:
     return parts
 
 
+def _flat(rng: np.random.Generator, colour: _Materials) -> list[GeomPart]:
+    """1-3 flat convex plates 5-15 mm thick, end to end: scrapers, blades, spatulas, scissor-like outlines."""
+    from scipy.spatial import ConvexHull
+
+    parts, x = [], 0.0
+    count = int(rng.integers(1, 4))
+    for _ in range(count):
+        length = rng.uniform(0.04, 0.20 if count == 1 else 0.12)
+        width, thickness = rng.uniform(0.015, MAX_KNOB), rng.uniform(0.005, 0.015)
+        angles = np.sort(rng.uniform(0, 2 * np.pi, int(rng.integers(4, 11))))
+        radii = rng.uniform(0.75, 1.0, len(angles))
+        outline = np.c_[np.cos(angles) * radii * length / 2, np.sin(angles) * radii * width / 2]
+        outline = outline[ConvexHull(outline).vertices] + (x + length / 2, rng.uniform(-0.01, 0.01))
+        parts.append(plate(outline, 0.0, thickness, **colour()))
+        x += 0.85 * length
+    return parts
+
+
 _SIDES = ((1.0, 0.0, 0.0, 0.0), (np.sqrt(0.5), np.sqrt(0.5), 0.0, 0.0), (np.sqrt(0.5), 0.0, np.sqrt(0.5), 0.0))
 
 
@@ -229,7 +248,9 @@ def _quat_mul(a: tuple[float, ...], b: tuple[float, ...]) -> tuple[float, float,
 
 
 # Family shares: hulls are the most varied, so they get the largest share.
-FAMILIES: dict[str, float] = {"hull": 0.35, "chain": 0.2, "branch": 0.15, "dumbbell": 0.15, "cluster": 0.15}
+FAMILIES: dict[str, float] = {"hull": 0.3, "chain": 0.2, "branch": 0.15, "dumbbell": 0.15, "cluster": 0.1,
+                              "flat": 0.1}
 BUILDERS: dict[str, Callable[[np.random.Generator, _Materials], list[GeomPart]]] = {
     "hull": _hull, "chain": _chain, "branch": _branch, "dumbbell": _dumbbell, "cluster": _cluster,
+    "flat": _flat,
 }
