@@ -1,0 +1,86 @@
+"""How precisely must each object be grasped? The scripted grasp, moved off the expert's pose, lifts it how often.
+
+For each object of the set (alone in the tray, the seeded trials of ``skillforge eval``), the expert's
+grasp pose (``expert.choose_grasp``) is taken at reset and the scripted grasp servos to it moved by a
+fixed offset: along the jaw's axis (the object's long axis there), across it (the direction the jaw
+closes) or turned in yaw. Prints the share of trials that still lift, per object and offset: what a
+learned policy's error at the close may be before it fails (compare ``grasp_errors.py``). Run:
+
+    python benchmarks/grasp_tolerance.py [--objects tools] [--trials 10] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+OFFSETS = (  # (along m, across m, yaw deg)
+    (0.0, 0.0, 0.0), (0.01, 0.0, 0.0), (-0.01, 0.0, 0.0), (0.02, 0.0, 0.0), (-0.02, 0.0, 0.0),
+    (0.0, 0.01, 0.0), (0.0, -0.01, 0.0), (0.0, 0.02, 0.0), (0.0, -0.02, 0.0),
+    (0.0, 0.0, 10.0), (0.0, 0.0, -10.0), (0.0, 0.0, 20.0), (0.0, 0.0, -20.0), (0.0, 0.0, 30.0), (0.0, 0.0, -30.0),
+)
+
+
+def label(offset: tuple[float, float, float]) -> str:
+    along, across, yaw = offset
+    if along:
+        return f"along {100 * along:+.0f} cm"
+    if across:
+        return f"across {100 * across:+.0f} cm"
+    return f"yaw {yaw:+.0f}°" if yaw else "expert's pose"
+
+
+def measure(objects: str, trials: int, seed: int) -> dict[str, dict[str, float]]:
+    from skillforge.tasks.grasp.expert import choose_grasp, scripted_grasp
+
+    from skillforge.config import compose
+    from skillforge.env_factory import EnvFactory
+    from skillforge.evaluation import trial_options
+    from skillforge.plugin_manager import default_registry
+
+    _, registry = default_registry()
+    resolved = compose(registry, ["task=grasp", "task.num_objects=1", f"task.objects={objects}",
+                                  "task.image_obs=false"], need_learner=False)
+    env = EnvFactory(resolved.to_dict())(0)
+    task = env.unwrapped
+    results: dict[str, dict[str, float]] = {}
+    for name in task.object_set.names():
+        results[name] = {}
+        for offset in OFFSETS:
+            lifted = 0
+            for trial in range(trials):
+                env.reset(seed=seed + trial, options=trial_options(name, 0))
+                pose = choose_grasp(task)
+                if pose is None:
+                    continue
+                axis = np.array([np.cos(pose.yaw), np.sin(pose.yaw)])
+                across = np.array([-axis[1], axis[0]])
+                xy = pose.xy + offset[0] * axis + offset[1] * across
+                lifted += bool(scripted_grasp(task, xy=xy, yaw=pose.yaw + np.radians(offset[2])).get("success"))
+            results[name][label(offset)] = lifted / trials
+    env.close()
+    return results
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--objects", default="tools")
+    parser.add_argument("--trials", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=10_000, help="the first trial's seed (skillforge eval's seed=)")
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+    results = measure(args.objects, args.trials, args.seed)
+    if args.json:
+        print(json.dumps(results, indent=2))
+        return
+    columns = [label(offset) for offset in OFFSETS]
+    print("| object | " + " | ".join(columns) + " |")
+    print("|---|" + "---|" * len(columns))
+    for name, row in results.items():
+        print(f"| {name} | " + " | ".join(f"{row[c]:.0%}" for c in columns) + " |")
+
+
+if __name__ == "__main__":
+    main()
