@@ -68,3 +68,19 @@ def test_the_plugin_task_trains_with_ppo(plugin_site, tmp_path):
     assert (run_dir / "checkpoints" / "latest.pt").is_file() and (run_dir / "learning_curve.png").is_file()
     rows = [json.loads(line) for line in (run_dir / "metrics.jsonl").read_text().splitlines()]
     assert [r["iteration"] for r in rows if "iteration" in r] == [1, 2]
+
+
+def test_the_grasp_recipe_is_what_trained_the_shipped_checkpoint():
+    """examples/grasp_tools.yaml and pretrained:grasp must not drift apart: every key the recipe sets is
+    the value the shipped policy's training run had."""
+    import yaml
+
+    from skillforge.evaluation import load_policy
+
+    recipe = yaml.safe_load((ROOT / "examples" / "grasp_tools.yaml").read_text())
+    trained = load_policy("pretrained:grasp", None).config
+    assert trained["select"]["task"] == recipe["select"]["task"]
+    assert trained["select"]["learner"] == recipe["select"]["learner"]
+    for section in ("task", "learner"):
+        for key, value in recipe[section].items():
+            assert trained[section][key] == value, f"{section}.{key}: recipe {value}, checkpoint {trained[section][key]}"
