@@ -24,7 +24,7 @@ test: install
 	$(PY) -m pytest -q
 
 lint: install
-	$(VENV)/bin/ruff check skillforge robots tasks plugins tests
+	$(VENV)/bin/ruff check skillforge robots tasks plugins tests benchmarks
 
 bench: install
 	$(PY) benchmarks/bench_render.py

@@ -61,7 +61,6 @@ def fit(name: str, overrides: dict, shift: int, data: dict[str, np.ndarray], val
     import gymnasium
     import torch
     from rsl_rl.utils import resolve_class
-
     from skillforge.plugins.learners.ppo.config import DEFAULT
     from skillforge.plugins.learners.ppo.imitation import random_shift
     from skillforge.plugins.learners.ppo.learner import build_train_cfg

@@ -21,12 +21,13 @@ import torch
 
 
 def bench_envs(workers: list[int], steps: int, repeats: int) -> list[dict]:
-    from skillforge.config import compose
-    from skillforge.env_factory import EnvFactory
-    from skillforge.plugin_manager import default_registry
     from skillforge.plugins.learners.ppo.observations import ObservationLayout
     from skillforge.plugins.learners.ppo.vec_env import TrainingEnvs
     from skillforge.plugins.learners.ppo.workers import make_vector_env
+
+    from skillforge.config import compose
+    from skillforge.env_factory import EnvFactory
+    from skillforge.plugin_manager import default_registry
 
     torch.set_num_threads(1)
     _, registry = default_registry()

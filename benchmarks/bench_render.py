@@ -13,9 +13,9 @@ import json
 import statistics
 import time
 
-import skillforge  # noqa: F401  (sets MUJOCO_GL=egl when headless)
 import mujoco
 
+import skillforge  # noqa: F401  (sets MUJOCO_GL=egl when headless)
 from skillforge.config import compose
 from skillforge.plugin_manager import default_registry
 
