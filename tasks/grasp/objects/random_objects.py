@@ -219,7 +219,7 @@ def _cluster(rng: np.random.Generator, colour: _Materials) -> list[GeomPart]:
 
 
 def _flat(rng: np.random.Generator, colour: _Materials) -> list[GeomPart]:
-    """1-3 flat convex plates 5-15 mm thick, end to end: scrapers, blades, spatulas, scissor-like outlines."""
+    """1-3 flat convex plates 5-15 mm thick, end to end: blades, scrapers, spatulas, rulers."""
     from scipy.spatial import ConvexHull
 
     parts, x = [], 0.0
