@@ -15,16 +15,10 @@ import json
 
 
 def measure(objects: str, episodes: int, seed: int, per_tray: int) -> dict:
+    from grasp_bench import expert_env
     from skillforge.tasks.grasp.expert import scripted_grasp
 
-    from skillforge.config import compose
-    from skillforge.env_factory import EnvFactory
-    from skillforge.plugin_manager import default_registry
-
-    _, registry = default_registry()
-    resolved = compose(registry, ["task=grasp", f"task.num_objects={per_tray}", f"task.objects={objects}",
-                                  "task.image_obs=false"], need_learner=False)
-    env = EnvFactory(resolved.to_dict())(0)
+    env = expert_env(objects, per_tray)
     task = env.unwrapped
     successes, failures = 0, collections.Counter()
     for episode in range(episodes):

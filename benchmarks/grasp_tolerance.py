@@ -33,17 +33,12 @@ def label(offset: tuple[float, float, float]) -> str:
 
 
 def measure(objects: str, trials: int, seed: int) -> dict[str, dict[str, float]]:
+    from grasp_bench import expert_env
     from skillforge.tasks.grasp.expert import choose_grasp, scripted_grasp
 
-    from skillforge.config import compose
-    from skillforge.env_factory import EnvFactory
     from skillforge.evaluation import trial_options
-    from skillforge.plugin_manager import default_registry
 
-    _, registry = default_registry()
-    resolved = compose(registry, ["task=grasp", "task.num_objects=1", f"task.objects={objects}",
-                                  "task.image_obs=false"], need_learner=False)
-    env = EnvFactory(resolved.to_dict())(0)
+    env = expert_env(objects)
     task = env.unwrapped
     results: dict[str, dict[str, float]] = {}
     for name in task.object_set.names():

@@ -1,0 +1,15 @@
+"""What the grasp diagnostics share: one grasp env without rendering, for runs of the scripted expert."""
+
+from __future__ import annotations
+
+
+def expert_env(objects: str, per_tray: int = 1):
+    """A single grasp env on ``objects`` with ``per_tray`` of them in the tray, images off (the expert reads state)."""
+    from skillforge.config import compose
+    from skillforge.env_factory import EnvFactory
+    from skillforge.plugin_manager import default_registry
+
+    _, registry = default_registry()
+    resolved = compose(registry, ["task=grasp", f"task.num_objects={per_tray}", f"task.objects={objects}",
+                                  "task.image_obs=false"], need_learner=False)
+    return EnvFactory(resolved.to_dict())(0)
