@@ -4,7 +4,7 @@ Episodes seeded from ``--seed``, one object from the set alone in the tray unles
 says otherwise, the expert's closed-loop actions (``expert.scripted_grasp``), no rendering. Prints the
 successes and the failures per procedural family (or per object name for other sets). Run:
 
-    python benchmarks/expert_success.py [--objects random] [--episodes 200] [--json]
+    python benchmarks/expert_success.py [--objects random] [--episodes 200] [--set task.KEY=VALUE] [--json]
 """
 
 from __future__ import annotations
@@ -14,11 +14,11 @@ import collections
 import json
 
 
-def measure(objects: str, episodes: int, seed: int, per_tray: int) -> dict:
+def measure(objects: str, episodes: int, seed: int, per_tray: int, overrides: tuple[str, ...] = ()) -> dict:
     from grasp_bench import expert_env
     from skillforge.tasks.grasp.expert import scripted_grasp
 
-    env = expert_env(objects, per_tray)
+    env = expert_env(objects, per_tray, overrides)
     task = env.unwrapped
     successes, failures = 0, collections.Counter()
     for episode in range(episodes):
@@ -39,9 +39,11 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--seed", type=int, default=5000)
     parser.add_argument("--objects-per-tray", type=int, default=1)
+    parser.add_argument("--set", action="append", default=[], metavar="task.KEY=VALUE",
+                        help="a task setting, e.g. task.expert_grasp_slack=1 (repeatable)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-    result = measure(args.objects, args.episodes, args.seed, args.objects_per_tray)
+    result = measure(args.objects, args.episodes, args.seed, args.objects_per_tray, tuple(args.set))
     if args.json:
         print(json.dumps(result, indent=2))
         return

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 
-def expert_env(objects: str, per_tray: int = 1):
-    """A single grasp env on ``objects`` with ``per_tray`` of them in the tray, images off (the expert reads state)."""
+def expert_env(objects: str, per_tray: int = 1, overrides: tuple[str, ...] = ()):
+    """A single grasp env on ``objects`` with ``per_tray`` of them in the tray, images off (the expert reads state);
+    ``overrides`` are more ``task.KEY=VALUE`` settings."""
     from skillforge.config import compose
     from skillforge.env_factory import EnvFactory
     from skillforge.plugin_manager import default_registry
 
     _, registry = default_registry()
     resolved = compose(registry, ["task=grasp", f"task.num_objects={per_tray}", f"task.objects={objects}",
-                                  "task.image_obs=false"], need_learner=False)
+                                  "task.image_obs=false", *overrides], need_learner=False)
     return EnvFactory(resolved.to_dict())(0)

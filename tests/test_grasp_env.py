@@ -132,6 +132,20 @@ def test_reset_options_that_cannot_be_honoured_are_clear_errors(tools_env):
         tools_env.reset(options={"objects": ["hammer"], "distractors": 9})
 
 
+def test_the_jaw_starts_at_a_random_yaw_unless_start_yaw_range_is_zero():
+    def start_yaws(env):
+        return [float(np.arctan2(*env.reset(seed=seed)[0]["proprio"][3:5])) for seed in range(4)]
+
+    spread = make_env("task.num_objects=1", "task.image_obs=false")
+    fixed = make_env("task.num_objects=1", "task.image_obs=false", "task.start_yaw_range=0")
+    try:
+        assert np.ptp(start_yaws(spread)) > 0.3
+        assert start_yaws(fixed) == pytest.approx([0.0] * 4, abs=0.01)  # as in pybullet's Kuka: angle 0
+    finally:
+        spread.close()
+        fixed.close()
+
+
 def test_episodes_swap_objects_without_recompiling_until_the_pool_is_spent(env):
     env.reset(seed=6)
     model, seen = env.model, []

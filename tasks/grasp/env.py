@@ -143,7 +143,7 @@ class GraspEnv(RobotTaskEnv):
         cfg = self.config
         xy = self.tray.origin[:2] + rng.uniform(-cfg.start_spread, cfg.start_spread, 2)
         target = np.array([xy[0], xy[1], self.tray.floor_z + cfg.start_height])
-        yaw = float(rng.uniform(-np.pi / 2, np.pi / 2))
+        yaw = float(rng.uniform(-cfg.start_yaw_range, cfg.start_yaw_range))
         result = self.robot.ik.solve(self.robot.home_qpos, target - self.robot.base_pos, top_down_rotation(yaw))
         self.set_arm_qpos(result.q_arm)
         self.data.qpos[self.finger_qpos_adr] = self.robot.description.gripper_open
