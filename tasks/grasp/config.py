@@ -47,6 +47,9 @@ class GraspConfig(TaskConfig):
     descend_step: float = field(default=0.03, metadata={"help": "automatic descent per step (m)"})
     grasp_height: float = field(default=0.018, metadata={
         "help": "TCP height above the tray floor where the descent stops and the gripper closes (m)"})
+    expert_grasp_slack: float = field(default=0.0, metadata={
+        "help": "the expert takes the grasp nearest the jaw among those holding within this much of the best "
+                "score (centre-of-mass offset over grip height); 0: always the best-holding grasp"})
     # ---- the scripted close-and-lift ---------------------------------------------------------
     lift_to: float = field(default=0.32, metadata={"help": "TCP height above the table the lift ends at (m)"})
     lift_threshold: float = field(default=0.2, metadata={

@@ -95,15 +95,41 @@ def _world_parts(env: GraspEnv, slot: int) -> list[np.ndarray]:
     return [local @ rot.T + pos for local in env.slots.part_points(slot)]
 
 
+JAW_TURN_COST = 0.05  # m per rad: how far the jaw would rather move than turn, when choosing between grasps
+
+
+def jaw_distance(pose: GraspPose, xy: np.ndarray, yaw: float) -> float:
+    """How far the jaw at ``xy``, ``yaw`` is from ``pose``: metres moved plus turning at JAW_TURN_COST."""
+    return float(np.linalg.norm(pose.xy - xy)) + JAW_TURN_COST * abs(turn_needed(pose.yaw, yaw))
+
+
+def nearest_good_grasp(candidates: list[GraspPose], slack: float, xy: np.ndarray, yaw: float) -> GraspPose | None:
+    """Of the grasps holding within ``slack`` of the best one's score, the one nearest the jaw.
+
+    With ``slack`` 0 this is the best-holding grasp. With some slack the expert goes to whichever good
+    grasp the jaw is already nearest, so a student between two equally good grasps is not told to go
+    to the one it is not near.
+    """
+    if not candidates:
+        return None
+    best = min(candidates, key=lambda pose: pose.rank)
+    good = [pose for pose in candidates if pose.blocked == best.blocked and pose.score <= best.score + slack]
+    return min(good, key=lambda pose: (jaw_distance(pose, xy, yaw), pose.rank))
+
+
 def object_grasp(env: GraspEnv, slot: int) -> GraspPose | None:
-    """The best grasp on the object in ``slot`` as it lies now: unblocked if it can be, then best-holding."""
+    """The grasp on the object in ``slot`` as it lies now: unblocked if it can be, then best-holding
+    (with ``task.expert_grasp_slack``: the nearest of those almost as good)."""
     parts = _world_parts(env, slot)
     own = np.concatenate(parts)
     others = [points for other in env.active_slots if other != slot for points in _world_parts(env, other)]
     other_points = np.concatenate(others) if others else np.zeros((0, 3))
     com_xy = env.data.xipos[env.slots.body_ids[slot]][:2]
     candidates = [pose for part in parts for pose in part_grasps(part, own, other_points, com_xy)]
-    return min(candidates, key=lambda pose: pose.rank, default=None)
+    slack = env.config.expert_grasp_slack
+    if slack <= 0:
+        return min(candidates, key=lambda pose: pose.rank, default=None)
+    return nearest_good_grasp(candidates, slack, env.controller.target_pos[:2], env.controller.target_yaw)
 
 
 def choose_grasp(env: GraspEnv) -> GraspPose | None:
