@@ -1,6 +1,6 @@
 # The recipe of the shipped pretrained:grasp (docs/RESULTS.md): DAgger from the grasp task's scripted
 # expert on random objects only (imitation of its actions from pixels, images shifted at random),
-# then PPO; the keypoint image encoder; one object in the tray and a closer camera.
+# then PPO; the keypoint image encoder; one object in the tray, a closer camera, the jaw starting at yaw 0.
 #   .venv/bin/skillforge run config=examples/grasp_tools.yaml          (~80 min on 2 CPU cores)
 #   .venv/bin/skillforge eval runs/grasp-ppo/<stamp> task.objects=tools trials=100
 # Any key can still be overridden on the command line after config=.
@@ -11,6 +11,7 @@ task:
   num_objects: 1
   camera_distance: 0.66
   camera_elevation: 62
+  start_yaw_range: 0  # the jaw starts at yaw 0, as pybullet's Kuka does: it makes the turn learnable
 learner:
   image_encoder: keypoints
   cnn_kernels: [8, 3, 3]

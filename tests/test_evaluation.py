@@ -59,8 +59,8 @@ def test_eval_on_the_tools_gives_a_row_per_test_tool_with_its_category(tmp_path,
 
 
 RESULTS_TABLE = {  # docs/RESULTS.md, pretrained:grasp, 100 seeded trials per tool: 95% Wilson intervals
-    "hammer": (0.790, 0.922), "pipe": (0.963, 1.0), "scissors": (0.016, 0.098),
-    "clamp": (0.366, 0.557), "rebar": (0.963, 1.0), "cordless_drill": (0.184, 0.354)}
+    "hammer": (0.711, 0.867), "pipe": (0.963, 1.0), "scissors": (0.070, 0.198),
+    "clamp": (0.532, 0.718), "rebar": (0.963, 1.0), "cordless_drill": (0.375, 0.567)}
 
 
 def test_the_shipped_checkpoint_reproduces_its_results_table_within_the_intervals(tmp_path, capsys):

@@ -132,12 +132,12 @@ def test_reset_options_that_cannot_be_honoured_are_clear_errors(tools_env):
         tools_env.reset(options={"objects": ["hammer"], "distractors": 9})
 
 
-def test_the_jaw_starts_at_a_random_yaw_unless_start_yaw_range_is_zero():
+def test_the_jaw_starts_at_yaw_zero_unless_start_yaw_range_spreads_it():
     def start_yaws(env):
         return [float(np.arctan2(*env.reset(seed=seed)[0]["proprio"][3:5])) for seed in range(4)]
 
-    spread = make_env("task.num_objects=1", "task.image_obs=false")
-    fixed = make_env("task.num_objects=1", "task.image_obs=false", "task.start_yaw_range=0")
+    spread = make_env("task.num_objects=1", "task.image_obs=false", "task.start_yaw_range=1.5708")
+    fixed = make_env("task.num_objects=1", "task.image_obs=false")
     try:
         assert np.ptp(start_yaws(spread)) > 0.3
         assert start_yaws(fixed) == pytest.approx([0.0] * 4, abs=0.01)  # as in pybullet's Kuka: angle 0

@@ -37,8 +37,9 @@ class GraspConfig(TaskConfig):
     start_height: float = field(default=0.30, metadata={"help": "TCP height above the tray floor at reset (m)"})
     start_spread: float = field(default=0.08, metadata={
         "help": "the TCP starts uniformly within this distance of the tray centre in x and y (m)"})
-    start_yaw_range: float = field(default=1.5707963267948966, metadata={
-        "help": "the jaw's yaw at reset is uniform within this of 0 (rad; 0: always the same, as in the paper's env)"})
+    start_yaw_range: float = field(default=0.0, metadata={
+        "help": "the jaw's yaw at reset is uniform within this of 0 (rad); 0: always 0, as pybullet's Kuka in the "
+                "paper's env (a student learns the turn far better, docs/RESULTS.md); 1.5708: anywhere"})
     # ---- actions -----------------------------------------------------------------------------
     auto_descend: bool = field(default=True, metadata={
         "help": "true: action (dx, dy, dyaw), fixed descent per step; false: (dx, dy, dz, dyaw, close)"})
