@@ -139,7 +139,7 @@ class GraspEnv(RobotTaskEnv):
         return [*self.target_slots, *self.distractor_slots]
 
     def _start_arm(self, rng: np.random.Generator) -> None:
-        """Teleport the arm to a random top-down pose above the tray, gripper open."""
+        """Teleport the arm top-down above a random point of the tray, the jaw within ``start_yaw_range`` of yaw 0, open."""
         cfg = self.config
         xy = self.tray.origin[:2] + rng.uniform(-cfg.start_spread, cfg.start_spread, 2)
         target = np.array([xy[0], xy[1], self.tray.floor_z + cfg.start_height])
