@@ -4,8 +4,8 @@ A look, in minutes, at whether a change to the task or the model makes the exper
 hour-long run. It collects expert-labelled steps under a run config (each episode executes the expert's
 action with a probability drawn per episode and the expert's action plus Gaussian noise otherwise, so
 the states spread like DAgger's), fits a freshly built actor of that config by mean squared error
-(the learner's own actor class, the warm start's image shift, learning rate, minibatch size and
-gradient clip), and prints per action dimension the held-out R^2 (1 - MSE / label variance) on new
+(the learner's own actor class and the warm start's fit: its image shift, learning rate, minibatch
+size and gradient clip), and prints per action dimension the held-out R^2 (1 - MSE / label variance) on new
 random objects and on the six test tools. R^2 near 0: the student learns nothing of that dimension.
 Run:
 
@@ -59,7 +59,7 @@ def r_squared(actor, layout, obs: dict, labels: np.ndarray) -> list[float]:
 def probe(config: str, overrides: tuple[str, ...], episodes: int, updates: int, seed: int, noise: float) -> dict:
     import torch
     from skillforge.plugins.learners.ppo.config import resolve_hyperparameters
-    from skillforge.plugins.learners.ppo.imitation import DemonstrationSet
+    from skillforge.plugins.learners.ppo.imitation import DemonstrationSet, fit_actor
     from skillforge.plugins.learners.ppo.learner import build_train_cfg
     from skillforge.plugins.learners.ppo.observations import ObservationLayout
     from skillforge.plugins.learners.ppo.policy import build_actor
@@ -91,14 +91,7 @@ def probe(config: str, overrides: tuple[str, ...], episodes: int, updates: int, 
     with torch.no_grad():
         actor.update_normalization(layout.to_tensordict(train_obs, "cpu"))
     optimizer = torch.optim.Adam([p for p in actor.parameters() if p.requires_grad], lr=learner.warm_start_lr)
-    rng = np.random.default_rng(seed)
-    for _ in range(updates):
-        batch, target = data.sample(hp.minibatch_size, rng, "cpu")
-        loss = torch.nn.functional.mse_loss(actor(batch), target)
-        optimizer.zero_grad()
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(actor.parameters(), 1.0)
-        optimizer.step()
+    fit_actor(actor, optimizer, data, updates, hp.minibatch_size, np.random.default_rng(seed), "cpu")
     return {"config": config, "overrides": list(overrides), "train_steps": len(train_labels), "updates": updates,
             "actions": list(ACTION_NAMES.get(num_actions, range(num_actions))),
             "r2_train": r_squared(actor, layout, train_obs, train_labels),

@@ -113,6 +113,8 @@ def nearest_good_grasp(candidates: list[GraspPose], slack: float, xy: np.ndarray
     if not candidates:
         return None
     best = min(candidates, key=lambda pose: pose.rank)
+    if slack <= 0:  # the best-holding grasp, even where another one scores exactly as well
+        return best
     good = [pose for pose in candidates if pose.blocked == best.blocked and pose.score <= best.score + slack]
     return min(good, key=lambda pose: (jaw_distance(pose, xy, yaw), pose.rank))
 
@@ -126,10 +128,8 @@ def object_grasp(env: GraspEnv, slot: int) -> GraspPose | None:
     other_points = np.concatenate(others) if others else np.zeros((0, 3))
     com_xy = env.data.xipos[env.slots.body_ids[slot]][:2]
     candidates = [pose for part in parts for pose in part_grasps(part, own, other_points, com_xy)]
-    slack = env.config.expert_grasp_slack
-    if slack <= 0:
-        return min(candidates, key=lambda pose: pose.rank, default=None)
-    return nearest_good_grasp(candidates, slack, env.controller.target_pos[:2], env.controller.target_yaw)
+    target = env.controller
+    return nearest_good_grasp(candidates, env.config.expert_grasp_slack, target.target_pos[:2], target.target_yaw)
 
 
 def choose_grasp(env: GraspEnv) -> GraspPose | None:

@@ -114,15 +114,21 @@ class DaggerWarmStart:
 
     def fit(self) -> float:
         """``updates`` minibatches of regression of the actor's mean onto the labels; the mean loss."""
-        losses = []
-        for _ in range(self.updates):
-            batch, target = self.data.sample(self.batch_size, self.rng, self.device)
-            loss = torch.nn.functional.mse_loss(self.actor(batch), target)
-            self.optimizer.zero_grad()
-            loss.backward()
-            if torch.distributed.is_initialized():  # under torchrun: average over ranks, as rsl-rl's PPO does
-                reduce_gradients_in_buckets(self.actor.parameters(), torch.distributed.get_world_size(), 25.0)
-            torch.nn.utils.clip_grad_norm_(self.actor.parameters(), 1.0)
-            self.optimizer.step()
-            losses.append(loss.item())
-        return float(np.mean(losses)) if losses else float("nan")
+        return fit_actor(self.actor, self.optimizer, self.data, self.updates, self.batch_size, self.rng, self.device)
+
+
+def fit_actor(actor: torch.nn.Module, optimizer: torch.optim.Optimizer, data: DemonstrationSet, updates: int,
+              batch_size: int, rng: np.random.Generator, device: str) -> float:
+    """``updates`` minibatches from ``data`` regressing the actor's mean onto the labels; the mean loss."""
+    losses = []
+    for _ in range(updates):
+        batch, target = data.sample(batch_size, rng, device)
+        loss = torch.nn.functional.mse_loss(actor(batch), target)
+        optimizer.zero_grad()
+        loss.backward()
+        if torch.distributed.is_initialized():  # under torchrun: average over ranks, as rsl-rl's PPO does
+            reduce_gradients_in_buckets(actor.parameters(), torch.distributed.get_world_size(), 25.0)
+        torch.nn.utils.clip_grad_norm_(actor.parameters(), 1.0)
+        optimizer.step()
+        losses.append(loss.item())
+    return float(np.mean(losses)) if losses else float("nan")
