@@ -6,7 +6,7 @@ fixed offset: along the jaw's axis (the object's long axis there), across it (th
 closes) or turned in yaw. Prints the share of trials that still lift, per object and offset: what a
 learned policy's error at the close may be before it fails (compare ``grasp_errors.py``). Run:
 
-    python benchmarks/grasp_tolerance.py [--objects tools] [--trials 10] [--json]
+    python benchmarks/grasp_tolerance.py [--objects tools] [--trials 10] [--set task.KEY=VALUE] [--json]
 """
 
 from __future__ import annotations
@@ -32,13 +32,13 @@ def label(offset: tuple[float, float, float]) -> str:
     return f"yaw {yaw:+.0f}°" if yaw else "expert's pose"
 
 
-def measure(objects: str, trials: int, seed: int) -> dict[str, dict[str, float]]:
+def measure(objects: str, trials: int, seed: int, overrides: tuple[str, ...] = ()) -> dict[str, dict[str, float]]:
     from grasp_bench import expert_env
     from skillforge.tasks.grasp.expert import choose_grasp, scripted_grasp
 
     from skillforge.evaluation import trial_options
 
-    env = expert_env(objects)
+    env = expert_env(objects, overrides=overrides)
     task = env.unwrapped
     results: dict[str, dict[str, float]] = {}
     for name in task.object_set.names():
@@ -64,9 +64,11 @@ def main() -> None:
     parser.add_argument("--objects", default="tools")
     parser.add_argument("--trials", type=int, default=10)
     parser.add_argument("--seed", type=int, default=10_000, help="the first trial's seed (skillforge eval's seed=)")
+    parser.add_argument("--set", action="append", default=[], metavar="task.KEY=VALUE",
+                        help="a task setting, e.g. task.grasp_height=0.015 (repeatable)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-    results = measure(args.objects, args.trials, args.seed)
+    results = measure(args.objects, args.trials, args.seed, tuple(args.set))
     if args.json:
         print(json.dumps(results, indent=2))
         return

@@ -146,6 +146,26 @@ def test_the_jaw_starts_at_yaw_zero_unless_start_yaw_range_spreads_it():
         fixed.close()
 
 
+def test_first_frame_keeps_the_reset_image_through_the_episode_and_renews_it_at_reset():
+    env = make_env("task.num_objects=1", "task.first_frame=true")
+    try:
+        obs, _ = env.reset(seed=3)
+        first = obs["first_image"].copy()
+        np.testing.assert_array_equal(obs["image"], first)
+        for _ in range(3):
+            obs, *_ = env.step(np.array([1.0, 0.0, 0.5], np.float32))
+        np.testing.assert_array_equal(obs["first_image"], first)
+        assert not np.array_equal(obs["image"], first)  # the arm moved in the current view
+        obs, _ = env.reset(seed=4)
+        np.testing.assert_array_equal(obs["first_image"], obs["image"])
+        assert not np.array_equal(obs["first_image"], first)
+    finally:
+        env.close()
+    plain = make_env("task.image_obs=false")
+    assert "first_image" not in plain.observation_space.spaces
+    plain.close()
+
+
 def test_episodes_swap_objects_without_recompiling_until_the_pool_is_spent(env):
     env.reset(seed=6)
     model, seen = env.model, []

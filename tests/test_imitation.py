@@ -104,6 +104,20 @@ def test_the_demonstration_set_shifts_images_only_when_asked():
         DemonstrationSet(layout, 1, 1, image_shift=-1)
 
 
+def test_a_samples_images_shift_together_so_the_first_and_current_frame_stay_aligned():
+    import gymnasium
+
+    box = gymnasium.spaces.Box(0, 255, (8, 8, 3), np.uint8)
+    layout = ObservationLayout.from_space(gymnasium.spaces.Dict({"image": box, "first_image": box}))
+    data = DemonstrationSet(layout, 1, 64, image_shift=3)
+    image = np.zeros((64, 8, 8, 3), np.uint8)
+    image[:, 4, 4] = 255
+    data.add({"image": image, "first_image": image.copy()}, np.zeros((64, 1), np.float32))
+    batch, _ = data.sample(64, np.random.default_rng(2), "cpu")
+    assert not torch.equal(batch["image"], torch.from_numpy(image).permute(0, 3, 1, 2) / 255.0)  # it did shift
+    assert torch.equal(batch["image"], batch["first_image"])  # by the same offset in both groups
+
+
 def test_beta_falls_linearly_from_its_start_to_zero_at_the_last_iteration():
     cfg, layout, envs = reach_envs()
     hp = resolve_hyperparameters(cfg.learner)

@@ -70,6 +70,9 @@ class GraspConfig(TaskConfig):
     camera_elevation: float = field(default=55.0, metadata={"help": "camera elevation above the tray (deg)"})
     camera_distance: float = field(default=0.85, metadata={"help": "camera distance from the tray centre (m)"})
     camera_fovy: float = field(default=42.0, metadata={"help": "vertical field of view (deg)"})
+    first_frame: bool = field(default=False, metadata={
+        "help": "also observe the episode's first image ('first_image'), taken at reset before the arm comes "
+                "down between the camera and the object: a memory of the tray as it was"})
     randomize: bool = field(default=False, metadata={
         "help": "per episode: jitter camera poses, light and the colours of table, tray and objects"})
     camera_jitter: float = field(default=0.03, metadata={

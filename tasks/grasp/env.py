@@ -6,6 +6,7 @@ step) the gripper closes, lifts and holds inside that step, and the episode ends
 
 Observation (gymnasium Dict):
     image       uint8 (S, S, 3 * cameras): the tray cameras, stacked along the channels
+    first_image with ``first_frame``: ``image`` as it was at reset, before the arm hid part of the tray
     proprio     float32 (7,): TCP position - tray origin (3), sin yaw, cos yaw, gripper opening (0 closed,
                 1 open), fraction of the episode's steps used
     privileged  float32 (max_objects * 7,): per object (targets, then distractors, zero-padded) its
@@ -64,11 +65,14 @@ class GraspEnv(RobotTaskEnv):
         self.controller = robot.controller(bounds=((cx - hx, cy - hy, self.grasp_z),
                                                    (cx + hx, cy + hy, self.tray.floor_z + config.start_height)))
         size, n_act = config.image_size, 3 if config.auto_descend else 5
+        image_space = gymnasium.spaces.Box(0, 255, (size, size, 3 * config.cameras), np.uint8)
         self.observation_space = gymnasium.spaces.Dict({
-            "image": gymnasium.spaces.Box(0, 255, (size, size, 3 * config.cameras), np.uint8),
+            "image": image_space,
+            **({"first_image": image_space} if config.first_frame else {}),
             "proprio": gymnasium.spaces.Box(_PROPRIO_LOW, _PROPRIO_HIGH, dtype=np.float32),
             "privileged": gymnasium.spaces.Box(-_REACH, _REACH, (config.max_objects * 7,), np.float32),
         })
+        self._first_image: np.ndarray | None = None
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (n_act,), np.float32)
         self._install(self.model)
 
@@ -132,6 +136,7 @@ class GraspEnv(RobotTaskEnv):
         self._skill_controller = None
         self._rest_z = np.array([data.xipos[self.slots.body_ids[s], 2] for s in self.target_slots])
         self.step_count, self.outcome = 0, None
+        self._first_image = None  # the next observation is the episode's first
         return self.observe(), {"objects": [self.slots.objects[s].name for s in self.active_slots]}
 
     @property
@@ -217,7 +222,12 @@ class GraspEnv(RobotTaskEnv):
             pose = self.slots.pose(self.data, slot)
             privileged[row, :3] = pose[:3] - self.tray.origin
             privileged[row, 3:] = pose[3:]
-        return {"image": image, "proprio": np.clip(proprio, _PROPRIO_LOW, _PROPRIO_HIGH),
+        first = {}
+        if cfg.first_frame:
+            if self._first_image is None:
+                self._first_image = image.copy()
+            first = {"first_image": self._first_image}
+        return {"image": image, **first, "proprio": np.clip(proprio, _PROPRIO_LOW, _PROPRIO_HIGH),
                 "privileged": np.clip(privileged.ravel(), -_REACH, _REACH)}
 
     def _render_image(self) -> np.ndarray:

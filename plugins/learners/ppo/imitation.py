@@ -29,12 +29,24 @@ from skillforge.errors import ConfigError
 
 def random_shift(images: np.ndarray, pixels: int, rng: np.random.Generator) -> np.ndarray:
     """Each HxWxC image moved by up to ``pixels`` in x and y, the border repeated into the gap."""
+    return shift_images(images, pixels, *shift_offsets(len(images), pixels, rng))
+
+
+def shift_offsets(count: int, pixels: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Per image, the window (row, column) of a shift by up to ``pixels``: drawn once per sample, so all of a
+    sample's images (the current and the first frame) move together and keep their relative positions."""
+    if pixels <= 0:
+        return np.zeros(count, int), np.zeros(count, int)
+    return rng.integers(0, 2 * pixels + 1, count), rng.integers(0, 2 * pixels + 1, count)
+
+
+def shift_images(images: np.ndarray, pixels: int, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """The images moved by the windows ``rows``, ``cols`` of :func:`shift_offsets`."""
     if pixels <= 0:
         return images
     count, height, width = images.shape[:3]
     padded = np.pad(images, ((0, 0), (pixels, pixels), (pixels, pixels), (0, 0)), mode="edge")
     windows = sliding_window_view(padded, (height, width), axis=(1, 2))  # a view: (N, 2p+1, 2p+1, C, H, W)
-    rows, cols = rng.integers(0, 2 * pixels + 1, count), rng.integers(0, 2 * pixels + 1, count)
     return np.ascontiguousarray(windows[np.arange(count), rows, cols].transpose(0, 2, 3, 1))
 
 
@@ -70,8 +82,9 @@ class DemonstrationSet:
     def sample(self, batch: int, rng: np.random.Generator, device: str) -> tuple[TensorDict, torch.Tensor]:
         rows = rng.integers(0, self.size, size=min(batch, self.size))
         obs = {name: column[rows] for name, column in self.columns.items()}
-        for name in self._images & obs.keys():
-            obs[name] = random_shift(obs[name], self.image_shift, rng)
+        offsets = shift_offsets(len(rows), self.image_shift, rng)
+        for name in sorted(self._images & obs.keys()):
+            obs[name] = shift_images(obs[name], self.image_shift, *offsets)
         obs = self.layout.to_tensordict(obs, device)
         return obs, torch.from_numpy(self.labels[rows]).to(device)
 
