@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from skillforge.tasks.grasp.expert import GraspPose, nearest_good_grasp, scripted_grasp
+from skillforge.tasks.grasp.expert import GraspPose, choose_grasp, nearest_good_grasp, scripted_grasp, with_wide_cost
 from skillforge.tasks.grasp.objects.tools import TEST_TOOLS
 
 from skillforge.config import compose
@@ -11,8 +11,28 @@ from skillforge.evaluation import trial_options
 from skillforge.plugin_manager import default_registry
 
 
-def pose(x: float, yaw: float, score: float, blocked: int = 0) -> GraspPose:
-    return GraspPose(np.array([x, 0.0]), yaw, 0.02, score, blocked)
+def pose(x: float, yaw: float, score: float, blocked: int = 0, width: float = 0.02) -> GraspPose:
+    return GraspPose(np.array([x, 0.0]), yaw, width, score, blocked)
+
+
+def test_the_wide_cost_charges_only_the_width_beyond_five_cm():
+    narrow, wide = pose(0.0, 0.0, 1.0, width=0.05), pose(0.0, 0.0, 1.0, width=0.07)
+    assert with_wide_cost(narrow, 1.0).score == 1.0
+    assert with_wide_cost(wide, 1.0).score == pytest.approx(3.0)  # 2 cm too wide at 1 per cm
+    assert with_wide_cost(wide, 0.0) is wide
+
+
+def test_with_the_wide_cost_the_expert_grasps_the_clamp_by_an_arm_not_across_bar_and_screw():
+    def clamp_width(*overrides):
+        env = make_env(*overrides)
+        try:
+            env.reset(seed=10_000, options=trial_options("clamp", 0))
+            return choose_grasp(env.unwrapped).width
+        finally:
+            env.close()
+
+    assert clamp_width() > 0.06  # the best-holding grasp spans 66 mm of the 78 the jaw allows
+    assert clamp_width("task.expert_wide_cost=1") < 0.03
 
 
 def test_without_slack_the_best_holding_grasp_wins_and_with_slack_the_nearest_good_one():
@@ -32,11 +52,16 @@ def test_slack_never_trades_an_unblocked_grasp_for_a_blocked_one_and_turning_cou
     assert nearest_good_grasp([straight, turned], 0.5, np.zeros(2), 0.0) is straight
 
 
-@pytest.mark.parametrize("slack", [0.0, 0.2])
-def test_the_expert_lifts_every_test_tool_with_and_without_slack(slack):
+def make_env(*overrides: str):
     _, registry = default_registry()
-    env = build_env(compose(registry, ["task=grasp", "learner=scripted", "task.objects=tools", "task.num_objects=1",
-                                       "task.image_obs=false", f"task.expert_grasp_slack={slack}"]))
+    return build_env(compose(registry, ["task=grasp", "learner=scripted", "task.objects=tools", "task.num_objects=1",
+                                        "task.image_obs=false", *overrides]))
+
+
+@pytest.mark.parametrize("setting", ["task.expert_grasp_slack=0", "task.expert_grasp_slack=0.2",
+                                     "task.expert_wide_cost=1"])
+def test_the_expert_lifts_every_test_tool_with_slack_or_the_wide_cost(setting):
+    env = make_env(setting)
     try:
         lifted = []
         for seed, tool in enumerate(TEST_TOOLS):

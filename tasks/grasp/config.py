@@ -51,6 +51,9 @@ class GraspConfig(TaskConfig):
     expert_grasp_slack: float = field(default=0.0, metadata={
         "help": "the expert takes the grasp nearest the jaw among those holding within this much of the best "
                 "score (centre-of-mass offset over grip height); 0: always the best-holding grasp"})
+    expert_wide_cost: float = field(default=0.0, metadata={
+        "help": "added to a grasp's score per cm it is wider than 5 cm, so the expert prefers grasps that leave "
+                "the jaw room to miss by a little; 0: width does not matter"})
     # ---- the scripted close-and-lift ---------------------------------------------------------
     lift_to: float = field(default=0.32, metadata={"help": "TCP height above the table the lift ends at (m)"})
     lift_threshold: float = field(default=0.2, metadata={

@@ -4,12 +4,13 @@ The grasp comes from the object's geometry in the world (privileged, so it is an
 policy): candidates along each geom's long horizontal axis (PCA), the jaw closing across it; a
 candidate must fit the open jaw with nothing of the object under a finger, and the one kept holds
 the weight with the least torque (centre-of-mass offset over the height the pads can grip), and
-grasps with another object between or under the fingers come last.
+grasps with another object between or under the fingers come last. With ``task.expert_wide_cost`` a
+grasp wider than 5 cm pays for each cm beyond: it must be placed within millimetres.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -20,6 +21,7 @@ if TYPE_CHECKING:
 MAX_JAW_WIDTH = 0.078  # m: the jaw opens to 88 mm; leave room for the approach
 FINGER_REACH = 0.058  # m: open fingers occupy 44-56 mm either side of the TCP; beyond that nothing is in the way
 PAD_HALF_WIDTH = 0.012  # m: half the pad's width along the object's axis, with a little margin
+ROOMY_WIDTH = 0.05  # m: a grasp up to this wide leaves the open jaw >= 19 mm to spare either side
 
 
 @dataclass(frozen=True)
@@ -119,6 +121,13 @@ def nearest_good_grasp(candidates: list[GraspPose], slack: float, xy: np.ndarray
     return min(good, key=lambda pose: (jaw_distance(pose, xy, yaw), pose.rank))
 
 
+def with_wide_cost(pose: GraspPose, cost: float) -> GraspPose:
+    """``pose`` with ``cost`` added to its score per cm it is wider than ROOMY_WIDTH: a grasp spanning
+    nearly the whole opening must be placed within millimetres, one a student rarely makes."""
+    excess = max(0.0, pose.width - ROOMY_WIDTH) / 0.01
+    return replace(pose, score=pose.score + cost * excess) if excess and cost else pose
+
+
 def object_grasp(env: GraspEnv, slot: int) -> GraspPose | None:
     """The grasp on the object in ``slot`` as it lies now: unblocked if it can be, then best-holding
     (with ``task.expert_grasp_slack``: the nearest of those almost as good)."""
@@ -127,7 +136,8 @@ def object_grasp(env: GraspEnv, slot: int) -> GraspPose | None:
     others = [points for other in env.active_slots if other != slot for points in _world_parts(env, other)]
     other_points = np.concatenate(others) if others else np.zeros((0, 3))
     com_xy = env.data.xipos[env.slots.body_ids[slot]][:2]
-    candidates = [pose for part in parts for pose in part_grasps(part, own, other_points, com_xy)]
+    candidates = [with_wide_cost(pose, env.config.expert_wide_cost)
+                  for part in parts for pose in part_grasps(part, own, other_points, com_xy)]
     target = env.controller
     return nearest_good_grasp(candidates, env.config.expert_grasp_slack, target.target_pos[:2], target.target_yaw)
 
