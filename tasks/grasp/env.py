@@ -226,7 +226,7 @@ class GraspEnv(RobotTaskEnv):
         if cfg.first_frame:
             if self._first_image is None:
                 self._first_image = image.copy()
-            first = {"first_image": self._first_image}
+            first = {"first_image": self._first_image.copy()}  # a copy: a consumer may write into it
         return {"image": image, **first, "proprio": np.clip(proprio, _PROPRIO_LOW, _PROPRIO_HIGH),
                 "privileged": np.clip(privileged.ravel(), -_REACH, _REACH)}
 
