@@ -66,8 +66,9 @@ FALLBACK_PICK = ("(open_gripper > move_to(above=nearest, height=0.1, yaw_offset=
 
 def test_a_failed_grasp_falls_back_to_a_grasp_at_another_pose(tmp_path, capsys):
     """The first attempt closes the jaw along the tool (turned 90 degrees from the expert's pose) and
-    mostly fails on long tools; the fallback then grasps across it."""
-    run_dir, summary = run(capsys, "task=grasp", "learner=skills", f"skills={FALLBACK_PICK}", "episodes=4",
+    mostly fails on long tools; the fallback then grasps across it. Eight episodes: in the first four
+    the two fallbacks lift one on mujoco 4.0.1 and none on 4.1.0; in all eight, three of four and two of four."""
+    run_dir, summary = run(capsys, "task=grasp", "learner=skills", f"skills={FALLBACK_PICK}", "episodes=8",
                            "learner.success=composition", f"run.root={tmp_path}", "task.objects=tools",
                            "task.num_objects=1")
     spans = read_skill_spans(run_dir / "trace.rrd")
