@@ -83,7 +83,7 @@ class DemonstrationSet:
         rows = rng.integers(0, self.size, size=min(batch, self.size))
         obs = {name: column[rows] for name, column in self.columns.items()}
         offsets = shift_offsets(len(rows), self.image_shift, rng)
-        for name in sorted(self._images & obs.keys()):
+        for name in self._images & obs.keys():  # one offset for all: the order does not matter
             obs[name] = shift_images(obs[name], self.image_shift, *offsets)
         obs = self.layout.to_tensordict(obs, device)
         return obs, torch.from_numpy(self.labels[rows]).to(device)
