@@ -2,7 +2,8 @@
 
 import numpy as np
 import pytest
-from skillforge.tasks.grasp.expert import GraspPose, choose_grasp, nearest_good_grasp, scripted_grasp, with_wide_cost
+from skillforge.tasks.grasp.expert import (GraspPose, choose_grasp, nearest_good_grasp, scripted_grasp, soft_saturate,
+                                           with_wide_cost)
 from skillforge.tasks.grasp.objects.tools import TEST_TOOLS
 
 from skillforge.config import compose
@@ -33,6 +34,32 @@ def test_with_the_wide_cost_the_expert_grasps_the_clamp_by_an_arm_not_across_bar
 
     assert clamp_width() > 0.06  # the best-holding grasp spans 66 mm of the 78 the jaw allows
     assert clamp_width("task.expert_wide_cost=1") < 0.03
+
+
+def test_soft_saturation_keeps_the_unit_range_and_the_order_beyond_it():
+    commands = np.array([-20.0, -np.e, -1.0, -0.3, 0.0, 0.5, 1.0, np.e, 20.0])
+    soft = soft_saturate(commands)
+    assert np.allclose(soft[2:7], commands[2:7])
+    assert soft[7] == pytest.approx(2.0) and soft[1] == pytest.approx(-2.0)
+    assert np.all(np.diff(soft) > 0)  # a larger command stays a larger label
+    assert np.array_equal(np.clip(soft, -1, 1), np.clip(commands, -1, 1))  # the env moves the same
+
+
+def test_the_soft_clipped_expert_moves_exactly_as_the_clipped_one_and_labels_the_whole_turn():
+    def episode(*overrides):
+        env = make_env(*overrides)
+        try:
+            env.reset(seed=10_001, options=trial_options("scissors", 0))
+            first = env.unwrapped.expert_action()
+            info = scripted_grasp(env.unwrapped)
+            return first, env.unwrapped.controller.target_pos.copy(), info["success"]
+        finally:
+            env.close()
+
+    (clipped, clipped_end, clipped_ok), (soft, soft_end, soft_ok) = episode(), episode("task.expert_soft_clip=true")
+    assert np.array_equal(np.clip(soft, -1, 1), clipped)
+    assert np.max(np.abs(soft)) > 1.0  # the first step's turn or move is more than one step's worth
+    assert np.allclose(soft_end, clipped_end) and soft_ok == clipped_ok
 
 
 def test_without_slack_the_best_holding_grasp_wins_and_with_slack_the_nearest_good_one():

@@ -54,6 +54,10 @@ class GraspConfig(TaskConfig):
     expert_wide_cost: float = field(default=0.0, metadata={
         "help": "added to a grasp's score per cm it is wider than 5 cm, so the expert prefers grasps that leave "
                 "the jaw room to miss by a little; 0: width does not matter"})
+    expert_soft_clip: bool = field(default=False, metadata={
+        "help": "the expert's actions beyond [-1, 1] are compressed (logarithmically) instead of clipped: the env "
+                "clips them, so the expert moves the same, but as DAgger labels they tell the student how far it "
+                "still has to move and turn, at every step, not only which way"})
     # ---- the scripted close-and-lift ---------------------------------------------------------
     lift_to: float = field(default=0.32, metadata={"help": "TCP height above the table the lift ends at (m)"})
     lift_threshold: float = field(default=0.2, metadata={

@@ -149,13 +149,24 @@ def choose_grasp(env: GraspEnv) -> GraspPose | None:
     return min(poses, key=lambda pose: (pose.blocked > 0, float(np.linalg.norm(pose.xy - tcp_xy))), default=None)
 
 
+def soft_saturate(command: np.ndarray) -> np.ndarray:
+    """The identity on [-1, 1], logarithmic beyond (2 at e, 3 at e²): clipped to [-1, 1] it is the clipped
+    command, so the env moves the same, but a label of it still says how far there is to go."""
+    magnitude = np.abs(command)
+    return np.where(magnitude <= 1.0, command, np.sign(command) * (1.0 + np.log(np.maximum(magnitude, 1.0))))
+
+
 def servo_action(env: GraspEnv, xy: np.ndarray, yaw: float) -> np.ndarray:
-    """The action moving the TCP toward ``xy`` with the jaw at ``yaw`` (either way round), then down and closed."""
+    """The action moving the TCP toward ``xy`` with the jaw at ``yaw`` (either way round), then down and closed.
+
+    Clipped to [-1, 1], or with ``task.expert_soft_clip`` compressed beyond it (:func:`soft_saturate`).
+    """
     config, target = env.config, env.controller
     yaw_error = turn_needed(yaw, target.target_yaw)
     move = (np.asarray(xy) - target.target_pos[:2]) / config.action_scale
     turn = yaw_error / config.yaw_scale
-    dxy, dyaw = np.clip(move, -1.0, 1.0), float(np.clip(turn, -1.0, 1.0))
+    saturate = soft_saturate if config.expert_soft_clip else (lambda command: np.clip(command, -1.0, 1.0))
+    dxy, dyaw = saturate(move), float(saturate(np.asarray(turn)))
     if config.auto_descend:
         return np.array([dxy[0], dxy[1], dyaw], dtype=np.float32)
     aligned = np.linalg.norm(move) * config.action_scale < 0.01 and abs(yaw_error) < 0.05
