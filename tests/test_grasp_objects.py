@@ -1,6 +1,7 @@
 """The grasp task's object sets: procedural family, construction tools, user folders, and how they simulate."""
 
 import colorsys
+import hashlib
 import json
 import time
 
@@ -58,9 +59,21 @@ def _grasp_width(obj: ObjectModel, min_pad_length: float = 0.02) -> float:
     return best
 
 
-@pytest.fixture(scope="module")
-def random_family():
-    return list(load_object_set("random")) + list(load_object_set("random_heldout"))
+@pytest.fixture(scope="module", params=[1, 2], ids=["revision1", "revision2"])
+def random_family(request):
+    return [*load_object_set("random", revision=request.param), *load_object_set("random_heldout", revision=request.param)]
+
+
+def test_revision_1_is_the_family_every_earlier_result_used_and_revision_2_adds_bladed_objects():
+    first = load_object_set("random")[:40]  # its hash before revisions existed (tests pin it so it cannot drift)
+    assert hashlib.sha256("".join(o.fingerprint() for o in first).encode()).hexdigest()[:16] == "a92f166ed22dd86c"
+    revised = load_object_set("random", revision=2)
+    bladed = [o for o in revised if "bladed" in o.description]
+    assert 0.1 < len(bladed) / len(revised) < 0.2
+    thinnest = min(float(p.bounds[1][2] - p.bounds[0][2]) for o in bladed for p in o.parts)
+    assert thinnest < 0.004  # blades 3-6 mm thick: thinner than any part of revision 1
+    with pytest.raises(ConfigError, match="revision 3 is unknown; valid: 1, 2"):
+        load_object_set("random", revision=3)
 
 
 def test_random_sets_are_deterministic_for_a_seed_and_differ_across_seeds():
@@ -154,6 +167,14 @@ def test_a_sample_of_random_objects_compiles_settles_and_weighs_right():
         tumbled += 1
     # condim 4 has no rolling friction: a few round objects (dumbbells, blobs) still roll after 1 s
     assert resting >= 95 and tumbled == 30
+
+
+def test_bladed_objects_settle_on_their_thin_blades_without_sinking_or_tunnelling():
+    bladed = [o for o in load_object_set("random", revision=2)[:200] if "bladed" in o.description][:15]
+    for obj in bladed:
+        model, data = _drop(obj)
+        assert np.isfinite(data.qpos).all() and np.abs(data.qvel).max() < 2.0, obj.name
+        assert abs(data.qpos[2] - obj.half_height) < 0.008, obj.name  # on the floor, not through it
 
 
 def test_compiled_meshes_sit_where_the_model_says():

@@ -24,6 +24,9 @@ class GraspConfig(TaskConfig):
     mesh_scale: float = field(default=1.0, metadata={"help": "dir: sets only: mesh file units to metres"})
     density: float = field(default=600.0, metadata={"help": "dir: sets only: kg/m^3 for files that give no mass"})
     object_set_seed: int = field(default=0, metadata={"help": "which procedural family the random sets are"})
+    random_revision: int = field(default=1, metadata={
+        "help": "the random family's revision: 1 as every result before it, 2 adds bladed objects (thin blades "
+                "on compact bodies)"})
     pool_size: int = field(default=10, metadata={
         "help": "objects compiled into the model at once; each episode draws num_objects of them"})
     pool_episodes: int = field(default=5, metadata={

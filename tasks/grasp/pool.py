@@ -47,7 +47,7 @@ class ObjectSource:
         def load(spec: str) -> ObjectCatalog:
             try:
                 return load_object_set(spec, seed=config.object_set_seed, mesh_scale=config.mesh_scale,
-                                       density=config.density)
+                                       density=config.density, revision=config.random_revision)
             except ConfigError:
                 raise
             except Exception as exc:

@@ -75,20 +75,24 @@ class ObjectSet:
         return [self[int(i)] for i in picks]
 
 
-def load_object_set(spec: str, *, seed: int = 0, mesh_scale: float = 1.0, density: float = 600.0) -> ObjectSet:
+def load_object_set(spec: str, *, seed: int = 0, mesh_scale: float = 1.0, density: float = 600.0,
+                    revision: int = 1) -> ObjectSet:
     """The object set named by ``spec``: random, random_heldout, tools, tools_all, tools_train or dir:PATH.
 
-    ``seed`` picks the procedural family (random sets only); ``mesh_scale`` (file units to metres) and
+    ``seed`` and ``revision`` pick the procedural family (random sets only); ``mesh_scale`` (file units to metres) and
     ``density`` (kg/m³, for files that give no mass) apply to ``dir:`` folders only.
     """
     if not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ConfigError(f"object set seed must be a non-negative integer, got {seed!r}")
     if not mesh_scale > 0 or not density > 0:
         raise ConfigError(f"mesh_scale and density must be positive, got mesh_scale={mesh_scale}, density={density}")
+    if revision not in random_objects.REVISIONS:
+        raise ConfigError(f"random family revision {revision!r} is unknown; valid: "
+                          f"{', '.join(map(str, random_objects.REVISIONS))}")
     if spec in ("random", "random_heldout"):
         indices = random_objects.TRAIN_INDICES if spec == "random" else random_objects.HELDOUT_INDICES
         return ObjectSet(spec, [f"random_{i:04d}" for i in indices],
-                         lambda name: random_objects.random_object(int(seed), int(name.rsplit("_", 1)[1])))
+                         lambda name: random_objects.random_object(int(seed), int(name.rsplit("_", 1)[1]), revision))
     if spec in ("tools", "tools_all", "tools_train"):
         names = {"tools": tools.TEST_TOOLS, "tools_all": tools.ALL_TOOLS, "tools_train": tools.TRAIN_TOOLS}[spec]
         return ObjectSet(spec, names, tools.tool)

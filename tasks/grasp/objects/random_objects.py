@@ -3,7 +3,7 @@
 The paper trains on 900 random objects and tests on tools it never saw; indices 0-899 are the training
 set and 900-999 are held out. Objects are built on demand (no files, nothing downloaded): random
 convex hulls, bent bars (L, V, U, Z), branched bars (T, +, F), dumbbells and mallets, blob chains
-and flat plates.
+and flat plates; revision 2 (``task.random_revision=2``) adds bladed objects, thin blades on compact bodies.
 
 Every object stays graspable by an 88 mm jaw: all bars are at most 50 mm thick, all knobs and blobs at
 most 70 mm across, and a hull's middle dimension is at most 70 mm (it rests on its flat side and shows
@@ -33,10 +33,11 @@ MAX_KNOB = 0.07  # widest knob, blob or hull middle dimension (m)
 BAR_KINDS = ("box", "capsule", "cylinder")
 
 
-def random_object(seed: int, index: int) -> ObjectModel:
-    """Object ``index`` of the family for ``seed``: the same pair always gives the same object."""
+def random_object(seed: int, index: int, revision: int = 1) -> ObjectModel:
+    """Object ``index`` of the family for ``seed``: the same pair (and revision) always gives the same object."""
+    shares = family_shares(revision)
     rng = np.random.default_rng([seed, index])
-    family = str(rng.choice(list(FAMILIES), p=list(FAMILIES.values())))
+    family = str(rng.choice(list(shares), p=list(shares.values())))
     parts = _fit_size(BUILDERS[family](rng, _Materials(rng)), rng)
     return ObjectModel(name=f"random_{index:04d}", category="random", parts=centered(parts),
                        mass=_mass(parts, rng), friction=(float(rng.uniform(*FRICTION_RANGE)), 0.005, 0.0001),
@@ -236,6 +237,43 @@ def _flat(rng: np.random.Generator, colour: _Materials) -> list[GeomPart]:
     return parts
 
 
+def _bladed(rng: np.random.Generator, colour: _Materials) -> list[GeomPart]:
+    """A compact body with one or two thin parts out of it: knives, chisels, awls, spatulas, shears.
+
+    The thin part (a tapered plate 3-6 mm thick, 3-20 mm wide at the root) is what shows the object's
+    axis; the body (a plate, a block or a lying handle) holds most of the mass. Revision 2 only.
+    """
+    from scipy.spatial import ConvexHull
+
+    body_length, body_width = rng.uniform(0.03, 0.12), rng.uniform(0.02, MAX_KNOB)
+    body_height = rng.uniform(0.006, 0.03)
+    kind = rng.integers(3)
+    if kind == 0:
+        angles = np.sort(rng.uniform(0, 2 * np.pi, int(rng.integers(5, 11))))
+        outline = np.c_[np.cos(angles) * body_length / 2, np.sin(angles) * body_width / 2]
+        body = plate(outline[ConvexHull(outline).vertices], 0.0, body_height, **colour())
+    elif kind == 1:
+        body = block((0.0, 0.0, body_height / 2), (body_length, body_width, body_height), **colour())
+    else:
+        radius = min(body_width, 0.04) / 2
+        body = rod((-body_length / 2, 0, radius), (body_length / 2, 0, radius), radius, kind="cylinder", **colour())
+    parts, style = [body], colour()
+    sides = [1.0] if rng.uniform() < 0.7 else [1.0, -1.0]
+    for side in sides:
+        length = rng.uniform(0.04, 0.16 if len(sides) == 1 else 0.09)  # within 30 cm: no scaling thins a blade
+        root = rng.uniform(0.003, 0.02)
+        tip = root * rng.uniform(0.15, 1.0)
+        thickness = rng.uniform(0.003, 0.006)
+        turn = rng.uniform(-0.35, 0.35)  # the thin part need not be in line with the body
+        direction = side * np.array([np.cos(turn), np.sin(turn)])
+        normal = np.array([-direction[1], direction[0]])
+        origin = np.array([side * body_length / 2 * 0.9, rng.uniform(-0.3, 0.3) * body_width])
+        outline = [origin + normal * root / 2, origin - normal * root / 2,
+                   origin + direction * length - normal * tip / 2, origin + direction * length + normal * tip / 2]
+        parts.append(plate(outline, 0.0, thickness, **style))
+    return parts
+
+
 _SIDES = ((1.0, 0.0, 0.0, 0.0), (np.sqrt(0.5), np.sqrt(0.5), 0.0, 0.0), (np.sqrt(0.5), 0.0, np.sqrt(0.5), 0.0))
 
 
@@ -250,7 +288,20 @@ def _quat_mul(a: tuple[float, ...], b: tuple[float, ...]) -> tuple[float, float,
 # Family shares: hulls are the most varied, so they get the largest share.
 FAMILIES: dict[str, float] = {"hull": 0.3, "chain": 0.2, "branch": 0.15, "dumbbell": 0.15, "cluster": 0.1,
                               "flat": 0.1}
+BLADED_SHARE = 0.15  # revision 2: bladed objects, the other families scaled down to make room
+REVISIONS = (1, 2)
 BUILDERS: dict[str, Callable[[np.random.Generator, _Materials], list[GeomPart]]] = {
     "hull": _hull, "chain": _chain, "branch": _branch, "dumbbell": _dumbbell, "cluster": _cluster,
-    "flat": _flat,
+    "flat": _flat, "bladed": _bladed,
 }
+
+
+def family_shares(revision: int) -> dict[str, float]:
+    """Each family's share of the objects. Revision 1 is the family every result before bladed objects used;
+    revision 2 adds thin blades on compact bodies (the parts of revision 1 are all at least 5 mm thick and
+    12 mm wide, so a student never had to read an axis from a line 1-2 px wide)."""
+    if revision == 1:
+        return FAMILIES
+    if revision == 2:
+        return {**{name: share * (1.0 - BLADED_SHARE) for name, share in FAMILIES.items()}, "bladed": BLADED_SHARE}
+    raise ValueError(f"unknown random family revision {revision}; valid: {', '.join(map(str, REVISIONS))}")
