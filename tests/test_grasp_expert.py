@@ -2,8 +2,14 @@
 
 import numpy as np
 import pytest
-from skillforge.tasks.grasp.expert import (GraspPose, choose_grasp, nearest_good_grasp, scripted_grasp, soft_saturate,
-                                           with_wide_cost)
+from skillforge.tasks.grasp.expert import (
+    GraspPose,
+    choose_grasp,
+    nearest_good_grasp,
+    scripted_grasp,
+    soft_saturate,
+    with_wide_cost,
+)
 from skillforge.tasks.grasp.objects.tools import TEST_TOOLS
 
 from skillforge.config import compose

@@ -308,6 +308,32 @@ def test_actor_obs_chooses_what_the_actor_sees_and_unknown_groups_are_named():
         layout.model_groups(True, ["depth"])
 
 
+def test_an_ensemble_export_acts_with_its_members_mean_clipped_action(ppo_run, tmp_path):
+    import torch
+    from skillforge.plugins.learners.ppo.checkpoint import export_ensemble
+    from skillforge.plugins.learners.ppo.export import main as export_main
+    from skillforge.plugins.learners.ppo.policy import load_policy
+
+    from skillforge.errors import CheckpointError
+
+    members = [ppo_run / "checkpoints" / name for name in ("model_2.pt", "model_3.pt")]
+    ensemble = tmp_path / "ensemble.pt"
+    assert export_main([*map(str, members), str(ensemble)]) == 0
+    obs = reach_obs()
+    expected = np.mean([np.clip(load_policy(path).act(obs), -1, 1) for path in members], axis=0)
+    policy = load_policy(ensemble)
+    np.testing.assert_allclose(policy.act(obs), expected, rtol=1e-6, atol=1e-7)
+    assert [m["iteration"] for m in torch.load(ensemble, weights_only=True)["skillforge"]["members"]] == [2, 3]
+    assert policy.config == load_policy(members[0]).config
+
+    other = torch.load(members[1], weights_only=True)
+    other["skillforge"]["spaces"] = {**other["skillforge"]["spaces"], "changed": True}
+    torch.save(other, tmp_path / "other.pt")
+    with pytest.raises(CheckpointError, match="has other spaces than"):
+        export_ensemble([members[0], tmp_path / "other.pt"], tmp_path / "bad.pt")
+    assert not (tmp_path / "bad.pt").exists()
+
+
 def test_a_policy_only_export_acts_the_same_is_smaller_and_cannot_be_resumed(ppo_run, tmp_path, capsys):
     from skillforge.plugins.learners.ppo.checkpoint import read_checkpoint
     from skillforge.plugins.learners.ppo.export import main as export_main

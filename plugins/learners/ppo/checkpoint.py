@@ -55,6 +55,31 @@ def export_policy(source: Path, target: Path) -> Path:
     return target
 
 
+def export_ensemble(sources: list[Path], target: Path) -> Path:
+    """One policy-only file holding the actors of several runs of one recipe (seeds, say): it acts with the mean
+    of their actions. The members must see the same observations through the same network; the file's config
+    and metadata are the first member's, the others' origins and iterations are listed under ``members``."""
+    if len(sources) < 2:
+        return export_policy(sources[0], target)
+    payloads = [read_checkpoint(path, for_training=False) for path in sources]
+    first = payloads[0]["skillforge"]
+    for path, payload in zip(sources[1:], payloads[1:], strict=True):
+        meta = payload["skillforge"]
+        for key in ("spaces", "model"):
+            if meta.get(key) != first.get(key):
+                raise CheckpointError(f"ensemble member {path} has other {key} than {sources[0]}; members must be "
+                                      "runs of one task view and one network (differing only in seed, say)")
+    members = [{"exported_from": str(path), "iteration": p["skillforge"]["iteration"],
+                "seed": (p["skillforge"].get("config") or {}).get("seed")} for path, p in zip(sources, payloads, strict=True)]
+    meta = {**first, "policy_only": True, "exported_from": str(sources[0]), "members": members}
+    buffer = io.BytesIO()
+    torch.save({"actor_state_dict": payloads[0]["actor_state_dict"],
+                "member_state_dicts": [p["actor_state_dict"] for p in payloads], "skillforge": plain(meta)}, buffer)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    _write_atomic(target, buffer.getvalue())
+    return target
+
+
 def plain(value: Any) -> Any:
     """Numpy scalars and arrays as Python numbers and lists, str subclasses (torch.__version__) as str:
     what a weights-only load accepts."""

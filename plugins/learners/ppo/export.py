@@ -3,7 +3,10 @@
     .venv/bin/python -m skillforge.plugins.learners.ppo.export runs/grasp-ppo/<stamp> plugins/learners/ppo/pretrained/grasp.pt
 
 The critic and the optimizer state are dropped (a fifth of the size); the copy evaluates and acts
-exactly like the original but cannot be resumed.
+exactly like the original but cannot be resumed. Several runs before the target make an ensemble, one
+file that acts with the mean of their actions (the runs must share the task view and the network):
+
+    .venv/bin/python -m skillforge.plugins.learners.ppo.export runs/grasp-ppo/A runs/grasp-ppo/B grasp.pt
 """
 
 from __future__ import annotations
@@ -12,18 +15,18 @@ import argparse
 import sys
 from pathlib import Path
 
-from skillforge.plugins.learners.ppo.checkpoint import export_policy, resolve_checkpoint
+from skillforge.plugins.learners.ppo.checkpoint import export_ensemble, resolve_checkpoint
 
 from skillforge.errors import SkillforgeError
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("source", help="a ppo run directory or checkpoint file")
+    parser.add_argument("sources", nargs="+", help="ppo run directories or checkpoint files (several: an ensemble)")
     parser.add_argument("target", type=Path, help="the .pt file to write")
     args = parser.parse_args(argv)
     try:
-        print(export_policy(resolve_checkpoint(args.source), args.target))
+        print(export_ensemble([resolve_checkpoint(source) for source in args.sources], args.target))
     except SkillforgeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

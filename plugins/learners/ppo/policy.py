@@ -10,6 +10,7 @@ import torch
 from rsl_rl.utils import resolve_class
 from skillforge.plugins.learners.ppo.checkpoint import load_state_or_raise, read_checkpoint
 from skillforge.plugins.learners.ppo.observations import ObservationLayout, layout_from_description
+from tensordict import TensorDict
 
 from skillforge.errors import ConfigError
 
@@ -43,6 +44,19 @@ class PPOPolicy:
         return actions if batched else actions[0]
 
 
+class EnsembleActor(torch.nn.Module):
+    """The mean of several actors' actions, each clipped to [-1, 1] first (the tasks' action bounds, which the
+    env clips to anyway): the action the members would execute, averaged, so no one member's large mean
+    outweighs the others."""
+
+    def __init__(self, members: list[torch.nn.Module]) -> None:
+        super().__init__()
+        self.members = torch.nn.ModuleList(members)
+
+    def forward(self, obs: TensorDict) -> torch.Tensor:
+        return torch.stack([member(obs).clamp(-1.0, 1.0) for member in self.members]).mean(dim=0)
+
+
 def build_actor(model_cfg: dict[str, Any], layout: ObservationLayout, device: str) -> torch.nn.Module:
     """The actor network of an rsl-rl config (as stored in a checkpoint), freshly initialized."""
     actor_class, actor_kwargs = resolve_class(model_cfg["actor"])
@@ -51,11 +65,15 @@ def build_actor(model_cfg: dict[str, Any], layout: ObservationLayout, device: st
 
 
 def load_policy(path: Path, device: str = "cpu") -> PPOPolicy:
-    """The policy of a checkpoint file (``plugin.checkpoint_for`` maps run dirs and names to files)."""
+    """The policy of a checkpoint file (``plugin.checkpoint_for`` maps run dirs and names to files); a file
+    of several members (``export.py`` with several runs) acts with their mean action."""
     device = "cuda" if device == "auto" and torch.cuda.is_available() else ("cpu" if device == "auto" else device)
     payload = read_checkpoint(path, device, for_training=False)
     meta = payload["skillforge"]
     layout = layout_from_description(meta["spaces"])
-    actor = build_actor(meta["model"], layout, device)
-    load_state_or_raise(actor, payload["actor_state_dict"], path, "policy")
+    states = payload.get("member_state_dicts") or [payload["actor_state_dict"]]
+    actors = [build_actor(meta["model"], layout, device) for _ in states]
+    for actor, state in zip(actors, states, strict=True):
+        load_state_or_raise(actor, state, path, "policy")
+    actor = actors[0] if len(actors) == 1 else EnsembleActor(actors)
     return PPOPolicy(actor, layout, meta.get("config"), int(meta["iteration"]), device, source=str(path))
