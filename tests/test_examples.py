@@ -74,13 +74,38 @@ def test_the_grasp_recipe_is_what_trained_the_shipped_checkpoint():
     """examples/grasp_tools.yaml and pretrained:grasp must not drift apart: every key the recipe sets is
     the value the shipped policy's training run had."""
     import yaml
+    from skillforge.plugins.learners.ppo.checkpoint import read_checkpoint
+    from skillforge.plugins.learners.ppo.plugin import checkpoint_for
 
     from skillforge.evaluation import load_policy
 
     recipe = yaml.safe_load((ROOT / "examples" / "grasp_tools.yaml").read_text())
-    trained = load_policy("pretrained:grasp", None).config
-    assert trained["select"]["task"] == recipe["select"]["task"]
-    assert trained["select"]["learner"] == recipe["select"]["learner"]
-    for section in ("task", "learner"):
-        for key, value in recipe[section].items():
-            assert trained[section][key] == value, f"{section}.{key}: recipe {value}, checkpoint {trained[section][key]}"
+    meta = read_checkpoint(checkpoint_for("pretrained:grasp"), for_training=False)["skillforge"]
+    configs = [member["config"] for member in meta.get("members", [])] or [meta["config"]]  # an ensemble's members
+    assert load_policy("pretrained:grasp", None).config == configs[0]
+    for trained in configs:
+        assert trained["select"]["task"] == recipe["select"]["task"]
+        assert trained["select"]["learner"] == recipe["select"]["learner"]
+        for section in ("task", "learner"):
+            for key, value in recipe[section].items():
+                assert trained[section][key] == value, f"{section}.{key}: recipe {value}, checkpoint {trained[section][key]}"
+
+
+def test_the_ensemble_script_trains_a_member_per_seed_and_exports_them_as_one_policy(tmp_path):
+    from skillforge.plugins.learners.ppo.checkpoint import read_checkpoint
+
+    from skillforge.evaluation import load_policy
+
+    script, target = ROOT / "examples" / "train_grasp_ensemble.sh", tmp_path / "ensemble.pt"
+    tiny = ("learner.warm_start_iterations=1 learner.max_iterations=1 learner.rollout_steps=8 learner.num_envs=1 "
+            "learner.warm_start_updates=2 learner.eval_episodes=1 learner.progress=false")
+    env = {**os.environ, "SKILLFORGE_BIN": str(Path(sys.executable).parent),
+           "SKILLFORGE_OVERRIDES": f"{tiny} run.root={tmp_path / 'runs'}"}
+    subprocess.run(["bash", str(script), str(target), "0", "1"], env=env, check=True, timeout=600,
+                   capture_output=True)
+    members = read_checkpoint(target, for_training=False)["skillforge"]["members"]
+    assert [m["config"]["seed"] for m in members] == [0, 1]
+    policy = load_policy(str(target), None)
+    assert policy.actor(policy.layout.zeros(2)).shape == (2, 3)  # the mean of the two members' actions
+    usage = subprocess.run(["bash", str(script)], capture_output=True, text=True, check=False)
+    assert usage.returncode == 2 and "usage: bash examples/train_grasp_ensemble.sh OUT.pt" in usage.stderr

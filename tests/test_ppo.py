@@ -323,7 +323,9 @@ def test_an_ensemble_export_acts_with_its_members_mean_clipped_action(ppo_run, t
     expected = np.mean([np.clip(load_policy(path).act(obs), -1, 1) for path in members], axis=0)
     policy = load_policy(ensemble)
     np.testing.assert_allclose(policy.act(obs), expected, rtol=1e-6, atol=1e-7)
-    assert [m["iteration"] for m in torch.load(ensemble, weights_only=True)["skillforge"]["members"]] == [2, 3]
+    members_meta = torch.load(ensemble, weights_only=True)["skillforge"]["members"]
+    assert [m["iteration"] for m in members_meta] == [2, 3]
+    assert all(m["config"] == load_policy(members[0]).config for m in members_meta)
     assert policy.config == load_policy(members[0]).config
 
     other = torch.load(members[1], weights_only=True)

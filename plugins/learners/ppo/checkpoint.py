@@ -58,7 +58,7 @@ def export_policy(source: Path, target: Path) -> Path:
 def export_ensemble(sources: list[Path], target: Path) -> Path:
     """One policy-only file holding the actors of several runs of one recipe (seeds, say): it acts with the mean
     of their actions. The members must see the same observations through the same network; the file's config
-    and metadata are the first member's, the others' origins and iterations are listed under ``members``."""
+    and metadata are the first member's, and ``members`` lists each member's origin, iterations and config."""
     if len(sources) < 2:
         return export_policy(sources[0], target)
     payloads = [read_checkpoint(path, for_training=False) for path in sources]
@@ -70,7 +70,7 @@ def export_ensemble(sources: list[Path], target: Path) -> Path:
                 raise CheckpointError(f"ensemble member {path} has other {key} than {sources[0]}; members must be "
                                       "runs of one task view and one network (differing only in seed, say)")
     members = [{"exported_from": str(path), "iteration": p["skillforge"]["iteration"],
-                "seed": (p["skillforge"].get("config") or {}).get("seed")} for path, p in zip(sources, payloads, strict=True)]
+                "config": p["skillforge"].get("config")} for path, p in zip(sources, payloads, strict=True)]
     meta = {**first, "policy_only": True, "exported_from": str(sources[0]), "members": members}
     buffer = io.BytesIO()
     torch.save({"actor_state_dict": payloads[0]["actor_state_dict"],
