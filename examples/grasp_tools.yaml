@@ -1,8 +1,11 @@
-# The recipe of the shipped pretrained:grasp (docs/RESULTS.md): DAgger from the grasp task's scripted
-# expert on random objects only (imitation of its actions from pixels, images shifted at random),
-# then PPO; the keypoint image encoder; one object in the tray, a closer camera, the jaw starting at yaw 0.
-#   .venv/bin/skillforge run config=examples/grasp_tools.yaml          (~80 min on 2 CPU cores)
+# One member of the shipped pretrained:grasp (docs/RESULTS.md): 40 iterations of DAgger from the grasp task's
+# scripted expert on random objects only (imitation of its actions from pixels, images shifted at random);
+# the keypoint image encoder; one object in the tray, a closer camera, the jaw starting at yaw 0.
+#   .venv/bin/skillforge run config=examples/grasp_tools.yaml seed=0   (~14 min on 2 CPU cores)
 #   .venv/bin/skillforge eval runs/grasp-ppo/<stamp> task.objects=tools trials=100
+# pretrained:grasp is the ensemble of seeds 0-4: bash examples/train_grasp_ensemble.sh grasp.pt
+# (run 11, the checkpoint shipped before it, is this file with warm_start_iterations=240 max_iterations=280
+# max_wall_time_s=4800: 240 iterations of DAgger, then 40 of PPO).
 # Any key can still be overridden on the command line after config=.
 select:
   task: grasp
@@ -16,12 +19,12 @@ learner:
   image_encoder: keypoints
   cnn_kernels: [8, 3, 3]
   cnn_strides: [4, 1, 1]
-  warm_start_iterations: 240
+  warm_start_iterations: 40
   warm_start_updates: 150
   warm_start_std: 0.15
   warm_start_shift: 4
   learning_rate: 1.0e-4
-  max_iterations: 280
+  max_iterations: 40
   save_every: 20
   eval_episodes: 10
-  max_wall_time_s: 4800
+  max_wall_time_s: 1800

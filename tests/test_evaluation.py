@@ -59,8 +59,8 @@ def test_eval_on_the_tools_gives_a_row_per_test_tool_with_its_category(tmp_path,
 
 
 RESULTS_TABLE = {  # docs/RESULTS.md, pretrained:grasp, 100 seeded trials per tool: 95% Wilson intervals
-    "hammer": (0.711, 0.867), "pipe": (0.963, 1.0), "scissors": (0.070, 0.198),
-    "clamp": (0.532, 0.718), "rebar": (0.963, 1.0), "cordless_drill": (0.375, 0.567)}
+    "hammer": (0.850, 0.959), "pipe": (0.963, 1.0), "scissors": (0.085, 0.221),
+    "clamp": (0.594, 0.772), "rebar": (0.963, 1.0), "cordless_drill": (0.482, 0.672)}
 
 
 def test_the_shipped_checkpoint_reproduces_its_results_table_within_the_intervals(tmp_path, capsys):

@@ -81,14 +81,18 @@ def test_the_grasp_recipe_is_what_trained_the_shipped_checkpoint():
 
     recipe = yaml.safe_load((ROOT / "examples" / "grasp_tools.yaml").read_text())
     meta = read_checkpoint(checkpoint_for("pretrained:grasp"), for_training=False)["skillforge"]
-    configs = [member["config"] for member in meta.get("members", [])] or [meta["config"]]  # an ensemble's members
-    assert load_policy("pretrained:grasp", None).config == configs[0]
-    for trained in configs:
+    members = meta.get("members") or [meta]  # an ensemble's members, or the one run
+    assert load_policy("pretrained:grasp", None).config == members[0]["config"]
+    for member in members:
+        trained = member["config"]
         assert trained["select"]["task"] == recipe["select"]["task"]
         assert trained["select"]["learner"] == recipe["select"]["learner"]
+        # the wall-time budget may differ (one member ran with 1200 s) as long as it stopped none of them
+        assert member["iteration"] == recipe["learner"]["max_iterations"]
         for section in ("task", "learner"):
             for key, value in recipe[section].items():
-                assert trained[section][key] == value, f"{section}.{key}: recipe {value}, checkpoint {trained[section][key]}"
+                if key != "max_wall_time_s":
+                    assert trained[section][key] == value, f"{section}.{key}: recipe {value}, checkpoint {trained[section][key]}"
 
 
 def test_the_ensemble_script_trains_a_member_per_seed_and_exports_them_as_one_policy(tmp_path):
