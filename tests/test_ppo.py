@@ -334,6 +334,8 @@ def test_an_ensemble_export_acts_with_its_members_mean_clipped_action(ppo_run, t
     with pytest.raises(CheckpointError, match="has other spaces than"):
         export_ensemble([members[0], tmp_path / "other.pt"], tmp_path / "bad.pt")
     assert not (tmp_path / "bad.pt").exists()
+    with pytest.raises(CheckpointError, match="is an ensemble already"):
+        export_ensemble([ensemble, members[0]], tmp_path / "nested.pt")
 
 
 def test_a_policy_only_export_acts_the_same_is_smaller_and_cannot_be_resumed(ppo_run, tmp_path, capsys):

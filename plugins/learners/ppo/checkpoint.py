@@ -62,6 +62,10 @@ def export_ensemble(sources: list[Path], target: Path) -> Path:
     if len(sources) < 2:
         return export_policy(sources[0], target)
     payloads = [read_checkpoint(path, for_training=False) for path in sources]
+    for path, payload in zip(sources, payloads, strict=True):
+        if "member_state_dicts" in payload:
+            raise CheckpointError(f"{path} is an ensemble already; pass the runs it was made of (listed under its "
+                                  "skillforge.members) instead")
     first = payloads[0]["skillforge"]
     for path, payload in zip(sources[1:], payloads[1:], strict=True):
         meta = payload["skillforge"]
