@@ -48,8 +48,12 @@ def export_policy(source: Path, target: Path) -> Path:
     """A policy-only copy of a checkpoint (actor weights and metadata): what ships as ``pretrained:NAME``."""
     payload = read_checkpoint(source)
     meta = {**payload["skillforge"], "policy_only": True, "exported_from": str(source)}
+    return _write_policy_file(target, {"actor_state_dict": payload["actor_state_dict"], "skillforge": plain(meta)})
+
+
+def _write_policy_file(target: Path, payload: dict[str, Any]) -> Path:
     buffer = io.BytesIO()
-    torch.save({"actor_state_dict": payload["actor_state_dict"], "skillforge": plain(meta)}, buffer)
+    torch.save(payload, buffer)
     target.parent.mkdir(parents=True, exist_ok=True)
     _write_atomic(target, buffer.getvalue())
     return target
@@ -76,12 +80,9 @@ def export_ensemble(sources: list[Path], target: Path) -> Path:
     members = [{"exported_from": str(path), "iteration": p["skillforge"]["iteration"],
                 "config": p["skillforge"].get("config")} for path, p in zip(sources, payloads, strict=True)]
     meta = {**first, "policy_only": True, "exported_from": str(sources[0]), "members": members}
-    buffer = io.BytesIO()
-    torch.save({"actor_state_dict": payloads[0]["actor_state_dict"],
-                "member_state_dicts": [p["actor_state_dict"] for p in payloads], "skillforge": plain(meta)}, buffer)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    _write_atomic(target, buffer.getvalue())
-    return target
+    return _write_policy_file(target, {"actor_state_dict": payloads[0]["actor_state_dict"],
+                                       "member_state_dicts": [p["actor_state_dict"] for p in payloads],
+                                       "skillforge": plain(meta)})
 
 
 def plain(value: Any) -> Any:
