@@ -6,7 +6,7 @@ action with a probability drawn per episode and the expert's action plus Gaussia
 the states spread like DAgger's), fits a freshly built actor of that config by mean squared error
 (the learner's own actor class and the warm start's fit: its image shift, learning rate, minibatch
 size and gradient clip), and prints per action dimension the held-out R^2 (1 - MSE / label variance) on new
-random objects and on the six test tools. R^2 near 0: the student learns nothing of that dimension.
+random objects, on the six test tools and on each of them. R^2 near 0: the student learns nothing of that dimension.
 Run:
 
     python benchmarks/imitation_probe.py [--config examples/grasp_tools.yaml] [--set task.KEY=VALUE] [--json]
@@ -22,27 +22,32 @@ import numpy as np
 ACTION_NAMES = {3: ("dx", "dy", "dyaw"), 5: ("dx", "dy", "dz", "dyaw", "close")}  # auto_descend true / false
 
 
-def collect(env, episodes: int, seed: int, noise: float, one_each: list[str] | None) -> tuple[dict, np.ndarray]:
-    """Observations and expert labels of ``episodes`` episodes (``one_each``: these objects in turn, alone)."""
+def collect(env, episodes: int, seed: int, noise: float,
+            one_each: list[str] | None) -> tuple[dict, np.ndarray, np.ndarray]:
+    """Observations, expert labels and the object's name per step of ``episodes`` episodes (``one_each``: these
+    objects in turn, alone)."""
     from skillforge.tasks.grasp.expert import expert_action
 
     from skillforge.evaluation import trial_options
 
     task, rng = env.unwrapped, np.random.default_rng(seed)
-    rows, labels = [], []
+    rows, labels, names = [], [], []
     for episode in range(episodes):
-        options = trial_options(one_each[episode % len(one_each)], 0) if one_each else None
+        name = one_each[episode % len(one_each)] if one_each else "random"
+        options = trial_options(name, 0) if one_each else None
         obs, _ = env.reset(seed=seed + episode, options=options)
         beta = rng.random()
         while True:
             label = expert_action(task)
             rows.append(obs)
             labels.append(label)
+            names.append(name)
             noisy = np.clip(label + rng.normal(0.0, noise, label.shape), -1.0, 1.0)
             obs, _, terminated, truncated, _ = env.step((label if rng.random() < beta else noisy).astype(np.float32))
             if terminated or truncated:
                 break
-    return {key: np.stack([row[key] for row in rows]) for key in rows[0]}, np.asarray(labels, np.float32)
+    return ({key: np.stack([row[key] for row in rows]) for key in rows[0]}, np.asarray(labels, np.float32),
+            np.asarray(names))
 
 
 def r_squared(actor, layout, obs: dict, labels: np.ndarray) -> list[float]:
@@ -74,11 +79,11 @@ def probe(config: str, overrides: tuple[str, ...], episodes: int, updates: int, 
     resolved = compose(registry, [f"config={config}", "task.objects=random", *overrides])
     env = EnvFactory(resolved.to_dict())(0)
     layout = ObservationLayout.from_space(env.observation_space)
-    train_obs, train_labels = collect(env, episodes, seed, noise, None)
-    heldout_obs, heldout_labels = collect(env, episodes // 2, seed + 100_000, noise, None)
+    train_obs, train_labels, _ = collect(env, episodes, seed, noise, None)
+    heldout_obs, heldout_labels, _ = collect(env, episodes // 2, seed + 100_000, noise, None)
     env.close()
     env = EnvFactory(compose(registry, [f"config={config}", *overrides, "task.objects=tools"]).to_dict())(0)
-    tool_obs, tool_labels = collect(env, 20 * len(TEST_TOOLS), seed + 200_000, noise, list(TEST_TOOLS))
+    tool_obs, tool_labels, tool_names = collect(env, 20 * len(TEST_TOOLS), seed + 200_000, noise, list(TEST_TOOLS))
     env.close()
 
     learner, num_actions = resolved.learner, train_labels.shape[1]
@@ -96,7 +101,9 @@ def probe(config: str, overrides: tuple[str, ...], episodes: int, updates: int, 
             "actions": list(ACTION_NAMES.get(num_actions, range(num_actions))),
             "r2_train": r_squared(actor, layout, train_obs, train_labels),
             "r2_heldout_random": r_squared(actor, layout, heldout_obs, heldout_labels),
-            "r2_tools": r_squared(actor, layout, tool_obs, tool_labels)}
+            "r2_tools": r_squared(actor, layout, tool_obs, tool_labels),
+            "r2_per_tool": {name: r_squared(actor, layout, {k: v[tool_names == name] for k, v in tool_obs.items()},
+                                            tool_labels[tool_names == name]) for name in TEST_TOOLS}}
 
 
 def main() -> None:
@@ -122,6 +129,8 @@ def main() -> None:
     print("|---|" + "---|" * len(result["actions"]))
     for key in ("r2_train", "r2_heldout_random", "r2_tools"):
         print(f"| {key[3:]} | " + " | ".join(f"{v:.2f}" for v in result[key]) + " |")
+    for name, values in result["r2_per_tool"].items():
+        print(f"| {name} | " + " | ".join(f"{v:.2f}" for v in values) + " |")
 
 
 if __name__ == "__main__":
