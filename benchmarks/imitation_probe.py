@@ -9,7 +9,8 @@ size and gradient clip), and prints per action dimension the held-out R^2 (1 - M
 random objects, on the six test tools and on each of them. R^2 near 0: the student learns nothing of that dimension.
 Run:
 
-    python benchmarks/imitation_probe.py [--config examples/grasp_tools.yaml] [--set task.KEY=VALUE] [--json]
+    python benchmarks/imitation_probe.py [--config examples/grasp_tools.yaml] [--set task.KEY=VALUE]
+        [--train-set task.KEY=VALUE] [--json]
 """
 
 from __future__ import annotations
@@ -61,7 +62,8 @@ def r_squared(actor, layout, obs: dict, labels: np.ndarray) -> list[float]:
     return [round(float(v), 3) for v in 1.0 - mse / labels.var(axis=0)]
 
 
-def probe(config: str, overrides: tuple[str, ...], episodes: int, updates: int, seed: int, noise: float) -> dict:
+def probe(config: str, overrides: tuple[str, ...], episodes: int, updates: int, seed: int, noise: float,
+          train_overrides: tuple[str, ...] = ()) -> dict:
     import torch
     from skillforge.plugins.learners.ppo.config import resolve_hyperparameters
     from skillforge.plugins.learners.ppo.imitation import DemonstrationSet, fit_actor
@@ -76,7 +78,7 @@ def probe(config: str, overrides: tuple[str, ...], episodes: int, updates: int, 
 
     torch.manual_seed(seed)
     _, registry = default_registry()
-    resolved = compose(registry, [f"config={config}", "task.objects=random", *overrides])
+    resolved = compose(registry, [f"config={config}", "task.objects=random", *overrides, *train_overrides])
     env = EnvFactory(resolved.to_dict())(0)
     layout = ObservationLayout.from_space(env.observation_space)
     train_obs, train_labels, _ = collect(env, episodes, seed, noise, None)
@@ -97,7 +99,8 @@ def probe(config: str, overrides: tuple[str, ...], episodes: int, updates: int, 
         actor.update_normalization(layout.to_tensordict(train_obs, "cpu"))
     optimizer = torch.optim.Adam([p for p in actor.parameters() if p.requires_grad], lr=learner.warm_start_lr)
     fit_actor(actor, optimizer, data, updates, hp.minibatch_size, np.random.default_rng(seed), "cpu")
-    return {"config": config, "overrides": list(overrides), "train_steps": len(train_labels), "updates": updates,
+    return {"config": config, "overrides": list(overrides), "train_overrides": list(train_overrides),
+            "train_steps": len(train_labels), "updates": updates,
             "actions": list(ACTION_NAMES.get(num_actions, range(num_actions))),
             "r2_train": r_squared(actor, layout, train_obs, train_labels),
             "r2_heldout_random": r_squared(actor, layout, heldout_obs, heldout_labels),
@@ -111,6 +114,8 @@ def main() -> None:
     parser.add_argument("--config", default="examples/grasp_tools.yaml", help="the run config whose task and actor to probe")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                         help="an override on top of the config, e.g. task.start_yaw_range=0 (repeatable)")
+    parser.add_argument("--train-set", action="append", default=[], metavar="KEY=VALUE",
+                        help="an override for the training episodes only, e.g. task.randomize=true (repeatable)")
     parser.add_argument("--episodes", type=int, default=600, help="training episodes (held-out random: half)")
     parser.add_argument("--updates", type=int, default=1200)
     parser.add_argument("--noise", type=float, default=0.6, help="std of the noise on the non-expert steps")
@@ -120,11 +125,13 @@ def main() -> None:
     import torch
 
     torch.set_num_threads(1)
-    result = probe(args.config, tuple(args.set), args.episodes, args.updates, args.seed, args.noise)
+    result = probe(args.config, tuple(args.set), args.episodes, args.updates, args.seed, args.noise,
+                   tuple(args.train_set))
     if args.json:
         print(json.dumps(result, indent=2))
         return
-    print(f"{args.config} {' '.join(args.set)}: {result['train_steps']} steps, {result['updates']} updates")
+    print(f"{args.config} {' '.join(args.set)} (training only: {' '.join(args.train_set)}): "
+          f"{result['train_steps']} steps, {result['updates']} updates")
     print("| R^2 | " + " | ".join(result["actions"]) + " |")
     print("|---|" + "---|" * len(result["actions"]))
     for key in ("r2_train", "r2_heldout_random", "r2_tools"):

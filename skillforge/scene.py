@@ -16,6 +16,12 @@ from skillforge.errors import SceneError
 from skillforge.robot import Robot
 
 ROBOT_PREFIX = "robot/"
+VIEW_KEYS = ("image_size", "cameras", "randomize")  # plus every task key starting with camera_
+
+
+def is_view_key(key: str) -> bool:
+    """Whether a task config key shapes the images a policy sees (a policy trained on one view fails on another)."""
+    return key in VIEW_KEYS or key.startswith("camera_")
 
 
 @dataclass(kw_only=True)

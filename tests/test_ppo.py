@@ -336,6 +336,13 @@ def test_an_ensemble_export_acts_with_its_members_mean_clipped_action(ppo_run, t
     assert not (tmp_path / "bad.pt").exists()
     with pytest.raises(CheckpointError, match="is an ensemble already"):
         export_ensemble([ensemble, members[0]], tmp_path / "nested.pt")
+    other = torch.load(members[1], weights_only=True)
+    config = other["skillforge"]["config"]
+    other["skillforge"]["config"] = {**config, "task": {**config["task"], "camera_distance": 1.25}}
+    torch.save(other, tmp_path / "other_view.pt")
+    with pytest.raises(CheckpointError, match=r"trained with task.camera_distance=1.25 where .* has None"):
+        export_ensemble([members[0], tmp_path / "other_view.pt"], tmp_path / "bad.pt")
+    assert not (tmp_path / "bad.pt").exists()
 
 
 def test_a_policy_only_export_acts_the_same_is_smaller_and_cannot_be_resumed(ppo_run, tmp_path, capsys):

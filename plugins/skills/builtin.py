@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from skillforge.hooks import hookimpl
+from skillforge.scene import is_view_key
 from skillforge.skills.base import Outcome, Skill, SkillConfig, SkillResult, as_vector
 
 GRIPPER_SETTLE_STEPS = 3  # control periods a gripper needs before its opening means anything
@@ -198,14 +199,11 @@ class PolicyConfig(SkillConfig):
         "help": "refuse to start when the task's camera or image keys differ from the policy's training run"})
 
 
-VIEW_KEYS = ("image_size", "cameras", "randomize")  # plus every task key starting with camera_
-
-
 def view_mismatch(trained: dict, task_config) -> dict[str, tuple]:
     """Task keys that shape the image and differ between the policy's training run and ``task_config``."""
     differ = {}
     for key, value in trained.items():
-        if (key in VIEW_KEYS or key.startswith("camera_")) and hasattr(task_config, key):
+        if is_view_key(key) and hasattr(task_config, key):
             now = getattr(task_config, key)
             if (list(now) if isinstance(now, tuple) else now) != value:
                 differ[key] = (value, now)

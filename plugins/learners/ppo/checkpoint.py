@@ -18,6 +18,7 @@ import numpy as np
 import torch
 
 from skillforge.errors import CheckpointError
+from skillforge.scene import is_view_key
 
 FORMAT = "skillforge-ppo"
 FORMAT_VERSION = 1
@@ -61,7 +62,8 @@ def _write_policy_file(target: Path, payload: dict[str, Any]) -> Path:
 
 def export_ensemble(sources: list[Path], target: Path) -> Path:
     """One policy-only file holding the actors of several runs of one recipe (seeds, say): it acts with the mean
-    of their actions. The members must see the same observations through the same network; the file's config
+    of their actions. The members must see the same observations, from the same task view (camera keys), through
+the same network; the file's config
     and metadata are the first member's, and ``members`` lists each member's origin, iterations and config."""
     if len(sources) < 2:
         return export_policy(sources[0], target)
@@ -77,12 +79,25 @@ def export_ensemble(sources: list[Path], target: Path) -> Path:
             if meta.get(key) != first.get(key):
                 raise CheckpointError(f"ensemble member {path} has other {key} than {sources[0]}; members must be "
                                       "runs of one task view and one network (differing only in seed, say)")
+        differ = sorted(set(_view(meta).items()) ^ set(_view(first).items()))
+        if differ:
+            key = differ[0][0]
+            raise CheckpointError(f"ensemble member {path} was trained with task.{key}={_view(meta).get(key)} where "
+                                  f"{sources[0]} has {_view(first).get(key)}; members must see one task view (the "
+                                  "file's config, which eval and the policy skill check the view against, is the "
+                                  "first member's)")
     members = [{"exported_from": str(path), "iteration": p["skillforge"]["iteration"],
                 "config": p["skillforge"].get("config")} for path, p in zip(sources, payloads, strict=True)]
     meta = {**first, "policy_only": True, "exported_from": str(sources[0]), "members": members}
     return _write_policy_file(target, {"actor_state_dict": payloads[0]["actor_state_dict"],
                                        "member_state_dicts": [p["actor_state_dict"] for p in payloads],
                                        "skillforge": plain(meta)})
+
+
+def _view(meta: dict) -> dict[str, Any]:
+    """The task keys of a checkpoint's run config that shape its images (``skillforge.scene.is_view_key``)."""
+    task = (meta.get("config") or {}).get("task") or {}
+    return {key: repr(value) for key, value in task.items() if is_view_key(key)}
 
 
 def plain(value: Any) -> Any:
