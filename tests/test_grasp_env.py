@@ -166,6 +166,36 @@ def test_first_frame_keeps_the_reset_image_through_the_episode_and_renews_it_at_
     plain.close()
 
 
+def test_the_wrist_camera_rides_the_hand_looks_down_the_approach_axis_and_turns_with_the_jaw():
+    from skillforge.scene import is_view_key
+
+    env = make_env("task.num_objects=1", "task.camera_wrist=true")
+    try:
+        obs, _ = env.reset(seed=3)
+        assert env.observation_space["wrist_image"].contains(obs["wrist_image"])
+        assert obs["wrist_image"].shape == obs["image"].shape
+        task = env.unwrapped
+        model, data, site = task.model, task.data, task.tcp_site_id
+        cam = model.camera("wrist_cam").id
+        assert model.cam_bodyid[cam] == model.site_bodyid[site]  # on the hand: it moves with the jaw
+        for action in ([0.0, 0.0, 0.0], [0.6, -0.4, 1.0]):
+            obs, *_ = env.step(np.array(action, np.float32))
+            camera, tcp = data.cam_xmat[cam].reshape(3, 3), data.site_xmat[site].reshape(3, 3)
+            np.testing.assert_allclose(-camera[:, 2], tcp[:, 2], atol=1e-9)  # it looks along the approach axis
+            np.testing.assert_allclose(camera[:, 0], tcp[:, 0], atol=1e-9)  # and turns with the jaw
+            np.testing.assert_allclose(data.site_xpos[site] - data.cam_xpos[cam], 0.045 * tcp[:, 2], atol=1e-9)
+        tray = np.array([0.25, 0.35, 0.45]) * 255  # looking down from 30 cm: mostly tray and object, lit
+        assert np.abs(obs["wrist_image"].reshape(-1, 3).mean(axis=0) - tray).max() < 80
+    finally:
+        env.close()
+    assert is_view_key("camera_wrist")  # a policy trained with it is refused without it (check_view)
+    with pytest.raises(skillforge.ConfigError, match="task.camera_wrist_fovy=0.0"):
+        make_env("task.camera_wrist=true", "task.camera_wrist_fovy=0")
+    plain = make_env("task.image_obs=false")
+    assert "wrist_image" not in plain.observation_space.spaces
+    plain.close()
+
+
 def test_episodes_swap_objects_without_recompiling_until_the_pool_is_spent(env):
     env.reset(seed=6)
     model, seen = env.model, []

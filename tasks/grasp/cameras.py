@@ -10,6 +10,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from skillforge.errors import ConfigError
 from skillforge.scene import CameraConfig, look_at_xyaxes
 
 
@@ -24,6 +25,23 @@ def camera_rigs(*, count: int, lookat: np.ndarray, azimuth: float, elevation: fl
         rigs.append(CameraConfig(name=f"tray_cam{k}", pos=tuple(lookat + offset), lookat=tuple(lookat),
                                  fovy=fovy, width=size, height=size))
     return rigs
+
+
+WRIST_CAMERA = "wrist_cam"
+
+
+def add_wrist_camera(spec: mujoco.MjSpec, tool_site: str, back: float, fovy: float) -> None:
+    """A camera on the body carrying ``tool_site``, ``back`` behind it on the approach axis (the site's +z),
+    looking along that axis with its image x along the site's x: it moves and turns with the jaw."""
+    site = spec.site(tool_site)
+    if site is None:
+        raise ConfigError(f"task.camera_wrist: the robot has no site '{tool_site}' to mount the wrist camera on")
+    rot = np.empty(9)
+    mujoco.mju_quat2Mat(rot, np.asarray(site.quat, float))
+    rot = rot.reshape(3, 3)
+    x, y, z = rot[:, 0], rot[:, 1], rot[:, 2]
+    site.parent.add_camera(name=WRIST_CAMERA, pos=list(np.asarray(site.pos) - back * z),
+                           xyaxes=[*x, *(-y)], fovy=fovy)  # a camera looks along its -z: here the site's +z
 
 
 def look_at_quat(pos: np.ndarray, lookat: np.ndarray) -> np.ndarray:

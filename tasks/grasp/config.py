@@ -80,6 +80,13 @@ class GraspConfig(TaskConfig):
     camera_elevation: float = field(default=55.0, metadata={"help": "camera elevation above the tray (deg)"})
     camera_distance: float = field(default=0.85, metadata={"help": "camera distance from the tray centre (m)"})
     camera_fovy: float = field(default=42.0, metadata={"help": "vertical field of view (deg)"})
+    camera_wrist: bool = field(default=False, metadata={
+        "help": "also observe a view from the hand down between the fingers ('wrist_image', image_size square): "
+                "it turns with the jaw, so an object's angle in it is the turn still needed, and it nears the "
+                "object as the jaw descends (the paper's observation is the tray camera alone)"})
+    camera_wrist_fovy: float = field(default=60.0, metadata={"help": "the wrist camera's vertical field of view (deg)"})
+    camera_wrist_back: float = field(default=0.045, metadata={
+        "help": "how far behind the tool centre point, along the approach axis, the wrist camera sits (m)"})
     first_frame: bool = field(default=False, metadata={
         "help": "also observe the episode's first image ('first_image'), taken at reset before the arm comes "
                 "down between the camera and the object: a memory of the tray as it was"})

@@ -6,6 +6,7 @@ step) the gripper closes, lifts and holds inside that step, and the episode ends
 
 Observation (gymnasium Dict):
     image       uint8 (S, S, 3 * cameras): the tray cameras, stacked along the channels
+    wrist_image with ``camera_wrist``: uint8 (S, S, 3) from the hand, looking down the approach axis
     first_image with ``first_frame``: ``image`` as it was at reset, before the arm hid part of the tray
     proprio     float32 (7,): TCP position - tray origin (3), sin yaw, cos yaw, gripper opening (0 closed,
                 1 open), fraction of the episode's steps used
@@ -20,7 +21,7 @@ from typing import Any
 import gymnasium
 import mujoco
 import numpy as np
-from skillforge.tasks.grasp.cameras import SceneLook, TrayRenderer, camera_rigs
+from skillforge.tasks.grasp.cameras import WRIST_CAMERA, SceneLook, TrayRenderer, add_wrist_camera, camera_rigs
 from skillforge.tasks.grasp.config import GraspConfig
 from skillforge.tasks.grasp.grasping import GraspOutcome, close_and_lift, settle
 from skillforge.tasks.grasp.pool import ObjectPool, ObjectSource
@@ -29,7 +30,7 @@ from skillforge.tasks.grasp.scene import ObjectSlots, TrayGeometry, add_bin, add
 from skillforge.env import RobotTaskEnv
 from skillforge.errors import ConfigError
 from skillforge.ik import top_down_rotation, yaw_of
-from skillforge.scene import CameraConfig, SceneBuilder
+from skillforge.scene import ROBOT_PREFIX, CameraConfig, SceneBuilder
 
 _REACH = 10.0  # m: observation bounds; a position beyond (an object flung away) is clipped to them
 _PROPRIO_LOW = np.array([-_REACH] * 3 + [-1.0, -1.0, -0.1, 0.0], np.float32)
@@ -68,6 +69,8 @@ class GraspEnv(RobotTaskEnv):
         image_space = gymnasium.spaces.Box(0, 255, (size, size, 3 * config.cameras), np.uint8)
         self.observation_space = gymnasium.spaces.Dict({
             "image": image_space,
+            **({"wrist_image": gymnasium.spaces.Box(0, 255, (size, size, 3), np.uint8)} if config.camera_wrist
+               else {}),
             **({"first_image": image_space} if config.first_frame else {}),
             "proprio": gymnasium.spaces.Box(_PROPRIO_LOW, _PROPRIO_HIGH, dtype=np.float32),
             "privileged": gymnasium.spaces.Box(-_REACH, _REACH, (config.max_objects * 7,), np.float32),
@@ -89,6 +92,9 @@ class GraspEnv(RobotTaskEnv):
         builder.attach_robot(self.robot)
         for rig in self.rigs:
             builder.add_camera(rig)
+        if self.config.camera_wrist:
+            add_wrist_camera(builder.spec, ROBOT_PREFIX + self.robot.description.tool_site,
+                             self.config.camera_wrist_back, self.config.camera_wrist_fovy)
         for slot, obj in enumerate(self.pool.objects):
             add_object_slot(builder.spec, slot, obj, self.tray)
 
@@ -208,11 +214,18 @@ class GraspEnv(RobotTaskEnv):
     # ---- observations ------------------------------------------------------------------------
     def observe(self) -> dict[str, np.ndarray]:
         cfg = self.config
+        wrist = {}
         if cfg.image_obs:
-            image = self._render_image()
-            self.last_images = {rig.name: image[:, :, 3 * k:3 * k + 3] for k, rig in enumerate(self.rigs)}
+            frames = self._render_image()
+            names = self._camera_names()
+            self.last_images = {name: frames[:, :, 3 * k:3 * k + 3] for k, name in enumerate(names)}
+            image = frames[:, :, :3 * len(self.rigs)]
+            if cfg.camera_wrist:
+                wrist = {"wrist_image": frames[:, :, 3 * len(self.rigs):].copy()}
         else:
             image = np.zeros(self.observation_space["image"].shape, np.uint8)
+            if cfg.camera_wrist:
+                wrist = {"wrist_image": np.zeros(self.observation_space["wrist_image"].shape, np.uint8)}
         tcp = self.tcp_pos() - self.tray.origin
         yaw = yaw_of(self.data.site_xmat[self.tcp_site_id].reshape(3, 3))
         opening = float(np.mean(self.data.qpos[self.finger_qpos_adr])) / self.robot.description.gripper_open
@@ -227,12 +240,16 @@ class GraspEnv(RobotTaskEnv):
             if self._first_image is None:
                 self._first_image = image.copy()
             first = {"first_image": self._first_image.copy()}  # a copy: a consumer may write into it
-        return {"image": image, **first, "proprio": np.clip(proprio, _PROPRIO_LOW, _PROPRIO_HIGH),
+        return {"image": image, **wrist, **first, "proprio": np.clip(proprio, _PROPRIO_LOW, _PROPRIO_HIGH),
                 "privileged": np.clip(privileged.ravel(), -_REACH, _REACH)}
 
+    def _camera_names(self) -> list[str]:
+        return [rig.name for rig in self.rigs] + ([WRIST_CAMERA] if self.config.camera_wrist else [])
+
     def _render_image(self) -> np.ndarray:
+        """Every camera the env observes, stacked along the channels: the tray rigs, then the wrist."""
         if self._renderer is None:
-            self._renderer = TrayRenderer(self.config.image_size, [rig.name for rig in self.rigs])
+            self._renderer = TrayRenderer(self.config.image_size, self._camera_names())
             self._renderer.bind(self.model)
         return self._renderer.render(self.data)
 
@@ -330,6 +347,9 @@ def check_config(config: GraspConfig) -> None:
         problems.append(f"task.distractors={config.distractors} must be >= 0")
     if config.cameras < 1:
         problems.append(f"task.cameras={config.cameras} must be >= 1")
+    if config.camera_wrist and not (0.0 < config.camera_wrist_fovy < 180.0 and config.camera_wrist_back > 0.0):
+        problems.append(f"task.camera_wrist_fovy={config.camera_wrist_fovy} must be in (0, 180) and "
+                        f"task.camera_wrist_back={config.camera_wrist_back} > 0")
     if not 8 <= config.image_size <= 640:
         problems.append(f"task.image_size={config.image_size} must be in 8..640")
     if config.max_steps < 1 or config.pool_episodes < 1:
