@@ -1,9 +1,10 @@
 # One member of the shipped pretrained:grasp (docs/RESULTS.md): 40 iterations of DAgger from the grasp task's
 # scripted expert on random objects only (imitation of its actions from pixels, images shifted at random);
-# the keypoint image encoder; one object in the tray, a closer camera, the jaw starting at yaw 0.
-#   .venv/bin/skillforge run config=examples/grasp_tools.yaml seed=0   (~14 min on 2 CPU cores)
+# the keypoint image encoder; one object in the tray, a closer camera, the jaw starting at yaw 0, and a
+# second 48x48 view from the hand (task.camera_wrist: it turns with the jaw; the paper has the tray view only).
+#   .venv/bin/skillforge run config=examples/grasp_tools.yaml seed=0   (~30 min on 2 CPU cores)
 #   .venv/bin/skillforge eval runs/grasp-ppo/<stamp> task.objects=tools trials=100
-# pretrained:grasp is the ensemble of seeds 0-4: bash examples/train_grasp_ensemble.sh grasp.pt
+# pretrained:grasp is the ensemble of seeds 0-3: bash examples/train_grasp_ensemble.sh grasp.pt
 # (run 11, the checkpoint shipped before it, is this file with warm_start_iterations=240 max_iterations=280
 # max_wall_time_s=4800: 240 iterations of DAgger, then 40 of PPO).
 # Any key can still be overridden on the command line after config=.
@@ -15,6 +16,7 @@ task:
   camera_distance: 0.66
   camera_elevation: 62
   start_yaw_range: 0  # the jaw starts at yaw 0, as pybullet's Kuka does: it makes the turn learnable
+  camera_wrist: true  # the hand's view: an object's angle in it is the turn still needed
 learner:
   image_encoder: keypoints
   cnn_kernels: [8, 3, 3]
@@ -27,4 +29,4 @@ learner:
   max_iterations: 40
   save_every: 20
   eval_episodes: 10
-  max_wall_time_s: 1800
+  max_wall_time_s: 3600

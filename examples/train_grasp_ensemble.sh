@@ -2,12 +2,13 @@
 # Train the grasp recipe once per seed, then export the runs as one ensemble policy file that
 # acts with the mean of its members' actions (docs/RESULTS.md: seeds disagree, and their mean grasps better
 # than any one of them). Each member is one run of examples/grasp_tools.yaml (40 iterations of DAgger),
-# about 14 minutes on 2 CPU cores; the shipped pretrained:grasp is this script's file for seeds 0-4.
+# about 30 minutes on 2 CPU cores; the shipped pretrained:grasp is this script's file for seeds 0-3.
 #
-#   bash examples/train_grasp_ensemble.sh OUT.pt [SEED ...]        (default seeds: 0 1 2 3 4)
+#   bash examples/train_grasp_ensemble.sh OUT.pt [SEED ...]        (default seeds: 0 1 2 3)
 #   .venv/bin/skillforge eval OUT.pt task.objects=tools trials=100
 #
-# Extra keys for every member go in SKILLFORGE_OVERRIDES, e.g. SKILLFORGE_OVERRIDES="run.root=/data/runs".
+# Extra keys for every member go in SKILLFORGE_OVERRIDES, e.g. SKILLFORGE_OVERRIDES="run.root=/data/runs";
+# SKILLFORGE_JOBS members train at once (default 2).
 set -euo pipefail
 
 if [[ $# -lt 1 || "$1" != *.pt ]]; then
@@ -17,17 +18,40 @@ fi
 target="$1"
 shift
 seeds=("$@")
-[[ ${#seeds[@]} -gt 0 ]] || seeds=(0 1 2 3 4)
+[[ ${#seeds[@]} -gt 0 ]] || seeds=(0 1 2 3)
+if [[ $(printf '%s\n' "${seeds[@]}" | sort | uniq -d) ]]; then
+  echo "seeds ${seeds[*]}: each seed once (two runs of one seed are the same member)" >&2
+  exit 2
+fi
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bin="${SKILLFORGE_BIN:-$here/.venv/bin}"
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
 
+# Two members at a time by default: one member's learner fits on one core while its env workers wait, so a
+# second member fills the idle core (two 40-iteration members took ~31 min side by side, ~29 alone).
+jobs_at_once="${SKILLFORGE_JOBS:-2}"
+outputs="$(mktemp -d)"
+trap 'rm -rf "$outputs"; kill $(jobs -rp) 2>/dev/null || true' EXIT
+
+member() {  # one recipe run; its stdout (the run directory is the last line) goes to $outputs/SEED
+  # shellcheck disable=SC2086  # the overrides are words on purpose
+  "$bin/skillforge" run config="$here/examples/grasp_tools.yaml" seed="$1" ${SKILLFORGE_OVERRIDES:-} > "$outputs/$1"
+}
+
+for seed in "${seeds[@]}"; do
+  while (( $(jobs -rp | wc -l) >= jobs_at_once )); do
+    wait -n || { echo "a member failed; stopping the others" >&2; exit 1; }
+  done
+  echo "== member seed=$seed" >&2
+  member "$seed" &
+done
+while (( $(jobs -rp | wc -l) > 0 )); do
+  wait -n || { echo "a member failed; stopping the others" >&2; exit 1; }
+done
+
 runs=()
 for seed in "${seeds[@]}"; do
-  echo "== member seed=$seed" >&2
-  # shellcheck disable=SC2086  # the overrides are words on purpose
-  run_dir="$("$bin/skillforge" run config="$here/examples/grasp_tools.yaml" seed="$seed" ${SKILLFORGE_OVERRIDES:-} \
-    | tail -n 1)"
+  run_dir="$(tail -n 1 "$outputs/$seed")"
   [[ -d "$run_dir" ]] || { echo "member seed=$seed wrote no run directory (last line: $run_dir)" >&2; exit 1; }
   runs+=("$run_dir")
 done

@@ -113,3 +113,6 @@ def test_the_ensemble_script_trains_a_member_per_seed_and_exports_them_as_one_po
     assert policy.actor(policy.layout.zeros(2)).shape == (2, 3)  # the mean of the two members' actions
     usage = subprocess.run(["bash", str(script)], capture_output=True, text=True, check=False)
     assert usage.returncode == 2 and "usage: bash examples/train_grasp_ensemble.sh OUT.pt" in usage.stderr
+    twice = subprocess.run(["bash", str(script), str(tmp_path / "x.pt"), "3", "3"], capture_output=True, text=True,
+                           check=False)
+    assert twice.returncode == 2 and "each seed once" in twice.stderr
