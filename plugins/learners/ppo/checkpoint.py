@@ -63,8 +63,8 @@ def _write_policy_file(target: Path, payload: dict[str, Any]) -> Path:
 def export_ensemble(sources: list[Path], target: Path) -> Path:
     """One policy-only file holding the actors of several runs of one recipe (seeds, say): it acts with the mean
     of their actions. The members must see the same observations, from the same task view (camera keys), through
-the same network; the file's config
-    and metadata are the first member's, and ``members`` lists each member's origin, iterations and config."""
+    the same network; the file's config and metadata are the first member's, and ``members`` lists each member's
+    origin, iterations and config."""
     if len(sources) < 2:
         return export_policy(sources[0], target)
     payloads = [read_checkpoint(path, for_training=False) for path in sources]
