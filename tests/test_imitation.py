@@ -116,6 +116,13 @@ def test_a_samples_images_shift_together_so_the_first_and_current_frame_stay_ali
     batch, _ = data.sample(64, np.random.default_rng(2), "cpu")
     assert not torch.equal(batch["image"], torch.from_numpy(image).permute(0, 3, 1, 2) / 255.0)  # it did shift
     assert torch.equal(batch["image"], batch["first_image"])  # by the same offset in both groups
+    only = DemonstrationSet(layout, 1, 64, image_shift=3, shift_groups=["image"])
+    only.add({"image": image, "first_image": image.copy()}, np.zeros((64, 1), np.float32))
+    batch, _ = only.sample(64, np.random.default_rng(2), "cpu")
+    assert not torch.equal(batch["image"], torch.from_numpy(image).permute(0, 3, 1, 2) / 255.0)
+    assert torch.equal(batch["first_image"], torch.from_numpy(image).permute(0, 3, 1, 2) / 255.0)  # left alone
+    with pytest.raises(ConfigError, match="warm_start_shift_groups names wrist_image; the image groups are first_image, image"):
+        DemonstrationSet(layout, 1, 1, image_shift=3, shift_groups=["wrist_image"])
 
 
 def test_beta_falls_linearly_from_its_start_to_zero_at_the_last_iteration():

@@ -97,6 +97,8 @@ class PPOConfig:
     warm_start_updates: int = _key(100, "minibatches of imitation per warm-start iteration, drawn from all data so far")
     warm_start_shift: int = _key(0, "pixels each imitation minibatch's images are shifted by at random "
                                     "(edge-padded; against memorizing objects, docs/RESULTS.md)")
+    warm_start_shift_groups: list[str] | None = _key(None, "the image groups warm_start_shift moves (null: every "
+                                                          "one), e.g. [image] to keep a wrist view unshifted")
     warm_start_lr: float = _key(1e-3, "Adam learning rate of the imitation")
     warm_start_std: float | None = _key(None, "policy std set when PPO takes over from the warm start "
                                              "(null: keep the preset's init_std)")

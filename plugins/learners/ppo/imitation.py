@@ -53,11 +53,17 @@ def shift_images(images: np.ndarray, pixels: int, rows: np.ndarray, cols: np.nda
 class DemonstrationSet:
     """The aggregated (observation, expert action) pairs; images stay uint8 (7 kB a 48x48x3 sample)."""
 
-    def __init__(self, layout: ObservationLayout, num_actions: int, capacity: int, image_shift: int = 0) -> None:
+    def __init__(self, layout: ObservationLayout, num_actions: int, capacity: int, image_shift: int = 0,
+                 shift_groups: list[str] | None = None) -> None:
         if image_shift < 0:
             raise ConfigError(f"learner.warm_start_shift={image_shift} must be a number of pixels >= 0")
+        images = [g.name for g in layout.groups if g.image]
+        unknown = sorted(set(shift_groups or ()) - set(images))
+        if unknown:
+            raise ConfigError(f"learner.warm_start_shift_groups names {', '.join(unknown)}; the image groups are "
+                              f"{', '.join(images) or 'none'}")
         self.layout, self.capacity, self.image_shift = layout, capacity, image_shift
-        self._images = {g.name for g in layout.groups if g.image}
+        self._images = set(images if shift_groups is None else shift_groups)  # the groups a shift moves
         self.labels = np.zeros((capacity, num_actions), np.float32)
         self.columns: dict[str, np.ndarray] = {}
         self.size = 0
@@ -94,7 +100,7 @@ class DaggerWarmStart:
 
     def __init__(self, actor: torch.nn.Module, envs, layout: ObservationLayout, *, iterations: int,
                  steps_per_env: int, updates: int, batch_size: int, learning_rate: float, beta: float,
-                 seed: int, device: str, image_shift: int = 0) -> None:
+                 seed: int, device: str, image_shift: int = 0, shift_groups: list[str] | None = None) -> None:
         if not 0.0 <= beta <= 1.0:
             raise ConfigError(f"learner.warm_start_beta={beta} must be in [0, 1]")
         if envs.expert_actions is None:
@@ -103,7 +109,7 @@ class DaggerWarmStart:
         self.iterations, self.steps_per_env, self.updates = iterations, steps_per_env, updates
         self.batch_size, self.beta0, self.device = batch_size, beta, device
         self.data = DemonstrationSet(layout, envs.num_actions, iterations * steps_per_env * envs.num_envs,
-                                     image_shift)
+                                     image_shift, shift_groups)
         self.optimizer = torch.optim.Adam([p for p in actor.parameters() if p.requires_grad], lr=learning_rate)
         self.rng = np.random.default_rng(seed)
 

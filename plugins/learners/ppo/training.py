@@ -179,7 +179,7 @@ class Training:
                                  steps_per_env=self.train_cfg["num_steps_per_env"], updates=cfg.warm_start_updates,
                                  batch_size=self.hp.minibatch_size, learning_rate=cfg.warm_start_lr,
                                  beta=cfg.warm_start_beta, seed=self.ctx.seed + self.rank, device=self.device,
-                                 image_shift=cfg.warm_start_shift)
+                                 image_shift=cfg.warm_start_shift, shift_groups=cfg.warm_start_shift_groups)
         if runner.is_distributed:  # every rank starts from rank 0's models, and averages its gradients
             runner.alg.broadcast_parameters()
         threads = self._update_threads()
