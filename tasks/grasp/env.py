@@ -51,6 +51,7 @@ class GraspEnv(RobotTaskEnv):
         self.rigs = camera_rigs(count=config.cameras, lookat=self.tray.origin, azimuth=config.camera_azimuth,
                                 elevation=config.camera_elevation, distance=config.camera_distance,
                                 fovy=config.camera_fovy, size=config.image_size)
+        self.camera_names = [rig.name for rig in self.rigs] + ([WRIST_CAMERA] if config.camera_wrist else [])
         self.source = source or ObjectSource.from_config(config)
         self.pool = ObjectPool.empty()
         self.target_slots: list[int] = []
@@ -217,8 +218,7 @@ class GraspEnv(RobotTaskEnv):
         wrist = {}
         if cfg.image_obs:
             frames = self._render_image()
-            names = self._camera_names()
-            self.last_images = {name: frames[:, :, 3 * k:3 * k + 3] for k, name in enumerate(names)}
+            self.last_images = {name: frames[:, :, 3 * k:3 * k + 3] for k, name in enumerate(self.camera_names)}
             image = frames[:, :, :3 * len(self.rigs)]
             if cfg.camera_wrist:
                 wrist = {"wrist_image": frames[:, :, 3 * len(self.rigs):].copy()}
@@ -243,13 +243,10 @@ class GraspEnv(RobotTaskEnv):
         return {"image": image, **wrist, **first, "proprio": np.clip(proprio, _PROPRIO_LOW, _PROPRIO_HIGH),
                 "privileged": np.clip(privileged.ravel(), -_REACH, _REACH)}
 
-    def _camera_names(self) -> list[str]:
-        return [rig.name for rig in self.rigs] + ([WRIST_CAMERA] if self.config.camera_wrist else [])
-
     def _render_image(self) -> np.ndarray:
         """Every camera the env observes, stacked along the channels: the tray rigs, then the wrist."""
         if self._renderer is None:
-            self._renderer = TrayRenderer(self.config.image_size, self._camera_names())
+            self._renderer = TrayRenderer(self.config.image_size, self.camera_names)
             self._renderer.bind(self.model)
         return self._renderer.render(self.data)
 

@@ -79,11 +79,12 @@ def export_ensemble(sources: list[Path], target: Path) -> Path:
             if meta.get(key) != first.get(key):
                 raise CheckpointError(f"ensemble member {path} has other {key} than {sources[0]}; members must be "
                                       "runs of one task view and one network (differing only in seed, say)")
-        differ = sorted(set(_view(meta).items()) ^ set(_view(first).items()))
+        view, first_view = _view(meta), _view(first)
+        differ = sorted(set(view.items()) ^ set(first_view.items()))
         if differ:
             key = differ[0][0]
-            raise CheckpointError(f"ensemble member {path} was trained with task.{key}={_view(meta).get(key)} where "
-                                  f"{sources[0]} has {_view(first).get(key)}; members must see one task view (the "
+            raise CheckpointError(f"ensemble member {path} was trained with task.{key}={view.get(key)} where "
+                                  f"{sources[0]} has {first_view.get(key)}; members must see one task view (the "
                                   "file's config, which eval and the policy skill check the view against, is the "
                                   "first member's)")
     members = [{"exported_from": str(path), "iteration": p["skillforge"]["iteration"],
