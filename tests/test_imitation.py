@@ -1,5 +1,6 @@
 """The ppo learner's DAgger warm start: expert labels from the workers, the aggregated set, the hand-over to PPO."""
 
+import itertools
 import json
 from pathlib import Path
 
@@ -138,6 +139,27 @@ def test_beta_falls_linearly_from_its_start_to_zero_at_the_last_iteration():
     envs.close()
 
 
+def test_the_imitation_rate_falls_by_a_cosine_to_its_final_value_and_stays_fixed_without_one():
+    cfg, layout, envs = reach_envs()
+    hp = resolve_hyperparameters(cfg.learner)
+    runner = SkillforgeRunner(envs, build_train_cfg(hp, layout, 2, 4, True), None, "cpu", lambda report: None)
+    kwargs = {"iterations": 5, "steps_per_env": 2, "updates": 1, "batch_size": 4, "beta": 0.5, "seed": 0,
+              "device": "cpu"}
+    decayed = DaggerWarmStart(runner.alg.get_policy(), envs, layout, learning_rate=1e-3, final_learning_rate=1e-4,
+                              **kwargs)
+    rates = [decayed.learning_rate(i) for i in range(5)]
+    assert rates[0] == pytest.approx(1e-3) and rates[-1] == pytest.approx(1e-4)
+    assert rates[2] == pytest.approx(5.5e-4) and all(a > b for a, b in itertools.pairwise(rates))
+    decayed.collect(0)
+    decayed.fit(3)  # the optimizer steps with the iteration's rate
+    assert decayed.optimizer.param_groups[0]["lr"] == pytest.approx(rates[3])
+    fixed = DaggerWarmStart(runner.alg.get_policy(), envs, layout, learning_rate=1e-3, **kwargs)
+    assert [fixed.learning_rate(i) for i in range(5)] == pytest.approx([1e-3] * 5)
+    with pytest.raises(ConfigError, match="warm_start_lr_final=0.0 must be a learning rate > 0"):
+        DaggerWarmStart(runner.alg.get_policy(), envs, layout, learning_rate=1e-3, final_learning_rate=0.0, **kwargs)
+    envs.close()
+
+
 def test_imitation_fits_the_expert_on_the_states_it_visited():
     """Reach's expert is a clipped straight line to the target: a few hundred minibatches cut the error."""
     cfg, layout, envs = reach_envs()
@@ -150,11 +172,11 @@ def test_imitation_fits_the_expert_on_the_states_it_visited():
         dagger.collect(k)
     assert len(dagger.data) == 240
     dagger.updates = 1
-    before = np.mean([dagger.fit() for _ in range(10)])
+    before = np.mean([dagger.fit(0) for _ in range(10)])
     dagger.updates = 300
-    dagger.fit()
+    dagger.fit(0)
     dagger.updates = 1
-    after = np.mean([dagger.fit() for _ in range(10)])
+    after = np.mean([dagger.fit(0) for _ in range(10)])
     assert after < 0.3 * before, (before, after)
     envs.close()
 
@@ -162,13 +184,14 @@ def test_imitation_fits_the_expert_on_the_states_it_visited():
 def test_a_warm_started_run_imitates_first_then_trains_ppo(tmp_path, capsys):
     assert main(["run", *REACH, "learner.warm_start_iterations=2", "learner.max_iterations=3",
                  "learner.warm_start_updates=3", "learner.warm_start_std=0.2", "learner.save_every=2",
-                 "trace=false", f"run.root={tmp_path}"]) == 0
+                 "learner.warm_start_lr_final=1e-4", "trace=false", f"run.root={tmp_path}"]) == 0
     run_dir = Path(capsys.readouterr().out.strip().splitlines()[-1])
     rows = [json.loads(line) for line in (run_dir / "metrics.jsonl").read_text().splitlines()]
     rows = [r for r in rows if "iteration" in r]
     assert [(r["iteration"], r["phase"]) for r in rows] == [(1, "dagger"), (2, "dagger"), (3, "ppo")]
     assert rows[0]["losses"]["imitation"] > 0 and rows[1]["demonstrations"] == 32
     assert rows[0]["expert_share"] == 0.5 and rows[1]["expert_share"] == 0.0
+    assert [r["learning_rate"] for r in rows[:2]] == pytest.approx([1e-3, 1e-4])  # the imitation's schedule
     assert abs(rows[2]["action_std"] - 0.2) < 0.05  # PPO starts from the std the warm start set
     from skillforge.plugins.learners.ppo.checkpoint import read_checkpoint
 

@@ -100,6 +100,8 @@ class PPOConfig:
     warm_start_shift_groups: list[str] | None = _key(None, "the image groups warm_start_shift moves (null: every "
                                                           "one), e.g. [image] to keep a wrist view unshifted")
     warm_start_lr: float = _key(1e-3, "Adam learning rate of the imitation")
+    warm_start_lr_final: float | None = _key(None, "the imitation's learning rate at the last warm-start iteration, "
+                                                   "reached by a cosine from warm_start_lr (null: fixed)")
     warm_start_std: float | None = _key(None, "policy std set when PPO takes over from the warm start "
                                              "(null: keep the preset's init_std)")
     device: str = _key("auto", "torch device: auto | cpu | cuda (under torchrun: cuda:LOCAL_RANK)")

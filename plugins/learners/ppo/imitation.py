@@ -17,6 +17,8 @@ where ours is a scripted expert run in the workers.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import torch
 from numpy.lib.stride_tricks import sliding_window_view
@@ -100,14 +102,20 @@ class DaggerWarmStart:
 
     def __init__(self, actor: torch.nn.Module, envs, layout: ObservationLayout, *, iterations: int,
                  steps_per_env: int, updates: int, batch_size: int, learning_rate: float, beta: float,
-                 seed: int, device: str, image_shift: int = 0, shift_groups: list[str] | None = None) -> None:
+                 seed: int, device: str, image_shift: int = 0, shift_groups: list[str] | None = None,
+                 final_learning_rate: float | None = None) -> None:
         if not 0.0 <= beta <= 1.0:
             raise ConfigError(f"learner.warm_start_beta={beta} must be in [0, 1]")
+        for key, rate in (("warm_start_lr", learning_rate), ("warm_start_lr_final", final_learning_rate)):
+            if rate is not None and not (math.isfinite(rate) and rate > 0):
+                raise ConfigError(f"learner.{key}={rate} must be a learning rate > 0")
         if envs.expert_actions is None:
             raise ConfigError("the warm start's envs give no expert labels; build them with expert_labels=True")
         self.actor, self.envs, self.layout = actor, envs, layout
         self.iterations, self.steps_per_env, self.updates = iterations, steps_per_env, updates
         self.batch_size, self.beta0, self.device = batch_size, beta, device
+        self.learning_rate0 = learning_rate
+        self.final_learning_rate = learning_rate if final_learning_rate is None else final_learning_rate
         self.data = DemonstrationSet(layout, envs.num_actions, iterations * steps_per_env * envs.num_envs,
                                      image_shift, shift_groups)
         self.optimizer = torch.optim.Adam([p for p in actor.parameters() if p.requires_grad], lr=learning_rate)
@@ -116,6 +124,16 @@ class DaggerWarmStart:
     def beta(self, iteration: int) -> float:
         """The expert's share of executed actions: ``beta`` at the first iteration, 0 after the last."""
         return self.beta0 * max(0.0, 1.0 - iteration / max(self.iterations - 1, 1))
+
+    def learning_rate(self, iteration: int) -> float:
+        """The imitation's rate at ``iteration``: a cosine from the first rate to the final one at the last.
+
+        A fixed rate leaves the regression noisy where the grasp needs a centimetre (docs/RESULTS.md); the
+        rate follows from the iteration alone, so a resumed run continues the same schedule.
+        """
+        progress = min(1.0, iteration / max(self.iterations - 1, 1))
+        first, final = self.learning_rate0, self.final_learning_rate
+        return final + (first - final) * 0.5 * (1.0 + math.cos(math.pi * progress))
 
     def collect(self, iteration: int) -> float:
         """One rollout of ``steps_per_env`` steps into the data set; returns the expert's share used."""
@@ -131,8 +149,10 @@ class DaggerWarmStart:
             envs.step(torch.from_numpy(np.where(take_expert[:, None], labels, own).astype(np.float32)))
         return beta
 
-    def fit(self) -> float:
+    def fit(self, iteration: int) -> float:
         """``updates`` minibatches of regression of the actor's mean onto the labels; the mean loss."""
+        for group in self.optimizer.param_groups:
+            group["lr"] = self.learning_rate(iteration)
         return fit_actor(self.actor, self.optimizer, self.data, self.updates, self.batch_size, self.rng, self.device)
 
 

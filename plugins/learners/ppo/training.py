@@ -179,7 +179,8 @@ class Training:
                                  steps_per_env=self.train_cfg["num_steps_per_env"], updates=cfg.warm_start_updates,
                                  batch_size=self.hp.minibatch_size, learning_rate=cfg.warm_start_lr,
                                  beta=cfg.warm_start_beta, seed=self.ctx.seed + self.rank, device=self.device,
-                                 image_shift=cfg.warm_start_shift, shift_groups=cfg.warm_start_shift_groups)
+                                 image_shift=cfg.warm_start_shift, shift_groups=cfg.warm_start_shift_groups,
+                                 final_learning_rate=cfg.warm_start_lr_final)
         if runner.is_distributed:  # every rank starts from rank 0's models, and averages its gradients
             runner.alg.broadcast_parameters()
         threads = self._update_threads()
@@ -190,13 +191,13 @@ class Training:
             collected = time.monotonic()
             torch.set_num_threads(threads)
             try:
-                loss = dagger.fit()
+                loss = dagger.fit(index)
             finally:
                 torch.set_num_threads(1)
             done = index + 1
             self._end_iteration(done, collected - started, time.monotonic() - collected, {
                 "phase": "dagger", "losses": {"imitation": loss if math.isfinite(loss) else None},
-                "expert_share": beta, "demonstrations": len(dagger.data), "learning_rate": cfg.warm_start_lr,
+                "expert_share": beta, "demonstrations": len(dagger.data), "learning_rate": dagger.learning_rate(index),
                 "action_std": float(std.mean().item()) if std is not None else None})
         envs.label_with_expert(False)
         if cfg.warm_start_std is not None:
