@@ -1,12 +1,12 @@
 # One member of the shipped pretrained:grasp (docs/RESULTS.md): 40 iterations of DAgger from the grasp task's
-# scripted expert on random objects only (imitation of its actions from pixels, images shifted at random);
+# scripted expert on random objects only (imitation of its actions from pixels, tray images shifted at random);
 # the keypoint image encoder; one object in the tray, a closer camera, the jaw starting at yaw 0, and a
 # second 48x48 view from the hand (task.camera_wrist: it turns with the jaw; the paper has the tray view only).
-#   .venv/bin/skillforge run config=examples/grasp_tools.yaml seed=0   (~30 min on 2 CPU cores)
+#   .venv/bin/skillforge run config=examples/grasp_tools.yaml seed=0   (~25 min alone on 2 CPU cores)
 #   .venv/bin/skillforge eval runs/grasp-ppo/<stamp> task.objects=tools trials=100
-# pretrained:grasp is the ensemble of seeds 0-3: bash examples/train_grasp_ensemble.sh grasp.pt
-# (run 11, the checkpoint shipped before it, is this file with warm_start_iterations=240 max_iterations=280
-# max_wall_time_s=4800: 240 iterations of DAgger, then 40 of PPO).
+# pretrained:grasp is the ensemble of seeds 0-5: bash examples/train_grasp_ensemble.sh grasp.pt (~80 min)
+# (run 11, shipped before the ensembles, was this file without camera_wrist and warm_start_shift_groups, with
+# warm_start_iterations=240 max_iterations=280 max_wall_time_s=4800: 240 iterations of DAgger, then 40 of PPO).
 # Any key can still be overridden on the command line after config=.
 select:
   task: grasp
@@ -25,6 +25,7 @@ learner:
   warm_start_updates: 150
   warm_start_std: 0.15
   warm_start_shift: 4
+  warm_start_shift_groups: [image]  # the tray view only: in the wrist view an offset is the move still needed
   learning_rate: 1.0e-4
   max_iterations: 40
   save_every: 20

@@ -2,9 +2,9 @@
 # Train the grasp recipe once per seed, then export the runs as one ensemble policy file that
 # acts with the mean of its members' actions (docs/RESULTS.md: seeds disagree, and their mean grasps better
 # than any one of them). Each member is one run of examples/grasp_tools.yaml (40 iterations of DAgger),
-# about 30 minutes on 2 CPU cores; the shipped pretrained:grasp is this script's file for seeds 0-3.
+# about 30 minutes on 2 CPU cores; the shipped pretrained:grasp is this script's file for seeds 0-5.
 #
-#   bash examples/train_grasp_ensemble.sh OUT.pt [SEED ...]        (default seeds: 0 1 2 3)
+#   bash examples/train_grasp_ensemble.sh OUT.pt [SEED ...]        (default seeds: 0 1 2 3 4 5)
 #   .venv/bin/skillforge eval OUT.pt task.objects=tools trials=100
 #
 # Extra keys for every member go in SKILLFORGE_OVERRIDES, e.g. SKILLFORGE_OVERRIDES="run.root=/data/runs";
@@ -18,7 +18,7 @@ fi
 target="$1"
 shift
 seeds=("$@")
-[[ ${#seeds[@]} -gt 0 ]] || seeds=(0 1 2 3)
+[[ ${#seeds[@]} -gt 0 ]] || seeds=(0 1 2 3 4 5)
 if [[ $(printf '%s\n' "${seeds[@]}" | sort | uniq -d) ]]; then
   echo "seeds ${seeds[*]}: each seed once (two runs of one seed are the same member)" >&2
   exit 2
