@@ -4,8 +4,8 @@ For each object of the set (each alone in the tray, the same seeded trials as ``
 the policy plays the episode; the expert's grasp pose (``expert.choose_grasp``, read from the
 simulator) is taken before the last step and compared with where the policy closed the jaw (the
 controller's target after it: the close and lift do not move it in x, y or yaw). Prints per object
-the success rate and the median position (cm) and yaw (deg, the jaw being symmetric) errors, split
-by success and failure. Run:
+the success rate and the median position (cm; also split along the jaw's axis and across it, the way the
+jaw closes) and yaw (deg, the jaw being symmetric) errors, split by success and failure. Run:
 
     python benchmarks/grasp_errors.py pretrained:grasp [--trials 20] [--objects tools] [--json]
 """
@@ -45,17 +45,24 @@ def measure(source: str, objects: str, trials: int, seed: int) -> dict[str, dict
             target = task.controller
             if pose is None:
                 continue
-            rows.append((bool(info.get("success")), 100 * float(np.linalg.norm(target.target_pos[:2] - pose.xy)),
-                         abs(np.degrees(turn_needed(pose.yaw, target.target_yaw)))))
+            offset = 100 * (np.asarray(target.target_pos[:2]) - pose.xy)
+            axis = np.array([np.cos(pose.yaw), np.sin(pose.yaw)])  # the jaw's axis at the expert's grasp
+            rows.append((bool(info.get("success")), float(np.linalg.norm(offset)),
+                         abs(np.degrees(turn_needed(pose.yaw, target.target_yaw))),
+                         abs(float(offset @ axis)), abs(float(offset @ np.array([-axis[1], axis[0]])))))
         ok = np.array([r[0] for r in rows], bool)
         position, yaw = np.array([r[1] for r in rows]), np.array([r[2] for r in rows])
+        along, across = np.array([r[3] for r in rows]), np.array([r[4] for r in rows])
 
         def median(values: np.ndarray, where: np.ndarray) -> float | None:
             return round(float(np.median(values[where])), 1) if where.any() else None
 
         results[name] = {"trials": len(rows), "success_rate": round(float(ok.mean()), 3) if len(ok) else None,
                          "position_cm": {"success": median(position, ok), "failure": median(position, ~ok)},
-                         "yaw_deg": {"success": median(yaw, ok), "failure": median(yaw, ~ok)}}
+                         "yaw_deg": {"success": median(yaw, ok), "failure": median(yaw, ~ok)},
+                         # the position error split along the jaw's axis and across it (the way it closes)
+                         "along_cm": {"success": median(along, ok), "failure": median(along, ~ok)},
+                         "across_cm": {"success": median(across, ok), "failure": median(across, ~ok)}}
     env.close()
     return results
 
@@ -72,11 +79,13 @@ def main() -> None:
     if args.json:
         print(json.dumps(results, indent=2))
         return
-    print("| object | success | position error, cm (success / failure) | yaw error, deg (success / failure) |")
-    print("|---|---|---|---|")
+    print("| object | success | position error, cm (success / failure) | along the jaw, cm | across the jaw, cm "
+          "| yaw error, deg (success / failure) |")
+    print("|---|---|---|---|---|---|")
     for name, r in results.items():
-        print(f"| {name} | {r['success_rate']:.0%} of {r['trials']} | {r['position_cm']['success']} / "
-              f"{r['position_cm']['failure']} | {r['yaw_deg']['success']} / {r['yaw_deg']['failure']} |")
+        pair = " | ".join(f"{r[key]['success']} / {r[key]['failure']}"
+                          for key in ("position_cm", "along_cm", "across_cm", "yaw_deg"))
+        print(f"| {name} | {r['success_rate']:.0%} of {r['trials']} | {pair} |")
 
 
 if __name__ == "__main__":
