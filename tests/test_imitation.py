@@ -70,7 +70,8 @@ def test_the_demonstration_set_keeps_uint8_images_and_replaces_the_oldest_when_f
         data.add(obs, np.array([[2 * k], [2 * k + 1]], np.float32))
     assert len(data) == 5 and data.columns["image"].dtype == np.uint8
     assert sorted(data.labels[:, 0].tolist()) == [1, 2, 3, 4, 5]
-    batch, labels = data.sample(64, np.random.default_rng(0), "cpu")
+    batch, labels, weights = data.sample(64, np.random.default_rng(0), "cpu")
+    assert torch.all(weights == 1.0)  # every sample weighs the same unless the warm start says otherwise
     assert batch["image"].shape == (5, 3, 4, 4)  # never more rows than stored
     # each sampled image matches its label's row: image value 10k belongs to labels 2k and 2k+1
     np.testing.assert_allclose(batch["image"][:, 0, 0, 0].numpy() * 255, 10 * (labels[:, 0].numpy() // 2), atol=1e-3)
@@ -114,12 +115,12 @@ def test_a_samples_images_shift_together_so_the_first_and_current_frame_stay_ali
     image = np.zeros((64, 8, 8, 3), np.uint8)
     image[:, 4, 4] = 255
     data.add({"image": image, "first_image": image.copy()}, np.zeros((64, 1), np.float32))
-    batch, _ = data.sample(64, np.random.default_rng(2), "cpu")
+    batch, _, _ = data.sample(64, np.random.default_rng(2), "cpu")
     assert not torch.equal(batch["image"], torch.from_numpy(image).permute(0, 3, 1, 2) / 255.0)  # it did shift
     assert torch.equal(batch["image"], batch["first_image"])  # by the same offset in both groups
     only = DemonstrationSet(layout, 1, 64, image_shift=3, shift_groups=["image"])
     only.add({"image": image, "first_image": image.copy()}, np.zeros((64, 1), np.float32))
-    batch, _ = only.sample(64, np.random.default_rng(2), "cpu")
+    batch, _, _ = only.sample(64, np.random.default_rng(2), "cpu")
     assert not torch.equal(batch["image"], torch.from_numpy(image).permute(0, 3, 1, 2) / 255.0)
     assert torch.equal(batch["first_image"], torch.from_numpy(image).permute(0, 3, 1, 2) / 255.0)  # left alone
     with pytest.raises(ConfigError, match="warm_start_shift_groups names wrist_image; the image groups are first_image, image"):
@@ -157,6 +158,25 @@ def test_the_imitation_rate_falls_by_a_cosine_to_its_final_value_and_stays_fixed
     assert [fixed.learning_rate(i) for i in range(5)] == pytest.approx([1e-3] * 5)
     with pytest.raises(ConfigError, match="warm_start_lr_final=0.0 must be a learning rate > 0"):
         DaggerWarmStart(runner.alg.get_policy(), envs, layout, learning_rate=1e-3, final_learning_rate=0.0, **kwargs)
+    envs.close()
+
+
+def test_each_episodes_last_action_weighs_what_warm_start_last_weight_says():
+    """The action that ends an episode (where a grasp closes) can weigh more in the loss than the others."""
+    cfg, layout, envs = reach_envs()
+    hp = resolve_hyperparameters(cfg.learner)
+    runner = SkillforgeRunner(envs, build_train_cfg(hp, layout, 2, 4, True), None, "cpu", lambda report: None)
+    dagger = DaggerWarmStart(runner.alg.get_policy(), envs, layout, iterations=1, steps_per_env=13, updates=2,
+                             batch_size=8, learning_rate=1e-3, beta=1.0, seed=0, device="cpu", last_weight=3.0)
+    dagger.collect(0)
+    episodes = int(envs.stats.drain()[0])
+    weights = dagger.data.weights[:len(dagger.data)]
+    assert episodes >= 4 and int(np.sum(weights == 3.0)) == episodes  # 2 envs, 13 steps, at most 6 an episode
+    assert np.all((weights == 1.0) | (weights == 3.0))
+    assert np.isfinite(dagger.fit(0))
+    with pytest.raises(ConfigError, match="warm_start_last_weight=0.0 must be a weight > 0"):
+        DaggerWarmStart(runner.alg.get_policy(), envs, layout, iterations=1, steps_per_env=2, updates=1,
+                        batch_size=4, learning_rate=1e-3, beta=1.0, seed=0, device="cpu", last_weight=0.0)
     envs.close()
 
 

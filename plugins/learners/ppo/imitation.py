@@ -67,6 +67,7 @@ class DemonstrationSet:
         self.layout, self.capacity, self.image_shift = layout, capacity, image_shift
         self._images = set(images if shift_groups is None else shift_groups)  # the groups a shift moves
         self.labels = np.zeros((capacity, num_actions), np.float32)
+        self.weights = np.ones(capacity, np.float32)  # per sample, in the loss
         self.columns: dict[str, np.ndarray] = {}
         self.size = 0
         self._next = 0
@@ -74,8 +75,11 @@ class DemonstrationSet:
     def __len__(self) -> int:
         return self.size
 
-    def add(self, obs: dict[str, np.ndarray], labels: np.ndarray) -> None:
-        """A batch (leading env dimension) of observations and their labels; the oldest go when full."""
+    def add(self, obs: dict[str, np.ndarray], labels: np.ndarray) -> np.ndarray:
+        """A batch (leading env dimension) of observations and their labels; the oldest go when full.
+
+        Returns the rows written, so that their weights can be set once the step's outcome is known.
+        """
         count = len(labels)
         rows = (self._next + np.arange(count)) % self.capacity
         for group in self.layout.groups:
@@ -84,17 +88,21 @@ class DemonstrationSet:
                 self.columns[group.name] = np.zeros((self.capacity, *batch.shape[1:]), batch.dtype)
             self.columns[group.name][rows] = batch
         self.labels[rows] = labels
+        self.weights[rows] = 1.0
         self._next = int((self._next + count) % self.capacity)
         self.size = min(self.size + count, self.capacity)
+        return rows
 
-    def sample(self, batch: int, rng: np.random.Generator, device: str) -> tuple[TensorDict, torch.Tensor]:
+    def sample(self, batch: int, rng: np.random.Generator,
+               device: str) -> tuple[TensorDict, torch.Tensor, torch.Tensor]:
+        """A minibatch: observations (images shifted if asked), labels and the samples' loss weights."""
         rows = rng.integers(0, self.size, size=min(batch, self.size))
         obs = {name: column[rows] for name, column in self.columns.items()}
         offsets = shift_offsets(len(rows), self.image_shift, rng)
         for name in self._images & obs.keys():  # one offset for all: the order does not matter
             obs[name] = shift_images(obs[name], self.image_shift, *offsets)
         obs = self.layout.to_tensordict(obs, device)
-        return obs, torch.from_numpy(self.labels[rows]).to(device)
+        return obs, torch.from_numpy(self.labels[rows]).to(device), torch.from_numpy(self.weights[rows]).to(device)
 
 
 class DaggerWarmStart:
@@ -103,18 +111,20 @@ class DaggerWarmStart:
     def __init__(self, actor: torch.nn.Module, envs, layout: ObservationLayout, *, iterations: int,
                  steps_per_env: int, updates: int, batch_size: int, learning_rate: float, beta: float,
                  seed: int, device: str, image_shift: int = 0, shift_groups: list[str] | None = None,
-                 final_learning_rate: float | None = None) -> None:
+                 final_learning_rate: float | None = None, last_weight: float = 1.0) -> None:
         if not 0.0 <= beta <= 1.0:
             raise ConfigError(f"learner.warm_start_beta={beta} must be in [0, 1]")
         for key, rate in (("warm_start_lr", learning_rate), ("warm_start_lr_final", final_learning_rate)):
             if rate is not None and not (math.isfinite(rate) and rate > 0):
                 raise ConfigError(f"learner.{key}={rate} must be a learning rate > 0")
+        if not (math.isfinite(last_weight) and last_weight > 0):
+            raise ConfigError(f"learner.warm_start_last_weight={last_weight} must be a weight > 0")
         if envs.expert_actions is None:
             raise ConfigError("the warm start's envs give no expert labels; build them with expert_labels=True")
         self.actor, self.envs, self.layout = actor, envs, layout
         self.iterations, self.steps_per_env, self.updates = iterations, steps_per_env, updates
         self.batch_size, self.beta0, self.device = batch_size, beta, device
-        self.learning_rate0 = learning_rate
+        self.learning_rate0, self.last_weight = learning_rate, last_weight
         self.final_learning_rate = learning_rate if final_learning_rate is None else final_learning_rate
         self.data = DemonstrationSet(layout, envs.num_actions, iterations * steps_per_env * envs.num_envs,
                                      image_shift, shift_groups)
@@ -141,12 +151,13 @@ class DaggerWarmStart:
         envs, actor = self.envs, self.actor
         for _ in range(self.steps_per_env):
             obs, labels = envs.get_observations(), envs.expert_actions
-            self.data.add(envs.numpy_obs, labels)
+            rows = self.data.add(envs.numpy_obs, labels)
             with torch.no_grad():  # not inference_mode: the normalizer's buffers are used in backward later
                 actor.update_normalization(obs)
                 own = actor(obs).to("cpu", torch.float32).numpy()
             take_expert = self.rng.random(len(labels)) < beta
-            envs.step(torch.from_numpy(np.where(take_expert[:, None], labels, own).astype(np.float32)))
+            _, _, dones, _ = envs.step(torch.from_numpy(np.where(take_expert[:, None], labels, own).astype(np.float32)))
+            self.data.weights[rows[dones.cpu().numpy().astype(bool)]] = self.last_weight  # the episode's last action
         return beta
 
     def fit(self, iteration: int) -> float:
@@ -161,8 +172,9 @@ def fit_actor(actor: torch.nn.Module, optimizer: torch.optim.Optimizer, data: De
     """``updates`` minibatches from ``data`` regressing the actor's mean onto the labels; the mean loss."""
     losses = []
     for _ in range(updates):
-        batch, target = data.sample(batch_size, rng, device)
-        loss = torch.nn.functional.mse_loss(actor(batch), target)
+        batch, target, weight = data.sample(batch_size, rng, device)
+        per_sample = torch.nn.functional.mse_loss(actor(batch), target, reduction="none").mean(dim=-1)
+        loss = (weight * per_sample).sum() / weight.sum()  # the plain mean when every weight is 1
         optimizer.zero_grad()
         loss.backward()
         if torch.distributed.is_initialized():  # under torchrun: average over ranks, as rsl-rl's PPO does
