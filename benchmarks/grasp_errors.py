@@ -7,7 +7,10 @@ controller's target after it: the close and lift do not move it in x, y or yaw).
 the success rate and the median position (cm; also split along the jaw's axis and across it, the way the
 jaw closes) and yaw (deg, the jaw being symmetric) errors, split by success and failure. Run:
 
-    python benchmarks/grasp_errors.py pretrained:grasp [--trials 20] [--objects tools] [--json]
+    python benchmarks/grasp_errors.py pretrained:grasp [--trials 20] [--objects tools] [--expert-last K] [--json]
+
+``--expert-last K`` hands the last K steps before the close to the expert: whether a policy that fails
+got near enough for the expert to finish, i.e. whether only its last moves lack precision.
 """
 
 from __future__ import annotations
@@ -18,7 +21,8 @@ import json
 import numpy as np
 
 
-def measure(source: str, objects: str, trials: int, seed: int) -> dict[str, dict]:
+def measure(source: str, objects: str, trials: int, seed: int, expert_last: int = 0) -> dict[str, dict]:
+    """``expert_last=K``: the expert plays each episode's last K steps (the K descents before the close)."""
     from skillforge.tasks.grasp.expert import choose_grasp, turn_needed
 
     from skillforge.config import compose
@@ -32,6 +36,8 @@ def measure(source: str, objects: str, trials: int, seed: int) -> dict[str, dict
                        need_learner=False)
     env = EnvFactory(resolved.to_dict())(0)
     task = env.unwrapped
+    if expert_last and not task.config.auto_descend:
+        raise SystemExit("--expert-last counts the descents before the close: it needs task.auto_descend=true")
     results: dict[str, dict] = {}
     for name in task.object_set.names():
         rows = []
@@ -39,7 +45,12 @@ def measure(source: str, objects: str, trials: int, seed: int) -> dict[str, dict
             obs, _ = env.reset(seed=seed + trial, options=trial_options(name, 0))
             while True:
                 pose = choose_grasp(task)
-                obs, _, terminated, truncated, info = env.step(policy.act({k: v[None] for k, v in obs.items()})[0])
+                descents_left = (task.controller.target_pos[2] - task.grasp_z) / task.config.descend_step
+                if descents_left <= expert_last + 1e-6:  # this step is one of the last expert_last
+                    action = np.asarray(task.expert_action(), np.float32)
+                else:
+                    action = policy.act({k: v[None] for k, v in obs.items()})[0]
+                obs, _, terminated, truncated, info = env.step(action)
                 if terminated or truncated:
                     break
             target = task.controller
@@ -73,9 +84,11 @@ def main() -> None:
     parser.add_argument("--objects", default="tools")
     parser.add_argument("--trials", type=int, default=20)
     parser.add_argument("--seed", type=int, default=10_000, help="the first trial's seed (skillforge eval's seed=)")
+    parser.add_argument("--expert-last", type=int, default=0, metavar="K",
+                        help="the expert plays the last K steps before the close (0: the policy plays all)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-    results = measure(args.source, args.objects, args.trials, args.seed)
+    results = measure(args.source, args.objects, args.trials, args.seed, args.expert_last)
     if args.json:
         print(json.dumps(results, indent=2))
         return
