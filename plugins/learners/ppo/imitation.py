@@ -138,8 +138,8 @@ class DaggerWarmStart:
     def learning_rate(self, iteration: int) -> float:
         """The imitation's rate at ``iteration``: a cosine from the first rate to the final one at the last.
 
-        A fixed rate leaves the regression noisy where the grasp needs a centimetre (docs/RESULTS.md); the
-        rate follows from the iteration alone, so a resumed run continues the same schedule.
+        The usual way to let a regression settle at its end (on the grasp recipe it did not lower the loss:
+        docs/RESULTS.md, run 37). The rate follows from the iteration alone, so a resumed run keeps the schedule.
         """
         progress = min(1.0, iteration / max(self.iterations - 1, 1))
         first, final = self.learning_rate0, self.final_learning_rate
