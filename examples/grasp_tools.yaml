@@ -5,8 +5,9 @@
 #   .venv/bin/skillforge run config=examples/grasp_tools.yaml seed=0   (~25 min alone on 2 CPU cores)
 #   .venv/bin/skillforge eval runs/grasp-ppo/<stamp> task.objects=tools trials=100
 # pretrained:grasp is the ensemble of seeds 0-5: bash examples/train_grasp_ensemble.sh grasp.pt (~80 min)
-# (run 11, shipped before the ensembles, was this file without camera_wrist and warm_start_shift_groups, with
-# warm_start_iterations=240 max_iterations=280 max_wall_time_s=4800: 240 iterations of DAgger, then 40 of PPO).
+# (run 11, shipped before the ensembles, was this file without camera_wrist, warm_start_shift_groups and
+# warm_start_last_weight, with warm_start_iterations=240 max_iterations=280 max_wall_time_s=4800: 240 iterations
+# of DAgger, then 40 of PPO).
 # Any key can still be overridden on the command line after config=.
 select:
   task: grasp
@@ -26,6 +27,7 @@ learner:
   warm_start_std: 0.15
   warm_start_shift: 4
   warm_start_shift_groups: [image]  # the tray view only: in the wrist view an offset is the move still needed
+  warm_start_last_weight: 5  # each episode's last action, the one that sets where the jaw closes, weighs 5x
   learning_rate: 1.0e-4
   max_iterations: 40
   save_every: 20
