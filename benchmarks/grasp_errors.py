@@ -78,6 +78,11 @@ def measure(source: str, objects: str, trials: int, seed: int, expert_last: int 
     return results
 
 
+def _cell(value: float | None) -> str:
+    """A median for the table; none where a tool had no successes (or no failures) to take it of."""
+    return "–" if value is None else str(value)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("source", help="run directory, checkpoint or pretrained:NAME")
@@ -96,7 +101,7 @@ def main() -> None:
           "| yaw error, deg (success / failure) |")
     print("|---|---|---|---|---|---|")
     for name, r in results.items():
-        pair = " | ".join(f"{r[key]['success']} / {r[key]['failure']}"
+        pair = " | ".join(f"{_cell(r[key]['success'])} / {_cell(r[key]['failure'])}"
                           for key in ("position_cm", "along_cm", "across_cm", "yaw_deg"))
         print(f"| {name} | {r['success_rate']:.0%} of {r['trials']} | {pair} |")
 
