@@ -220,6 +220,16 @@ def test_a_warm_started_run_imitates_first_then_trains_ppo(tmp_path, capsys):
     assert (run_dir / "learning_curve.png").is_file()
 
 
+def test_resuming_inside_the_warm_start_says_its_demonstrations_start_empty(tmp_path, capsys):
+    warm = [*REACH, "learner.warm_start_iterations=2", "learner.warm_start_updates=2", "learner.eval_episodes=0",
+            "trace=false", f"run.root={tmp_path}"]
+    assert main(["run", *warm, "learner.max_iterations=3", "learner.save_every=1"]) == 0
+    first = Path(capsys.readouterr().out.strip().splitlines()[-1])
+    assert main(["run", *warm, "learner.max_iterations=3", f"resume={first / 'checkpoints' / 'model_1.pt'}"]) == 0
+    err = capsys.readouterr().err
+    assert "resuming inside the DAgger warm start at iteration 1" in err and "iterations 2-2" in err
+
+
 def test_a_warm_start_on_a_task_without_an_expert_names_the_task_and_the_fix(tmp_path, capsys, monkeypatch):
     from skillforge.tasks.reach.env import ReachEnv
 

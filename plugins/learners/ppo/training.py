@@ -61,6 +61,12 @@ class Training:
         if self.warm_start_left and not callable(getattr(ctx.env.unwrapped, "expert_action", None)):
             raise ConfigError(f"learner.warm_start_iterations={config.warm_start_iterations} imitates the task's "
                               f"expert_action(), and task '{ctx.config.selection['task']}' has none; set it to 0")
+        if self.resumed is not None and self.warm_start_left and self.start_iteration and self.main:
+            # the aggregated demonstrations (uint8 images, hundreds of MB) are not in a checkpoint
+            print(f"resuming inside the DAgger warm start at iteration {self.start_iteration}: its aggregated "
+                  f"demonstrations are not saved, so iterations {self.start_iteration + 1}-"
+                  f"{config.warm_start_iterations} imitate a data set collected from empty; for the same result "
+                  "as one uninterrupted run, train it again from the start", file=sys.stderr)
 
     # ---- setup ----------------------------------------------------------------------------
     def _read_resume(self) -> dict[str, Any] | None:
