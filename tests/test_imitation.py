@@ -180,6 +180,30 @@ def test_each_episodes_last_action_weighs_what_warm_start_last_weight_says():
     envs.close()
 
 
+def test_warm_start_last_steps_weighs_the_moves_before_the_last_one_too():
+    """With last_steps=2 the move before each episode's last action weighs as much (the clamp needs both)."""
+    weighted = {}
+    for steps in (1, 2):  # the same seeds and the expert's actions only: the same episodes both times
+        cfg, layout, envs = reach_envs()
+        hp = resolve_hyperparameters(cfg.learner)
+        runner = SkillforgeRunner(envs, build_train_cfg(hp, layout, 2, 4, True), None, "cpu", lambda report: None)
+        dagger = DaggerWarmStart(runner.alg.get_policy(), envs, layout, iterations=2, steps_per_env=7, updates=1,
+                                 batch_size=8, learning_rate=1e-3, beta=1.0, seed=0, device="cpu", last_weight=3.0,
+                                 last_steps=steps)
+        dagger.collect(0)
+        dagger.collect(0)  # the expert again; an episode cut by the rollout's end keeps its rows across the two
+        weighted[steps] = set(np.flatnonzero(dagger.data.weights[:len(dagger.data)] == 3.0).tolist())
+        if steps == 1:
+            envs.close()
+    num_envs = envs.num_envs
+    assert weighted[1] and weighted[1] < weighted[2]
+    assert weighted[2] == weighted[1] | {row - num_envs for row in weighted[1] if row >= num_envs}
+    with pytest.raises(ConfigError, match="warm_start_last_steps=0 must be at least 1"):
+        DaggerWarmStart(runner.alg.get_policy(), envs, layout, iterations=1, steps_per_env=2, updates=1,
+                        batch_size=4, learning_rate=1e-3, beta=1.0, seed=0, device="cpu", last_steps=0)
+    envs.close()
+
+
 def test_imitation_fits_the_expert_on_the_states_it_visited():
     """Reach's expert is a clipped straight line to the target: a few hundred minibatches cut the error."""
     cfg, layout, envs = reach_envs()

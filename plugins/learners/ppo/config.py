@@ -104,6 +104,8 @@ class PPOConfig:
                                                    "reached by a cosine from warm_start_lr (null: fixed)")
     warm_start_last_weight: float = _key(1.0, "weight in the imitation loss of each episode's last action (the one "
                                               "that commits, e.g. where the grasp closes) against 1 for the others")
+    warm_start_last_steps: int = _key(1, "how many of each episode's last actions get warm_start_last_weight "
+                                         "(2: also the move before it)")
     warm_start_std: float | None = _key(None, "policy std set when PPO takes over from the warm start "
                                              "(null: keep the preset's init_std)")
     device: str = _key("auto", "torch device: auto | cpu | cuda (under torchrun: cuda:LOCAL_RANK)")

@@ -17,6 +17,7 @@ where ours is a scripted expert run in the workers.
 
 from __future__ import annotations
 
+import collections
 import math
 
 import numpy as np
@@ -111,7 +112,7 @@ class DaggerWarmStart:
     def __init__(self, actor: torch.nn.Module, envs, layout: ObservationLayout, *, iterations: int,
                  steps_per_env: int, updates: int, batch_size: int, learning_rate: float, beta: float,
                  seed: int, device: str, image_shift: int = 0, shift_groups: list[str] | None = None,
-                 final_learning_rate: float | None = None, last_weight: float = 1.0) -> None:
+                 final_learning_rate: float | None = None, last_weight: float = 1.0, last_steps: int = 1) -> None:
         if not 0.0 <= beta <= 1.0:
             raise ConfigError(f"learner.warm_start_beta={beta} must be in [0, 1]")
         for key, rate in (("warm_start_lr", learning_rate), ("warm_start_lr_final", final_learning_rate)):
@@ -119,12 +120,17 @@ class DaggerWarmStart:
                 raise ConfigError(f"learner.{key}={rate} must be a learning rate > 0")
         if not (math.isfinite(last_weight) and last_weight > 0):
             raise ConfigError(f"learner.warm_start_last_weight={last_weight} must be a weight > 0")
+        if last_steps < 1:
+            raise ConfigError(f"learner.warm_start_last_steps={last_steps} must be at least 1 (the action that ends it)")
         if envs.expert_actions is None:
             raise ConfigError("the warm start's envs give no expert labels; build them with expert_labels=True")
         self.actor, self.envs, self.layout = actor, envs, layout
         self.iterations, self.steps_per_env, self.updates = iterations, steps_per_env, updates
         self.batch_size, self.beta0, self.device = batch_size, beta, device
-        self.learning_rate0, self.last_weight = learning_rate, last_weight
+        self.learning_rate0, self.last_weight, self.last_steps = learning_rate, last_weight, last_steps
+        # per env, the rows of its episode's latest steps: an episode may span two rollouts
+        self._recent_rows: list[collections.deque[int]] = [collections.deque(maxlen=last_steps)
+                                                           for _ in range(envs.num_envs)]
         self.final_learning_rate = learning_rate if final_learning_rate is None else final_learning_rate
         self.data = DemonstrationSet(layout, envs.num_actions, iterations * steps_per_env * envs.num_envs,
                                      image_shift, shift_groups)
@@ -157,8 +163,17 @@ class DaggerWarmStart:
                 own = actor(obs).to("cpu", torch.float32).numpy()
             take_expert = self.rng.random(len(labels)) < beta
             _, _, dones, _ = envs.step(torch.from_numpy(np.where(take_expert[:, None], labels, own).astype(np.float32)))
-            self.data.weights[rows[dones.cpu().numpy().astype(bool)]] = self.last_weight  # the episode's last action
+            self._weigh_episode_ends(rows, dones.cpu().numpy().astype(bool))
         return beta
+
+    def _weigh_episode_ends(self, rows: np.ndarray, dones: np.ndarray) -> None:
+        """Gives the last ``last_steps`` actions of each episode that just ended ``last_weight``."""
+        for env, (row, done) in enumerate(zip(rows, dones, strict=True)):
+            recent = self._recent_rows[env]
+            recent.append(int(row))
+            if done:
+                self.data.weights[list(recent)] = self.last_weight
+                recent.clear()
 
     def fit(self, iteration: int) -> float:
         """``updates`` minibatches of regression of the actor's mean onto the labels; the mean loss."""

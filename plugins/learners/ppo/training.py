@@ -186,7 +186,8 @@ class Training:
                                  batch_size=self.hp.minibatch_size, learning_rate=cfg.warm_start_lr,
                                  beta=cfg.warm_start_beta, seed=self.ctx.seed + self.rank, device=self.device,
                                  image_shift=cfg.warm_start_shift, shift_groups=cfg.warm_start_shift_groups,
-                                 final_learning_rate=cfg.warm_start_lr_final, last_weight=cfg.warm_start_last_weight)
+                                 final_learning_rate=cfg.warm_start_lr_final, last_weight=cfg.warm_start_last_weight,
+                                 last_steps=cfg.warm_start_last_steps)
         if runner.is_distributed:  # every rank starts from rank 0's models, and averages its gradients
             runner.alg.broadcast_parameters()
         threads = self._update_threads()
