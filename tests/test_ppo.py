@@ -345,6 +345,42 @@ def test_an_ensemble_export_acts_with_its_members_mean_clipped_action(ppo_run, t
     assert not (tmp_path / "bad.pt").exists()
 
 
+def test_a_medoid_ensemble_takes_one_members_action_the_one_nearest_the_others(ppo_run, tmp_path):
+    """Two members aiming left and one right: the mean lands between them, the medoid on a left aim."""
+    import torch
+    from skillforge.plugins.learners.ppo.checkpoint import export_ensemble
+    from skillforge.plugins.learners.ppo.export import main as export_main
+    from skillforge.plugins.learners.ppo.policy import EnsembleActor, load_policy
+
+    from skillforge.errors import CheckpointError, ConfigError
+
+    class Fixed(torch.nn.Module):
+        def __init__(self, rows):
+            super().__init__()
+            self.rows = torch.tensor(rows, dtype=torch.float32)
+
+        def forward(self, obs):
+            return self.rows
+
+    aims = [[[-0.8, 0.0], [0.3, 0.3]], [[-0.7, 0.1], [2.0, 0.3]], [[0.9, 0.0], [0.5, 0.3]]]  # 3 members, 2 envs
+    medoid = EnsembleActor([Fixed(rows) for rows in aims], "medoid")(None)
+    np.testing.assert_allclose(medoid.numpy(), [[-0.7, 0.1], [0.5, 0.3]], atol=1e-6)  # env 1: member 2 clipped to 1
+    mean = EnsembleActor([Fixed(rows) for rows in aims])(None)
+    np.testing.assert_allclose(mean.numpy(), [[-0.2, 1 / 30], [0.6, 0.3]], atol=1e-6)
+    with pytest.raises(ConfigError, match="ensemble rule 'vote' is not one of mean, medoid"):
+        EnsembleActor([Fixed(aims[0])], "vote")
+
+    members = [ppo_run / "checkpoints" / name for name in ("model_2.pt", "model_3.pt")]
+    ensemble = tmp_path / "medoid.pt"
+    assert export_main([*map(str, members), str(ensemble), "--rule", "medoid"]) == 0
+    policy = load_policy(ensemble)
+    assert policy.actor.rule == "medoid"
+    acted = policy.act(reach_obs())
+    assert any(np.allclose(acted, np.clip(load_policy(path).act(reach_obs()), -1, 1), atol=1e-6) for path in members)
+    with pytest.raises(CheckpointError, match="ensemble rule 'vote' is not one of"):
+        export_ensemble(members, tmp_path / "bad.pt", "vote")
+
+
 def test_a_policy_only_export_acts_the_same_is_smaller_and_cannot_be_resumed(ppo_run, tmp_path, capsys):
     from skillforge.plugins.learners.ppo.checkpoint import read_checkpoint
     from skillforge.plugins.learners.ppo.export import main as export_main

@@ -60,11 +60,16 @@ def _write_policy_file(target: Path, payload: dict[str, Any]) -> Path:
     return target
 
 
-def export_ensemble(sources: list[Path], target: Path) -> Path:
+ENSEMBLE_RULES = ("mean", "medoid")  # how an ensemble's members act as one (policy.EnsembleActor)
+
+
+def export_ensemble(sources: list[Path], target: Path, rule: str = "mean") -> Path:
     """One policy-only file holding the actors of several runs of one recipe (seeds, say): it acts with the mean
     of their actions. The members must see the same observations, from the same task view (camera keys), through
     the same network; the file's config and metadata are the first member's, and ``members`` lists each member's
-    origin, iterations and config."""
+    origin, iterations and config. ``rule`` is how they combine (``policy.EnsembleActor``)."""
+    if rule not in ENSEMBLE_RULES:
+        raise CheckpointError(f"ensemble rule {rule!r} is not one of {', '.join(ENSEMBLE_RULES)}")
     if len(sources) < 2:
         return export_policy(sources[0], target)
     payloads = [read_checkpoint(path, for_training=False) for path in sources]
@@ -89,7 +94,8 @@ def export_ensemble(sources: list[Path], target: Path) -> Path:
                                   "first member's)")
     members = [{"exported_from": str(path), "iteration": p["skillforge"]["iteration"],
                 "config": p["skillforge"].get("config")} for path, p in zip(sources, payloads, strict=True)]
-    meta = {**first, "policy_only": True, "exported_from": str(sources[0]), "members": members}
+    meta = {**first, "policy_only": True, "exported_from": str(sources[0]), "members": members,
+            "ensemble_rule": rule}
     return _write_policy_file(target, {"actor_state_dict": payloads[0]["actor_state_dict"],
                                        "member_state_dicts": [p["actor_state_dict"] for p in payloads],
                                        "skillforge": plain(meta)})

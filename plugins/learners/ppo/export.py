@@ -15,7 +15,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from skillforge.plugins.learners.ppo.checkpoint import export_ensemble, resolve_checkpoint
+from skillforge.plugins.learners.ppo.checkpoint import ENSEMBLE_RULES, export_ensemble, resolve_checkpoint
 
 from skillforge.errors import SkillforgeError
 
@@ -24,9 +24,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("sources", nargs="+", help="ppo run directories or checkpoint files (several: an ensemble)")
     parser.add_argument("target", type=Path, help="the .pt file to write")
+    parser.add_argument("--rule", default="mean", choices=ENSEMBLE_RULES,
+                        help="how an ensemble's members combine: their mean action, or the member action nearest "
+                             "the others")
     args = parser.parse_args(argv)
     try:
-        print(export_ensemble([resolve_checkpoint(source) for source in args.sources], args.target))
+        print(export_ensemble([resolve_checkpoint(source) for source in args.sources], args.target, args.rule))
     except SkillforgeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

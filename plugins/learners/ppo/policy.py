@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import torch
 from rsl_rl.utils import resolve_class
-from skillforge.plugins.learners.ppo.checkpoint import load_state_or_raise, read_checkpoint
+from skillforge.plugins.learners.ppo.checkpoint import ENSEMBLE_RULES, load_state_or_raise, read_checkpoint
 from skillforge.plugins.learners.ppo.observations import ObservationLayout, layout_from_description
 from tensordict import TensorDict
 
@@ -45,16 +45,29 @@ class PPOPolicy:
 
 
 class EnsembleActor(torch.nn.Module):
-    """The mean of several actors' actions, each clipped to [-1, 1] first (the tasks' action bounds, which the
-    env clips to anyway): the action the members would execute, averaged, so no one member's large mean
-    outweighs the others."""
+    """Several actors acting as one, each member's action clipped to [-1, 1] first (the tasks' action bounds,
+    which the env clips to anyway), so no one member's large mean outweighs the others.
 
-    def __init__(self, members: list[torch.nn.Module]) -> None:
+    ``mean`` averages the members' actions. ``medoid`` takes, per env, the one member action nearest the others
+    (least summed distance): where members aim at different grasps, it takes one of them instead of a
+    point between them that may hold nothing.
+    """
+
+    def __init__(self, members: list[torch.nn.Module], rule: str = "mean") -> None:
         super().__init__()
+        if rule not in ENSEMBLE_RULES:
+            raise ConfigError(f"ensemble rule {rule!r} is not one of {', '.join(ENSEMBLE_RULES)}")
         self.members = torch.nn.ModuleList(members)
+        self.rule = rule
 
     def forward(self, obs: TensorDict) -> torch.Tensor:
-        return torch.stack([member(obs).clamp(-1.0, 1.0) for member in self.members]).mean(dim=0)
+        actions = torch.stack([member(obs).clamp(-1.0, 1.0) for member in self.members])  # members, envs, dims
+        if self.rule == "mean":
+            return actions.mean(dim=0)
+        per_env = actions.transpose(0, 1)  # envs, members, dims
+        summed = torch.cdist(per_env, per_env).sum(dim=-1)  # envs, members
+        nearest = summed.argmin(dim=-1)
+        return per_env[torch.arange(per_env.shape[0]), nearest]
 
 
 def build_actor(model_cfg: dict[str, Any], layout: ObservationLayout, device: str) -> torch.nn.Module:
@@ -66,7 +79,8 @@ def build_actor(model_cfg: dict[str, Any], layout: ObservationLayout, device: st
 
 def load_policy(path: Path, device: str = "cpu") -> PPOPolicy:
     """The policy of a checkpoint file (``plugin.checkpoint_for`` maps run dirs and names to files); a file
-    of several members (``export.py`` with several runs) acts with their mean action."""
+    of several members (``export.py`` with several runs) acts with their mean action, or by the rule it was
+    exported with (``EnsembleActor``)."""
     device = "cuda" if device == "auto" and torch.cuda.is_available() else ("cpu" if device == "auto" else device)
     payload = read_checkpoint(path, device, for_training=False)
     meta = payload["skillforge"]
@@ -75,5 +89,5 @@ def load_policy(path: Path, device: str = "cpu") -> PPOPolicy:
     actors = [build_actor(meta["model"], layout, device) for _ in states]
     for actor, state in zip(actors, states, strict=True):
         load_state_or_raise(actor, state, path, "policy")
-    actor = actors[0] if len(actors) == 1 else EnsembleActor(actors)
+    actor = actors[0] if len(actors) == 1 else EnsembleActor(actors, meta.get("ensemble_rule", "mean"))
     return PPOPolicy(actor, layout, meta.get("config"), int(meta["iteration"]), device, source=str(path))
