@@ -22,7 +22,8 @@ import numpy as np
 
 
 def measure(source: str, objects: str, trials: int, seed: int, expert_last: int = 0) -> dict[str, dict]:
-    """``expert_last=K``: the expert plays each episode's last K steps (the K descents before the close)."""
+    """``expert_last=K``: the expert plays each episode's last K steps (those before the close, which comes at
+    the bottom of the descent or at the last step)."""
     from skillforge.tasks.grasp.expert import choose_grasp, turn_needed
 
     from skillforge.config import compose
@@ -45,8 +46,7 @@ def measure(source: str, objects: str, trials: int, seed: int, expert_last: int 
             obs, _ = env.reset(seed=seed + trial, options=trial_options(name, 0))
             while True:
                 pose = choose_grasp(task)
-                descents_left = (task.controller.target_pos[2] - task.grasp_z) / task.config.descend_step
-                if descents_left <= expert_last + 1e-6:  # this step is one of the last expert_last
+                if task.steps_until_close() <= expert_last:  # this step is one of the last expert_last
                     action = np.asarray(task.expert_action(), np.float32)
                 else:
                     action = policy.act({k: v[None] for k, v in obs.items()})[0]

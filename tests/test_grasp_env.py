@@ -85,6 +85,26 @@ def test_random_policy_episodes_end_with_one_grasp_within_max_steps(env):
         assert info["quantities"]["attempted"] and reward == float(info["success"])
 
 
+@pytest.mark.parametrize("overrides", [(), ("task.max_steps=4",)])
+def test_steps_until_close_counts_down_to_the_step_whose_end_closes_the_jaw(overrides):
+    """The bottom of the descent, or the last step when that comes first (benchmarks/grasp_errors.py uses it)."""
+    env = make_env("task.num_objects=1", "task.image_obs=false", *overrides)
+    env.reset(seed=0)
+    counts = []
+    while True:
+        counts.append(env.steps_until_close())
+        _, _, terminated, truncated, _ = env.step(np.zeros(3))
+        if terminated or truncated:
+            break
+    assert terminated and counts == list(range(len(counts), 0, -1))
+    assert len(counts) == (4 if overrides else counts[0]) and counts[0] <= env.config.max_steps
+    env.close()
+    free = make_env("task.num_objects=1", "task.image_obs=false", "task.auto_descend=false")
+    free.reset(seed=0)
+    assert free.steps_until_close() is None
+    free.close()
+
+
 @pytest.mark.parametrize("tool", TOOLS)
 def test_scripted_grasp_lifts_each_test_tool_and_holds_it(tools_env, tool):
     tools_env.reset(seed=3, options={"objects": [tool], "distractors": 0})

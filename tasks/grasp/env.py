@@ -16,6 +16,7 @@ Observation (gymnasium Dict):
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import gymnasium
@@ -198,6 +199,15 @@ class GraspEnv(RobotTaskEnv):
         last_step = self.step_count + 1 >= cfg.max_steps
         if close or last_step or (cfg.auto_descend and at_bottom):
             self.outcome = close_and_lift(self)
+
+    def steps_until_close(self) -> int | None:
+        """How many steps, this one included, until the jaw closes on its own (the descent reaching the bottom,
+        or the last step); None without the automatic descent, where the policy decides."""
+        cfg = self.config
+        if not cfg.auto_descend:
+            return None
+        descents = math.ceil((self.controller.target_pos[2] - self.grasp_z) / cfg.descend_step - 1e-6)
+        return max(1, min(descents, cfg.max_steps - self.step_count))
 
     def step(self, action):
         """The base step, except that an episode ends (terminated) with its one grasp attempt."""
