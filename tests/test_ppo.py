@@ -379,6 +379,11 @@ def test_a_medoid_ensemble_takes_one_members_action_the_one_nearest_the_others(p
     assert any(np.allclose(acted, np.clip(load_policy(path).act(reach_obs()), -1, 1), atol=1e-6) for path in members)
     with pytest.raises(CheckpointError, match="ensemble rule 'vote' is not one of"):
         export_ensemble(members, tmp_path / "bad.pt", "vote")
+    payload = torch.load(ensemble, weights_only=True)
+    payload["skillforge"]["ensemble_rule"] = "vote"
+    torch.save(payload, tmp_path / "voting.pt")
+    with pytest.raises(CheckpointError, match=r"voting.pt names ensemble rule 'vote', not one of mean, medoid"):
+        load_policy(tmp_path / "voting.pt")
 
 
 def test_a_policy_only_export_acts_the_same_is_smaller_and_cannot_be_resumed(ppo_run, tmp_path, capsys):

@@ -12,7 +12,7 @@ from skillforge.plugins.learners.ppo.checkpoint import ENSEMBLE_RULES, load_stat
 from skillforge.plugins.learners.ppo.observations import ObservationLayout, layout_from_description
 from tensordict import TensorDict
 
-from skillforge.errors import ConfigError
+from skillforge.errors import CheckpointError, ConfigError
 
 
 class PPOPolicy:
@@ -89,5 +89,9 @@ def load_policy(path: Path, device: str = "cpu") -> PPOPolicy:
     actors = [build_actor(meta["model"], layout, device) for _ in states]
     for actor, state in zip(actors, states, strict=True):
         load_state_or_raise(actor, state, path, "policy")
-    actor = actors[0] if len(actors) == 1 else EnsembleActor(actors, meta.get("ensemble_rule", "mean"))
+    rule = meta.get("ensemble_rule", "mean")
+    if len(actors) > 1 and rule not in ENSEMBLE_RULES:
+        raise CheckpointError(f"{path} names ensemble rule {rule!r}, not one of {', '.join(ENSEMBLE_RULES)}; "
+                              "export its members again (ppo/export.py --rule)")
+    actor = actors[0] if len(actors) == 1 else EnsembleActor(actors, rule)
     return PPOPolicy(actor, layout, meta.get("config"), int(meta["iteration"]), device, source=str(path))
