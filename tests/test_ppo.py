@@ -382,7 +382,7 @@ def test_a_medoid_ensemble_takes_one_members_action_the_one_nearest_the_others(p
     payload = torch.load(ensemble, weights_only=True)
     payload["skillforge"]["ensemble_rule"] = "vote"
     torch.save(payload, tmp_path / "voting.pt")
-    with pytest.raises(CheckpointError, match=r"voting.pt names ensemble rule 'vote', not one of mean, medoid"):
+    with pytest.raises(CheckpointError, match=r"voting.pt: ensemble rule 'vote' is not one of mean, medoid; export its members again"):
         load_policy(tmp_path / "voting.pt")
 
 

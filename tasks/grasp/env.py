@@ -38,6 +38,9 @@ _PROPRIO_LOW = np.array([-_REACH] * 3 + [-1.0, -1.0, -0.1, 0.0], np.float32)
 _PROPRIO_HIGH = np.array([_REACH] * 3 + [1.0, 1.0, 1.1, 1.0], np.float32)
 
 
+BOTTOM_TOLERANCE_M = 1e-6  # the descent's target within this of the grasp height counts as at the bottom
+
+
 class GraspEnv(RobotTaskEnv):
     """Top-down grasping of objects dropped in a tray; see the module docstring for spaces."""
 
@@ -195,7 +198,7 @@ class GraspEnv(RobotTaskEnv):
         dpos = np.array([dx * cfg.action_scale, dy * cfg.action_scale, dz])
         self.set_arm_targets(self.controller.command(self.arm_qpos(), dpos, float(dyaw) * cfg.yaw_scale))
         self.simulate()
-        at_bottom = self.controller.target_pos[2] <= self.grasp_z + 1e-6
+        at_bottom = self.controller.target_pos[2] <= self.grasp_z + BOTTOM_TOLERANCE_M
         last_step = self.step_count + 1 >= cfg.max_steps
         if close or last_step or (cfg.auto_descend and at_bottom):
             self.outcome = close_and_lift(self)
@@ -206,7 +209,8 @@ class GraspEnv(RobotTaskEnv):
         cfg = self.config
         if not cfg.auto_descend:
             return None
-        descents = math.ceil((self.controller.target_pos[2] - self.grasp_z) / cfg.descend_step - 1e-6)
+        above_bottom = self.controller.target_pos[2] - self.grasp_z - BOTTOM_TOLERANCE_M  # apply_action's test
+        descents = math.ceil(above_bottom / cfg.descend_step)
         return max(1, min(descents, cfg.max_steps - self.step_count))
 
     def step(self, action):

@@ -127,7 +127,7 @@ class DaggerWarmStart:
         self.actor, self.envs, self.layout = actor, envs, layout
         self.iterations, self.steps_per_env, self.updates = iterations, steps_per_env, updates
         self.batch_size, self.beta0, self.device = batch_size, beta, device
-        self.learning_rate0, self.last_weight, self.last_steps = learning_rate, last_weight, last_steps
+        self.learning_rate0, self.last_weight = learning_rate, last_weight
         # per env, the rows of its episode's latest steps: an episode may span two rollouts
         self._recent_rows: list[collections.deque[int]] = [collections.deque(maxlen=last_steps)
                                                            for _ in range(envs.num_envs)]

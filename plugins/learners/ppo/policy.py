@@ -89,9 +89,8 @@ def load_policy(path: Path, device: str = "cpu") -> PPOPolicy:
     actors = [build_actor(meta["model"], layout, device) for _ in states]
     for actor, state in zip(actors, states, strict=True):
         load_state_or_raise(actor, state, path, "policy")
-    rule = meta.get("ensemble_rule", "mean")
-    if len(actors) > 1 and rule not in ENSEMBLE_RULES:
-        raise CheckpointError(f"{path} names ensemble rule {rule!r}, not one of {', '.join(ENSEMBLE_RULES)}; "
-                              "export its members again (ppo/export.py --rule)")
-    actor = actors[0] if len(actors) == 1 else EnsembleActor(actors, rule)
+    try:
+        actor = actors[0] if len(actors) == 1 else EnsembleActor(actors, meta.get("ensemble_rule", "mean"))
+    except ConfigError as exc:  # a file written by something else: name it, and the fix
+        raise CheckpointError(f"{path}: {exc}; export its members again (ppo/export.py --rule)") from exc
     return PPOPolicy(actor, layout, meta.get("config"), int(meta["iteration"]), device, source=str(path))
