@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 from skillforge.tasks.grasp.expert import choose_grasp, scripted_grasp
+from skillforge.tasks.grasp.objects import SELECTION_TOOLS
 from skillforge.tasks.grasp.scene import PARKED_GROUP
 
 import skillforge
@@ -28,6 +29,13 @@ def make_env(*overrides: str):
 @pytest.fixture(scope="module")
 def env():
     env = make_env()
+    yield env
+    env.close()
+
+
+@pytest.fixture(scope="module")
+def select_env():
+    env = make_env("task.objects=tools_select", "task.num_objects=1")
     yield env
     env.close()
 
@@ -112,6 +120,13 @@ def test_scripted_grasp_lifts_each_test_tool_and_holds_it(tools_env, tool):
     q = info["quantities"]
     assert info["success"] and q["lifted_object"] == tool
     assert q["object_height"] >= 0.2 and q["slip"] < tools_env.config.max_slip
+
+
+@pytest.mark.parametrize("tool", SELECTION_TOOLS)
+def test_scripted_grasp_lifts_each_selection_tool(select_env, tool):
+    select_env.reset(seed=3, options={"objects": [tool], "distractors": 0})
+    info = scripted_grasp(select_env)
+    assert info["success"] and info["quantities"]["lifted_object"] == tool
 
 
 def test_an_object_that_slips_out_of_the_jaw_is_a_failure():

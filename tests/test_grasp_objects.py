@@ -12,6 +12,8 @@ import trimesh
 from skillforge.tasks.grasp.objects import (
     ALL_TOOLS,
     CATEGORIES,
+    SELECTION_CATEGORIES,
+    SELECTION_TOOLS,
     TEST_TOOLS,
     TRAIN_TOOLS,
     GeomPart,
@@ -139,8 +141,13 @@ def test_sample_draws_distinct_objects_reproducibly():
     assert len(tools.sample(np.random.default_rng(0), 8)) == 8  # more than the set holds: repeats
 
 
+def _every_tool():
+    """The 18 tools of Table 1 and the six of the selection set."""
+    return [*load_object_set("tools_all"), *(load_object_set("tools_select").get(n) for n in SELECTION_TOOLS)]
+
+
 def test_every_tool_rests_as_drawn_with_its_exact_mass():
-    for obj in load_object_set("tools_all"):
+    for obj in _every_tool():
         model, data = _drop(obj)
         assert model.body_mass[1] == pytest.approx(obj.mass, rel=0.01)
         assert np.isfinite(data.qpos).all()
@@ -200,7 +207,7 @@ def test_compiled_meshes_sit_where_the_model_says():
 def test_bounding_radius_contains_every_yaw_and_hugs_the_object(random_family):
     angles = np.radians(np.arange(0, 360, 0.5))
     directions = np.c_[np.cos(angles), np.sin(angles), np.zeros_like(angles)]
-    for obj in [*load_object_set("tools_all"), *random_family[::10]]:
+    for obj in [*_every_tool(), *random_family[::10]]:
         reach = max(p.supports(directions).max() for p in obj.parts)  # max over the parts of |xy|
         assert reach - 1e-9 <= obj.bounding_radius <= reach * 1.0013, obj.name
 
@@ -211,6 +218,14 @@ def test_tool_sets_follow_table_1():
     assert set(load_object_set("tools_train").names()) == set(ALL_TOOLS) - set(TEST_TOOLS) == set(TRAIN_TOOLS)
     assert {load_object_set("tools").get(n).category for n in TEST_TOOLS} == set(CATEGORIES)
     assert all(len(names) == 3 for names in CATEGORIES.values())
+
+
+def test_the_selection_set_is_the_training_tools_and_six_more_in_no_other_set():
+    names = load_object_set("tools_select").names()
+    assert names == [*TRAIN_TOOLS, *SELECTION_TOOLS] and len(set(names)) == 18
+    assert not set(SELECTION_TOOLS) & set(ALL_TOOLS)  # neither a test tool nor a training-category tool
+    assert set(SELECTION_CATEGORIES) == {"flat", "clamp"}
+    assert {load_object_set("tools_select").get(n).category for n in SELECTION_TOOLS} == {"flat", "clamp"}
 
 
 @pytest.mark.parametrize("name, length, mass", [
@@ -231,7 +246,7 @@ def test_pipe_and_rebar_diameters():
 
 
 def test_every_tool_fits_the_tray_the_jaw_and_the_grip_force():
-    for obj in load_object_set("tools_all"):
+    for obj in _every_tool():
         assert _grasp_width(obj) <= 0.08 < JAW_OPENING, obj.name
         assert obj.mass * 9.81 < 2 * PAD_FRICTION * PAD_FORCE, obj.name
         assert 2 * obj.half_extents[:2].max() <= 0.36, obj.name  # lies flat in the 0.40 m tray
@@ -239,7 +254,7 @@ def test_every_tool_fits_the_tray_the_jaw_and_the_grip_force():
 
 
 def test_unknown_specs_and_names_fail_in_one_line():
-    with pytest.raises(ConfigError, match="valid: random, random_heldout, tools, tools_all, tools_train, dir:PATH"):
+    with pytest.raises(ConfigError, match="valid: random, random_heldout, tools, tools_all, tools_train, tools_select, dir:PATH"):
         load_object_set("toolz")
     with pytest.raises(ConfigError, match="did you mean hammer"):
         load_object_set("tools").get("hamer")

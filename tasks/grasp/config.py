@@ -17,7 +17,7 @@ class GraspConfig(TaskConfig):
     control_dt: float = field(default=0.1, metadata={"help": "seconds of simulation per env step"})
     # ---- objects --------------------------------------------------------------------------
     objects: str = field(default="random", metadata={
-        "help": "object set: random, random_heldout, tools, tools_all, tools_train or dir:PATH"})
+        "help": "object set: random, random_heldout, tools, tools_all, tools_train, tools_select or dir:PATH"})
     num_objects: int = field(default=5, metadata={"help": "objects from the set dropped into the tray"})
     distractors: int = field(default=0, metadata={
         "help": "extra objects from the 'random' set; lifting one does not count as success"})

@@ -16,7 +16,7 @@ from skillforge.tasks.grasp.objects.model import ObjectModel
 
 from skillforge.errors import ConfigError
 
-SPECS = ("random", "random_heldout", "tools", "tools_all", "tools_train", "dir:PATH")
+SPECS = ("random", "random_heldout", "tools", "tools_all", "tools_train", "tools_select", "dir:PATH")
 
 
 class ObjectSet:
@@ -77,7 +77,7 @@ class ObjectSet:
 
 def load_object_set(spec: str, *, seed: int = 0, mesh_scale: float = 1.0, density: float = 600.0,
                     revision: int = 1) -> ObjectSet:
-    """The object set named by ``spec``: random, random_heldout, tools, tools_all, tools_train or dir:PATH.
+    """The object set named by ``spec``: random, random_heldout, tools, tools_all, tools_train, tools_select or dir:PATH.
 
     ``seed`` and ``revision`` pick the procedural family (random sets only); ``mesh_scale`` (file units to metres) and
     ``density`` (kg/m³, for files that give no mass) apply to ``dir:`` folders only.
@@ -93,8 +93,9 @@ def load_object_set(spec: str, *, seed: int = 0, mesh_scale: float = 1.0, densit
         indices = random_objects.TRAIN_INDICES if spec == "random" else random_objects.HELDOUT_INDICES
         return ObjectSet(spec, [f"random_{i:04d}" for i in indices],
                          lambda name: random_objects.random_object(int(seed), int(name.rsplit("_", 1)[1]), revision))
-    if spec in ("tools", "tools_all", "tools_train"):
-        names = {"tools": tools.TEST_TOOLS, "tools_all": tools.ALL_TOOLS, "tools_train": tools.TRAIN_TOOLS}[spec]
+    if spec in ("tools", "tools_all", "tools_train", "tools_select"):
+        names = {"tools": tools.TEST_TOOLS, "tools_all": tools.ALL_TOOLS, "tools_train": tools.TRAIN_TOOLS,
+                 "tools_select": tools.TRAIN_TOOLS + tools.SELECTION_TOOLS}[spec]
         return ObjectSet(spec, names, tools.tool)
     if spec.startswith("dir:"):
         from skillforge.tasks.grasp.objects.mesh_dir import load_mesh_dir

@@ -37,12 +37,20 @@ CATEGORIES: dict[str, tuple[str, ...]] = {
 }
 ALL_TOOLS = tuple(name for names in CATEGORIES.values() for name in names)
 TRAIN_TOOLS = tuple(name for name in ALL_TOOLS if name not in TEST_TOOLS)
+# Six more tools, in neither Table 1 nor training: for choosing between trained policies. They sit in the two
+# categories whose test tools decide the test mean (thin flat blades and loops; clamps grasped by a bar or a
+# handle between wide arms), which the 12 training-category tools above barely measure.
+SELECTION_CATEGORIES: dict[str, tuple[str, ...]] = {
+    "flat": ("tin_snips", "taping_knife", "electrician_scissors"),
+    "clamp": ("spring_clamp", "locking_pliers", "groove_joint_pliers"),
+}
+SELECTION_TOOLS = tuple(name for names in SELECTION_CATEGORIES.values() for name in names)
 
 
 def tool(name: str) -> ObjectModel:
-    """Build one tool by name (see ``ALL_TOOLS``)."""
+    """Build one tool by name (see ``ALL_TOOLS`` and ``SELECTION_TOOLS``)."""
     parts, mass, friction, description = _DRAWINGS[name]()
-    category = next(c for c, names in CATEGORIES.items() if name in names)
+    category = next(c for table in (CATEGORIES, SELECTION_CATEGORIES) for c, names in table.items() if name in names)
     return ObjectModel(name=name, category=category, parts=centered(parts), mass=mass,
                        friction=(friction, 0.005, 0.0001), description=description)
 
@@ -215,6 +223,51 @@ def _impact_driver() -> Drawing:
     return parts, 1.30, 0.9, "18 V 1/4 in impact driver with 2 Ah pack, on its side: 0.145 m long, 0.21 m tall, 1.3 kg"
 
 
+def _tin_snips() -> Drawing:
+    parts = _pliers(0.065, 0.014, 0.004, 0.008, 0.016, (-0.175, 0.032), 0.009)  # short blades, long levers
+    parts.append(disc((-0.02, 0, 0.004), 0.011, 0.008, **STEEL))  # the compound link behind the pivot
+    return parts, 0.45, 0.8, "10 in straight-cut aviation snips, closed, lying flat: 0.25 m, 0.45 kg"
+
+
+def _taping_knife() -> Drawing:
+    parts = [plate([(0.0, 0.025), (0.10, 0.076), (0.10, -0.076), (0.0, -0.025)], 0.0, 0.002, **STEEL),  # 152 mm edge
+             block((-0.012, 0, 0.006), (0.024, 0.030, 0.012), **STEEL),  # ferrule
+             plate(oval((-0.080, 0), 0.13, 0.032, sides=16), 0.0, 0.022, **{**BLUE_PLASTIC, "relative_density": 900.0})]
+    return parts, 0.20, 0.7, "6 in drywall taping knife: blade 152 mm wide, 0.25 m overall, handle 32 x 22 mm, 0.20 kg"
+
+
+def _electrician_scissors() -> Drawing:
+    handle = {**YELLOW_PLASTIC, "relative_density": 2500.0}  # filled loops stand for the ring plastic
+    parts = [plate([(0, 0.012), (0.055, 0.004), (0.055, -0.004), (0, -0.012)], 0.0, 0.005, **STEEL),  # short blades
+             disc((0, 0, 0.005), 0.010, 0.010, **STEEL),  # the pivot boss, as thick as the loops
+             block((-0.014, 0.008, 0.005), (0.028, 0.012, 0.010), **handle),  # the shanks into the loops
+             block((-0.014, -0.008, 0.005), (0.028, 0.012, 0.010), **handle),
+             plate(oval((-0.045, 0.015), 0.055, 0.026), 0.0, 0.010, **handle),
+             plate(oval((-0.045, -0.015), 0.055, 0.026), 0.0, 0.010, **handle)]
+    return parts, 0.09, 0.6, "5.5 in electrician's scissors, closed, lying flat: 0.13 m, 56 mm across the loops, 0.09 kg"
+
+
+def _spring_clamp() -> Drawing:
+    nylon = {**RED_GRIP, "relative_density": 1150.0}
+    parts = [block((0.045, 0, 0.011), (0.07, 0.030, 0.022), **nylon),  # closed jaws with their pads
+             disc((0.005, 0, 0.011), 0.014, 0.022, **DARK_STEEL),  # the spring coil, seen end on
+             rod((0.0, 0.010, 0.009), (-0.105, 0.034, 0.009), 0.009, **nylon),
+             rod((0.0, -0.010, 0.009), (-0.105, -0.034, 0.009), 0.009, **nylon)]
+    return parts, 0.12, 0.8, "4 in (100 mm opening) nylon spring clamp, closed, on its side: 0.16 m, 0.12 kg"
+
+
+def _locking_pliers() -> Drawing:
+    parts = _pliers(0.045, 0.016, 0.010, 0.014, 0.014, (-0.15, 0.022), 0.0075)
+    parts.append(rod((-0.15, 0.022, 0.0075), (-0.20, 0.022, 0.0075), 0.0055, **STEEL))  # adjusting screw
+    parts.append(disc((-0.205, 0.022, 0.0075), 0.0075, 0.015, **STEEL))  # its knurled knob
+    return parts, 0.50, 0.8, "10 in curved-jaw locking pliers, locked, lying flat: 0.25 m with the screw, 0.50 kg"
+
+
+def _groove_joint_pliers() -> Drawing:
+    parts = _pliers(0.050, 0.022, 0.015, 0.012, 0.019, (-0.20, 0.030), 0.0085)  # wide jaws, long handles
+    return parts, 0.33, 0.9, "10 in tongue-and-groove (water pump) pliers, closed, lying flat: 0.25 m, 0.33 kg"
+
+
 _DRAWINGS: dict[str, Callable[[], Drawing]] = {
     "hammer": _hammer, "wrench": _wrench, "crowbar": _crowbar,
     "flashlight": _flashlight, "paint_roller": _paint_roller, "pipe": _pipe,
@@ -222,4 +275,6 @@ _DRAWINGS: dict[str, Callable[[], Drawing]] = {
     "clamp": _clamp, "pliers": _combination_pliers, "needle_nose_pliers": _needle_nose_pliers,
     "scaffolding_pin": _scaffolding_pin, "rebar": _rebar, "screwdriver": _screwdriver,
     "cordless_drill": _cordless_drill, "hammer_drill": _hammer_drill, "impact_driver": _impact_driver,
+    "tin_snips": _tin_snips, "taping_knife": _taping_knife, "electrician_scissors": _electrician_scissors,
+    "spring_clamp": _spring_clamp, "locking_pliers": _locking_pliers, "groove_joint_pliers": _groove_joint_pliers,
 }
