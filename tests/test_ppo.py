@@ -334,8 +334,10 @@ def test_an_ensemble_export_acts_with_its_members_mean_clipped_action(ppo_run, t
     with pytest.raises(CheckpointError, match="has other spaces than"):
         export_ensemble([members[0], tmp_path / "other.pt"], tmp_path / "bad.pt")
     assert not (tmp_path / "bad.pt").exists()
-    with pytest.raises(CheckpointError, match="is an ensemble already"):
-        export_ensemble([ensemble, members[0]], tmp_path / "nested.pt")
+    grown = export_ensemble([ensemble, members[0]], tmp_path / "grown.pt")  # an ensemble source adds its members
+    assert [m["iteration"] for m in torch.load(grown, weights_only=True)["skillforge"]["members"]] == [2, 3, 2]
+    expected = np.mean([np.clip(load_policy(path).act(obs), -1, 1) for path in [*members, members[0]]], axis=0)
+    np.testing.assert_allclose(load_policy(grown).act(obs), expected, rtol=1e-6, atol=1e-7)
     other = torch.load(members[1], weights_only=True)
     config = other["skillforge"]["config"]
     other["skillforge"]["config"] = {**config, "task": {**config["task"], "camera_distance": 1.25}}
@@ -343,6 +345,17 @@ def test_an_ensemble_export_acts_with_its_members_mean_clipped_action(ppo_run, t
     with pytest.raises(CheckpointError, match=r"trained with task.camera_distance=1.25 where .* has None"):
         export_ensemble([members[0], tmp_path / "other_view.pt"], tmp_path / "bad.pt")
     assert not (tmp_path / "bad.pt").exists()
+
+
+def test_export_takes_shipped_policies_by_name():
+    from skillforge.plugins.learners.ppo.checkpoint import resolve_checkpoint
+    from skillforge.plugins.learners.ppo.plugin import PRETRAINED_DIR
+
+    from skillforge.errors import CheckpointError
+
+    assert resolve_checkpoint("pretrained:grasp") == PRETRAINED_DIR / "grasp.pt"
+    with pytest.raises(CheckpointError, match=r"no pretrained policy 'grap'; shipped: .*grasp"):
+        resolve_checkpoint("pretrained:grap")
 
 
 def test_a_medoid_ensemble_takes_one_members_action_the_one_nearest_the_others(ppo_run, tmp_path):

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 import torch
+from skillforge.plugins.learners.ppo.plugin import PRETRAINED_DIR, PRETRAINED_PREFIX
 
 from skillforge.errors import CheckpointError
 from skillforge.scene import is_view_key
@@ -67,16 +68,13 @@ def export_ensemble(sources: list[Path], target: Path, rule: str = "mean") -> Pa
     """One policy-only file holding the actors of several runs of one recipe (seeds, say): it acts with the mean
     of their actions. The members must see the same observations, from the same task view (camera keys), through
     the same network; the file's config and metadata are the first member's, and ``members`` lists each member's
-    origin, iterations and config. ``rule`` is how they combine (``policy.EnsembleActor``)."""
+    origin, iterations and config. A source that is an ensemble already adds all its members, so an ensemble
+    grows by new runs without its original runs at hand. ``rule`` is how they combine (``policy.EnsembleActor``)."""
     if rule not in ENSEMBLE_RULES:
         raise CheckpointError(f"ensemble rule {rule!r} is not one of {', '.join(ENSEMBLE_RULES)}")
-    if len(sources) < 2:
-        return export_policy(sources[0], target)
     payloads = [read_checkpoint(path, for_training=False) for path in sources]
-    for path, payload in zip(sources, payloads, strict=True):
-        if "member_state_dicts" in payload:
-            raise CheckpointError(f"{path} is an ensemble already; pass the runs it was made of (listed under its "
-                                  "skillforge.members) instead")
+    if len(sources) < 2 and "member_state_dicts" not in payloads[0]:
+        return export_policy(sources[0], target)
     first = payloads[0]["skillforge"]
     for path, payload in zip(sources[1:], payloads[1:], strict=True):
         meta = payload["skillforge"]
@@ -92,12 +90,18 @@ def export_ensemble(sources: list[Path], target: Path, rule: str = "mean") -> Pa
                                   f"{sources[0]} has {first_view.get(key)}; members must see one task view (the "
                                   "file's config, which eval and the policy skill check the view against, is the "
                                   "first member's)")
-    members = [{"exported_from": str(path), "iteration": p["skillforge"]["iteration"],
-                "config": p["skillforge"].get("config")} for path, p in zip(sources, payloads, strict=True)]
+    members, state_dicts = [], []
+    for path, payload in zip(sources, payloads, strict=True):
+        if "member_state_dicts" in payload:
+            members += payload["skillforge"]["members"]
+            state_dicts += payload["member_state_dicts"]
+        else:
+            members.append({"exported_from": str(path), "iteration": payload["skillforge"]["iteration"],
+                            "config": payload["skillforge"].get("config")})
+            state_dicts.append(payload["actor_state_dict"])
     meta = {**first, "policy_only": True, "exported_from": str(sources[0]), "members": members,
             "ensemble_rule": rule}
-    return _write_policy_file(target, {"actor_state_dict": payloads[0]["actor_state_dict"],
-                                       "member_state_dicts": [p["actor_state_dict"] for p in payloads],
+    return _write_policy_file(target, {"actor_state_dict": state_dicts[0], "member_state_dicts": state_dicts,
                                        "skillforge": plain(meta)})
 
 
@@ -133,7 +137,14 @@ def _write_atomic(path: Path, data: bytes) -> None:
 
 
 def resolve_checkpoint(source: str | Path) -> Path:
-    """A run directory means its ``checkpoints/latest.pt``; a file means itself."""
+    """A run directory means its ``checkpoints/latest.pt``, ``pretrained:NAME`` the shipped file; a file means itself."""
+    if str(source).startswith(PRETRAINED_PREFIX):
+        name = str(source)[len(PRETRAINED_PREFIX):]
+        path = PRETRAINED_DIR / f"{name}.pt"
+        if not path.is_file():
+            shipped = ", ".join(sorted(p.stem for p in PRETRAINED_DIR.glob("*.pt")))
+            raise CheckpointError(f"no pretrained policy {name!r}; shipped: {shipped}")
+        return path
     path = Path(source)
     if path.is_dir():
         latest = path / "checkpoints" / LATEST

@@ -7,6 +7,8 @@ exactly like the original but cannot be resumed. Several runs before the target 
 file that acts with the mean of their actions (the runs must share the task view and the network):
 
     .venv/bin/python -m skillforge.plugins.learners.ppo.export runs/grasp-ppo/A runs/grasp-ppo/B grasp.pt
+
+An ensemble source (a file or ``pretrained:NAME``) adds all its members: ``pretrained:grasp runs/grasp-ppo/C``.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from skillforge.errors import SkillforgeError
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("sources", nargs="+", help="ppo run directories or checkpoint files (several: an ensemble)")
+    parser.add_argument("sources", nargs="+", help="ppo run directories, checkpoint files or pretrained:NAME (several: an ensemble)")
     parser.add_argument("target", type=Path, help="the .pt file to write")
     parser.add_argument("--rule", default="mean", choices=ENSEMBLE_RULES,
                         help="how an ensemble's members combine: their mean action, or the member action nearest "
