@@ -38,8 +38,9 @@ CATEGORIES: dict[str, tuple[str, ...]] = {
 ALL_TOOLS = tuple(name for names in CATEGORIES.values() for name in names)
 TRAIN_TOOLS = tuple(name for name in ALL_TOOLS if name not in TEST_TOOLS)
 # Six more tools, in neither Table 1 nor training: for choosing between trained policies. They sit in the two
-# categories whose test tools decide the test mean (thin flat blades and loops; clamps grasped by a bar or a
-# handle between wide arms), which the 12 training-category tools above barely measure.
+# categories whose test tools decide the test mean (thin blades and loops; jawed tools held between diverging
+# handles), which the 12 training-category tools above barely measure. None has the test clamp's bar between wide
+# arms: the C-clamp and bar clamp drawn for that were lifted by the scripted expert in 0-4 of 10 tries.
 SELECTION_CATEGORIES: dict[str, tuple[str, ...]] = {
     "flat": ("tin_snips", "taping_knife", "electrician_scissors"),
     "clamp": ("spring_clamp", "locking_pliers", "groove_joint_pliers"),
