@@ -4,7 +4,10 @@
 # second 48x48 view from the hand (task.camera_wrist: it turns with the jaw; the paper has the tray view only).
 #   .venv/bin/skillforge run config=examples/grasp_tools.yaml seed=0   (~25 min alone on 2 CPU cores)
 #   .venv/bin/skillforge eval runs/grasp-ppo/<stamp> task.objects=tools trials=100
-# pretrained:grasp is the ensemble of seeds 0-5: bash examples/train_grasp_ensemble.sh grasp.pt (~80 min)
+# pretrained:grasp is twelve members: seeds 0-5 of this file and seeds 0-5 with learner.warm_start_last_weight=10
+#   bash examples/train_grasp_ensemble.sh w5.pt                                      (~80 min)
+#   SKILLFORGE_OVERRIDES="learner.warm_start_last_weight=10" bash examples/train_grasp_ensemble.sh w10.pt
+#   .venv/bin/python -m skillforge.plugins.learners.ppo.export w10.pt w5.pt grasp.pt
 # (run 11, shipped before the ensembles, was this file without camera_wrist, warm_start_shift_groups and
 # warm_start_last_weight, with warm_start_iterations=240 max_iterations=280 max_wall_time_s=4800: 240 iterations
 # of DAgger, then 40 of PPO).
