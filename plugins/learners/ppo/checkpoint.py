@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 import torch
-from skillforge.plugins.learners.ppo.plugin import PRETRAINED_DIR, PRETRAINED_PREFIX
+from skillforge.plugins.learners.ppo.plugin import PRETRAINED_DIR, PRETRAINED_PREFIX, pretrained_path
 
 from skillforge.errors import CheckpointError
 from skillforge.scene import is_view_key
@@ -139,11 +139,10 @@ def _write_atomic(path: Path, data: bytes) -> None:
 def resolve_checkpoint(source: str | Path) -> Path:
     """A run directory means its ``checkpoints/latest.pt``, ``pretrained:NAME`` the shipped file; a file means itself."""
     if str(source).startswith(PRETRAINED_PREFIX):
-        name = str(source)[len(PRETRAINED_PREFIX):]
-        path = PRETRAINED_DIR / f"{name}.pt"
+        path = pretrained_path(str(source))
         if not path.is_file():
             shipped = ", ".join(sorted(p.stem for p in PRETRAINED_DIR.glob("*.pt")))
-            raise CheckpointError(f"no pretrained policy {name!r}; shipped: {shipped}")
+            raise CheckpointError(f"no pretrained policy {path.stem!r}; shipped: {shipped}")
         return path
     path = Path(source)
     if path.is_dir():

@@ -46,8 +46,7 @@ def skillforge_load_policy(source: str, device: str) -> Any:
 def checkpoint_for(source: str, pretrained_dir: Path | None = None) -> Path | None:
     """The checkpoint file ``source`` names if it is ours, else None (other learners may claim it)."""
     if source.startswith(PRETRAINED_PREFIX):
-        name = source[len(PRETRAINED_PREFIX):]
-        path = (pretrained_dir or PRETRAINED_DIR) / f"{name}.pt"
+        path = pretrained_path(source, pretrained_dir)
         return path if path.is_file() else None
     path = Path(source)
     if path.is_dir():
@@ -62,6 +61,11 @@ def checkpoint_for(source: str, pretrained_dir: Path | None = None) -> Path | No
         owner = _run_learner(path.parent.parent)  # <run>/checkpoints/<file>.pt
         return path if owner in (None, LEARNER_NAME) else None
     return None
+
+
+def pretrained_path(source: str, pretrained_dir: Path | None = None) -> Path:
+    """Where ``pretrained:NAME`` would live (it may not exist): ``NAME.pt`` in the package's pretrained folder."""
+    return (pretrained_dir or PRETRAINED_DIR) / f"{source.removeprefix(PRETRAINED_PREFIX)}.pt"
 
 
 def _run_learner(run_dir: Path) -> str | None:
