@@ -2,8 +2,7 @@
 # Train the grasp recipe once per seed, then export the runs as one ensemble policy file that
 # acts with the mean of its members' actions (docs/RESULTS.md: seeds disagree, and their mean grasps better
 # than any one of them). Each member is one run of examples/grasp_tools.yaml (40 iterations of DAgger),
-# about 30 minutes on 2 CPU cores. The shipped pretrained:grasp is two such files, seeds 0-5 each, the second with
-# SKILLFORGE_OVERRIDES="learner.warm_start_last_weight=10", exported as one: export W10.pt W5.pt grasp.pt.
+# about 21-25 minutes on 2 CPU cores, two at a time. The shipped pretrained:grasp is this script's default: seeds 0-5.
 #
 #   bash examples/train_grasp_ensemble.sh OUT.pt [SEED ...]        (default seeds: 0 1 2 3 4 5)
 #   .venv/bin/skillforge eval OUT.pt task.objects=tools trials=100

@@ -71,9 +71,8 @@ def test_the_plugin_task_trains_with_ppo(plugin_site, tmp_path):
 
 
 def test_the_grasp_recipe_is_what_trained_the_shipped_checkpoint():
-    """examples/grasp_tools.yaml and pretrained:grasp must not drift apart: every key the recipe sets is
-    the value the shipped policy's training runs had, but for the one override the docs give (half the members
-    weigh the last action 10x: README, docs/RESULTS.md)."""
+    """examples/grasp_tools.yaml and pretrained:grasp must not drift apart: the shipped policy is seeds 0-5 of the
+    recipe (README, docs/RESULTS.md), so every key the recipe sets is the value each member's training run had."""
     import yaml
     from skillforge.plugins.learners.ppo.checkpoint import read_checkpoint
     from skillforge.plugins.learners.ppo.plugin import checkpoint_for
@@ -84,15 +83,12 @@ def test_the_grasp_recipe_is_what_trained_the_shipped_checkpoint():
     meta = read_checkpoint(checkpoint_for("pretrained:grasp"), for_training=False)["skillforge"]
     members = meta.get("members") or [meta]  # an ensemble's members, or the one run
     assert load_policy("pretrained:grasp", None).config == members[0]["config"]
-    weights = sorted(member["config"]["learner"]["warm_start_last_weight"] for member in members)
-    assert weights == [recipe["learner"]["warm_start_last_weight"]] * 6 + [10.0] * 6
+    assert sorted(member["config"]["seed"] for member in members) == [0, 1, 2, 3, 4, 5]
     for member in members:
         trained = member["config"]
-        trained = {**trained, "learner": {**trained["learner"], "warm_start_last_weight":
-                                          recipe["learner"]["warm_start_last_weight"]}}
         assert trained["select"]["task"] == recipe["select"]["task"]
         assert trained["select"]["learner"] == recipe["select"]["learner"]
-        # the wall-time budget may differ (one member ran with 1200 s) as long as it stopped none of them
+        # the wall-time budget may differ as long as it stopped none of them
         assert member["iteration"] == recipe["learner"]["max_iterations"]
         for section in ("task", "learner"):
             for key, value in recipe[section].items():
