@@ -20,6 +20,8 @@ from skillforge.reward import Reward, check_reward_fits
 from skillforge.robot import Robot
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, PhysicsConfig, SceneBuilder
 
+GRIPPER_TICK_STEPS = 5  # physics steps between moves of a travelling gripper command (10 ms at 2 ms steps)
+
 
 @dataclass(kw_only=True)
 class TaskConfig:
@@ -95,6 +97,7 @@ class RobotTaskEnv(gymnasium.Env):
         self.gripper_ctrl_ids = np.array(
             [self.model.actuator(ROBOT_PREFIX + n).id for n in desc.gripper_actuators], dtype=int)
         self.finger_qpos_adr = np.array([joint(n).qposadr[0] for n in desc.finger_joints], dtype=int)
+        self.gripper_goal = desc.gripper_open
         self.tcp_site_id = self.model.site(ROBOT_PREFIX + desc.tool_site).id
 
     def _traced_bodies(self) -> tuple[str, ...]:
@@ -116,12 +119,35 @@ class RobotTaskEnv(gymnasium.Env):
     def set_arm_targets(self, q: np.ndarray) -> None:
         self.data.ctrl[self.arm_ctrl_ids] = q
 
-    def set_gripper(self, closed: bool) -> None:
+    def set_gripper(self, closed: bool, *, at_once: bool = False) -> None:
+        """Send the gripper open or closed. With the robot's ``gripper_speed`` the command then travels there
+        while :meth:`simulate` runs, as a real gripper's does: a command that jumps lets the finger servos slam
+        the pads in at their force limit (1.6 m/s on the iiwa's), 3 mm per physics step, so they sink into a thin
+        part and the contact pushes them up on top of it. ``at_once`` jumps anyway (resets)."""
         desc = self.robot.description
-        self.data.ctrl[self.gripper_ctrl_ids] = desc.gripper_closed if closed else desc.gripper_open
+        self.gripper_goal = desc.gripper_closed if closed else desc.gripper_open
+        if at_once or desc.gripper_speed <= 0:
+            self.data.ctrl[self.gripper_ctrl_ids] = self.gripper_goal
+
+    def gripper_travel_time(self) -> float:
+        """Seconds until the gripper command reaches where :meth:`set_gripper` sent it."""
+        speed = self.robot.description.gripper_speed
+        if speed <= 0 or not len(self.gripper_ctrl_ids):
+            return 0.0
+        return abs(self.gripper_goal - float(self.data.ctrl[self.gripper_ctrl_ids[0]])) / speed
 
     def simulate(self, steps: int | None = None) -> None:
-        mujoco.mj_step(self.model, self.data, nstep=steps or self.substeps)
+        steps = steps or self.substeps
+        speed, ids = self.robot.description.gripper_speed, self.gripper_ctrl_ids
+        while steps > 0 and speed > 0 and len(ids) and self.data.ctrl[ids[0]] != self.gripper_goal:
+            chunk = min(steps, GRIPPER_TICK_STEPS)
+            current = float(self.data.ctrl[ids[0]])
+            reach = speed * chunk * self.model.opt.timestep
+            self.data.ctrl[ids] = current + float(np.clip(self.gripper_goal - current, -reach, reach))
+            mujoco.mj_step(self.model, self.data, nstep=chunk)
+            steps -= chunk
+        if steps > 0:
+            mujoco.mj_step(self.model, self.data, nstep=steps)
 
     def render_cameras(self) -> dict[str, np.ndarray]:
         self.last_images = self.renderer.render_all(self.data)
@@ -133,7 +159,7 @@ class RobotTaskEnv(gymnasium.Env):
         mujoco.mj_resetData(self.model, self.data)
         self.set_arm_qpos(self.robot.home_qpos)
         self.data.qpos[self.finger_qpos_adr] = self.robot.description.gripper_open  # start open, not opening
-        self.set_gripper(closed=False)
+        self.set_gripper(closed=False, at_once=True)
         self.reset_task(self.np_random)
         mujoco.mj_forward(self.model, self.data)
         self.step_count = 0

@@ -38,6 +38,7 @@ class RobotDescription:
     gripper_actuators: tuple[str, ...] = ()
     gripper_open: float = 0.0  # actuator command that opens the gripper
     gripper_closed: float = 0.0  # actuator command that closes it
+    gripper_speed: float = 0.0  # actuator units/s the gripper command moves at (0: it jumps to open or closed)
     finger_joints: tuple[str, ...] = ()
     base_body: str = "base"  # the body a scene attaches to its mount frame
 

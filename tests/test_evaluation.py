@@ -59,8 +59,8 @@ def test_eval_on_the_tools_gives_a_row_per_test_tool_with_its_category(tmp_path,
 
 
 RESULTS_TABLE = {  # docs/RESULTS.md, pretrained:grasp, 100 seeded trials per tool: 95% Wilson intervals
-    "hammer": (0.930, 0.995), "pipe": (0.963, 1.0), "scissors": (0.532, 0.718),
-    "clamp": (0.963, 1.0), "rebar": (0.963, 1.0), "cordless_drill": (0.678, 0.842)}
+    "hammer": (0.930, 0.995), "pipe": (0.963, 1.0), "scissors": (0.963, 1.0),
+    "clamp": (0.946, 0.998), "rebar": (0.963, 1.0), "cordless_drill": (0.678, 0.842)}
 
 
 def test_the_shipped_checkpoint_reproduces_its_results_table_within_the_intervals(tmp_path, capsys):

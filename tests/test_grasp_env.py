@@ -1,6 +1,7 @@
 """The grasp task: spaces, honest lifts, reset options, determinism, both action modes, the end-to-end run."""
 
 import json
+import math
 import warnings
 
 import gymnasium
@@ -141,6 +142,31 @@ def test_an_object_that_slips_out_of_the_jaw_is_a_failure():
     assert q["attempted"] and q["grasped"]  # the jaw did close on it...
     assert not info["success"] and q["object_height"] < 0.1  # ...and it slid out
     env.close()
+
+
+def test_the_fingers_close_at_the_robots_gripper_speed_and_do_not_climb_onto_a_thin_part(tools_env):
+    """A gripper command that jumps lets the finger servos slam in at 1.6 m/s, 3 mm a physics step: a pad then
+    sinks into the scissors' 9 mm loops, the contact pushes it up on top of them, and a grasp 2 cm off the
+    best one lifts about half the time. At the robot's gripper speed the pads meet the parts' sides and hold."""
+    speed = tools_env.robot.description.gripper_speed
+    assert speed > 0
+    tools_env.reset(seed=0, options={"objects": ["pipe"], "distractors": 0})  # the jaw starts open, in the air
+    fingers = [tools_env.model.joint(f"robot/{side}_finger_joint").dofadr[0] for side in ("left", "right")]
+    tools_env.set_gripper(closed=True)
+    travel = tools_env.gripper_travel_time()
+    assert travel == pytest.approx(tools_env.robot.description.gripper_open / speed)
+    fastest = 0.0
+    for _ in range(math.ceil(travel / tools_env.model.opt.timestep / 5 - 1e-9)):
+        tools_env.simulate(5)
+        fastest = max(fastest, float(np.abs(tools_env.data.qvel[fingers]).max()))
+    assert fastest < 1.2 * speed and tools_env.gripper_travel_time() == 0.0
+    lifted = 0
+    for seed in range(10_000, 10_004):  # 2 of these 4 lifted with a jumping command
+        tools_env.reset(seed=seed, options={"objects": ["scissors"], "distractors": 0})
+        pose = choose_grasp(tools_env)
+        xy = pose.xy + 0.02 * np.array([np.cos(pose.yaw), np.sin(pose.yaw)])
+        lifted += bool(scripted_grasp(tools_env, xy=xy, yaw=pose.yaw).get("success"))
+    assert lifted == 4
 
 
 def test_reset_options_put_exactly_the_named_object_and_k_distractors_in_the_tray(tools_env):

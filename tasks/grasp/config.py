@@ -66,7 +66,8 @@ class GraspConfig(TaskConfig):
     lift_threshold: float = field(default=0.2, metadata={
         "help": "success: a target object's centre of mass ends this far above the table (m)"})
     settle_time: float = field(default=0.3, metadata={"help": "seconds the dropped objects settle at reset"})
-    close_time: float = field(default=0.15, metadata={"help": "seconds the gripper closes before lifting"})
+    close_time: float = field(default=0.15, metadata={
+        "help": "seconds the gripper squeezes before lifting, after its command has travelled to closed"})
     lift_time: float = field(default=0.35, metadata={"help": "seconds the lift takes (minimum-jerk profile)"})
     hold_time: float = field(default=0.15, metadata={"help": "seconds held at the top before success is judged"})
     max_slip: float = field(default=0.02, metadata={

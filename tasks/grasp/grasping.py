@@ -84,8 +84,8 @@ def _lift_waypoints(env: GraspEnv) -> list[np.ndarray]:
 def close_and_lift(env: GraspEnv) -> GraspOutcome:
     """Close the jaw, lift on a minimum-jerk profile, hold, and judge the grasp."""
     cfg, dt = env.config, env.model.opt.timestep
-    env.set_gripper(closed=True)
-    env.simulate(max(1, round(cfg.close_time / dt)))
+    env.set_gripper(closed=True)  # the fingers travel at the robot's gripper speed, then squeeze for close_time
+    env.simulate(max(1, round((env.gripper_travel_time() + cfg.close_time) / dt)))
     targets = set(env.target_slots)
     grasped = bool(touching_both_fingers(env) & targets)
 
