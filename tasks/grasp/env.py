@@ -198,9 +198,8 @@ class GraspEnv(RobotTaskEnv):
         dpos = np.array([dx * cfg.action_scale, dy * cfg.action_scale, dz])
         self.set_arm_targets(self.controller.command(self.arm_qpos(), dpos, float(dyaw) * cfg.yaw_scale))
         self.simulate()
-        at_bottom = self.controller.target_pos[2] <= self.grasp_z + BOTTOM_TOLERANCE_M
         last_step = self.step_count + 1 >= cfg.max_steps
-        if close or last_step or (cfg.auto_descend and at_bottom):
+        if close or last_step or (cfg.auto_descend and self._height_above_bottom() <= 0.0):
             self.outcome = close_and_lift(self)
 
     def steps_until_close(self) -> int | None:
@@ -209,9 +208,12 @@ class GraspEnv(RobotTaskEnv):
         cfg = self.config
         if not cfg.auto_descend:
             return None
-        above_bottom = self.controller.target_pos[2] - self.grasp_z - BOTTOM_TOLERANCE_M  # apply_action's test
-        descents = math.ceil(above_bottom / cfg.descend_step)
+        descents = math.ceil(self._height_above_bottom() / cfg.descend_step)
         return max(1, min(descents, cfg.max_steps - self.step_count))
+
+    def _height_above_bottom(self) -> float:
+        """How far the descent's target is above the grasp height; at most 0 once the jaw must close."""
+        return float(self.controller.target_pos[2] - self.grasp_z - BOTTOM_TOLERANCE_M)
 
     def step(self, action):
         """The base step, except that an episode ends (terminated) with its one grasp attempt."""
