@@ -143,7 +143,8 @@ class RobotTaskEnv(gymnasium.Env):
             chunk = min(steps, GRIPPER_TICK_STEPS)
             current = float(self.data.ctrl[ids[0]])
             reach = speed * chunk * self.model.opt.timestep
-            self.data.ctrl[ids] = current + float(np.clip(self.gripper_goal - current, -reach, reach))
+            gap = self.gripper_goal - current  # the last tick lands on the goal exactly, so the loop ends
+            self.data.ctrl[ids] = self.gripper_goal if abs(gap) <= reach else current + np.sign(gap) * reach
             mujoco.mj_step(self.model, self.data, nstep=chunk)
             steps -= chunk
         if steps > 0:

@@ -16,6 +16,7 @@ from skillforge.tasks.grasp.scene import PARKED_GROUP
 import skillforge
 from skillforge.cli import main
 from skillforge.config import compose
+from skillforge.env import GRIPPER_TICK_STEPS
 from skillforge.env_factory import build_env
 from skillforge.plugin_manager import default_registry
 
@@ -156,8 +157,8 @@ def test_the_fingers_close_at_the_robots_gripper_speed_and_do_not_climb_onto_a_t
     travel = tools_env.gripper_travel_time()
     assert travel == pytest.approx(tools_env.robot.description.gripper_open / speed)
     fastest = 0.0
-    for _ in range(math.ceil(travel / tools_env.model.opt.timestep / 5 - 1e-9)):
-        tools_env.simulate(5)
+    for _ in range(math.ceil(travel / tools_env.model.opt.timestep / GRIPPER_TICK_STEPS - 1e-9)):
+        tools_env.simulate(GRIPPER_TICK_STEPS)
         fastest = max(fastest, float(np.abs(tools_env.data.qvel[fingers]).max()))
     assert fastest < 1.2 * speed and tools_env.gripper_travel_time() == 0.0
     lifted = 0
