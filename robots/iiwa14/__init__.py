@@ -22,7 +22,7 @@ IIWA14 = RobotDescription(
     gripper_actuators=("left_finger_actuator", "right_finger_actuator"),
     gripper_open=0.043,  # m per finger: pads 88 mm apart
     gripper_closed=0.0,  # pads 2 mm apart; an object in between is squeezed with up to 20 N
-    gripper_speed=0.2,  # m/s per finger (the jaw closes at 0.4 m/s, an electric gripper's fast end), 0.4 mm a step
+    gripper_speed=0.2,  # m/s per finger: the jaw closes at 0.4 m/s (a fast gripper; a 2F-85 does 0.02-0.15), 0.4 mm a step
     finger_joints=("left_finger_joint", "right_finger_joint"),
     base_body="base",
 )
