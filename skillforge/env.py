@@ -129,6 +129,11 @@ class RobotTaskEnv(gymnasium.Env):
         if at_once or desc.gripper_speed <= 0:
             self.data.ctrl[self.gripper_ctrl_ids] = self.gripper_goal
 
+    def start_gripper_open(self) -> None:
+        """Fingers and command both fully open now (resets): open, not opening."""
+        self.data.qpos[self.finger_qpos_adr] = self.robot.description.gripper_open
+        self.set_gripper(closed=False, at_once=True)
+
     def gripper_travel_time(self) -> float:
         """Seconds until the gripper command reaches where :meth:`set_gripper` sent it."""
         speed = self.robot.description.gripper_speed
@@ -159,8 +164,7 @@ class RobotTaskEnv(gymnasium.Env):
         super().reset(seed=seed)
         mujoco.mj_resetData(self.model, self.data)
         self.set_arm_qpos(self.robot.home_qpos)
-        self.data.qpos[self.finger_qpos_adr] = self.robot.description.gripper_open  # start open, not opening
-        self.set_gripper(closed=False, at_once=True)
+        self.start_gripper_open()
         self.reset_task(self.np_random)
         mujoco.mj_forward(self.model, self.data)
         self.step_count = 0

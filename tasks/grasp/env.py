@@ -162,8 +162,7 @@ class GraspEnv(RobotTaskEnv):
         yaw = float(rng.uniform(-cfg.start_yaw_range, cfg.start_yaw_range))
         result = self.robot.ik.solve(self.robot.home_qpos, target - self.robot.base_pos, top_down_rotation(yaw))
         self.set_arm_qpos(result.q_arm)
-        self.data.qpos[self.finger_qpos_adr] = self.robot.description.gripper_open
-        self.set_gripper(closed=False, at_once=True)
+        self.start_gripper_open()
 
     def _drop_objects(self, rng: np.random.Generator) -> None:
         """Random yaw and place in the tray; an object that would overlap one already placed goes on top of it."""
