@@ -34,9 +34,9 @@ def collect(job: tuple[int, int, list[str]]) -> dict[str, np.ndarray]:
     seed, count, task_overrides = job
     from skillforge.config import compose
     from skillforge.env_factory import build_env
-    from skillforge.plugin_manager import default_registry
+    from skillforge.plugin_manager import load_plugins
 
-    _, registry = default_registry()
+    registry = load_plugins().registry
     env = build_env(compose(registry, ["task=grasp", "task.num_objects=1", *task_overrides], need_learner=False))
     task, rng = env.unwrapped, np.random.default_rng(seed)
     rows: dict[str, list] = {"image": [], "proprio": [], "privileged": [], "label": []}

@@ -70,9 +70,9 @@ class OurGraspEnv(Bench):
         import skillforge  # noqa: F401  (headless rendering defaults)
         from skillforge.config import compose
         from skillforge.env_factory import build_env
-        from skillforge.plugin_manager import default_registry
+        from skillforge.plugin_manager import load_plugins
 
-        _, registry = default_registry()
+        registry = load_plugins().registry
         self.cfg = compose(registry, ["task=grasp", "learner=scripted", *overrides])
         self.env = build_env(self.cfg)
         self.env.reset(seed=0)  # seeded once; later resets draw from its generator, as a learner's do

@@ -27,10 +27,10 @@ def bench_envs(workers: list[int], steps: int, repeats: int) -> list[dict]:
 
     from skillforge.config import compose
     from skillforge.env_factory import EnvFactory
-    from skillforge.plugin_manager import default_registry
+    from skillforge.plugin_manager import load_plugins
 
     torch.set_num_threads(1)
-    _, registry = default_registry()
+    registry = load_plugins().registry
     factory = EnvFactory(compose(registry, ["task=reach", "learner=ppo"]).to_dict())
     results = []
     for n in workers:
@@ -54,17 +54,18 @@ def bench_envs(workers: list[int], steps: int, repeats: int) -> list[dict]:
 
 def bench_ppo(threads: list[int], iterations: int, extra: list[str]) -> list[dict]:
     from skillforge.config import compose
-    from skillforge.plugin_manager import default_registry
+    from skillforge.plugin_manager import load_plugins
     from skillforge.runner import Run
 
-    pm, registry = default_registry()
+    plugins = load_plugins()
+    registry = plugins.registry
     results = []
     for n in threads:
         with tempfile.TemporaryDirectory() as root:
             cfg = compose(registry, ["task=reach", "learner=ppo", "learner.num_envs=2", "learner.eval_episodes=0",
                                      f"learner.max_iterations={iterations}", f"learner.torch_threads={n}",
                                      "learner.progress=false", "trace=false", f"run.root={root}", *extra])
-            run_dir = Run(cfg, registry, pm).execute()
+            run_dir = Run(cfg, plugins).execute()
             rows = [json.loads(line) for line in (Path(run_dir) / "metrics.jsonl").read_text().splitlines()]
             rows = [r for r in rows if "iteration" in r][1:]  # the first iteration pays one-off costs
         collect = statistics.median(r["collect_time_s"] for r in rows)

@@ -17,7 +17,7 @@ import mujoco
 
 import skillforge  # noqa: F401  (sets MUJOCO_GL=egl when headless)
 from skillforge.config import compose
-from skillforge.plugin_manager import default_registry
+from skillforge.plugin_manager import load_plugins
 
 
 def median_ms(renderer: mujoco.Renderer, data: mujoco.MjData, camera: str, frames: int, repeats: int) -> float:
@@ -37,7 +37,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-    _, registry = default_registry()
+    registry = load_plugins().registry
     cfg = compose(registry, ["task=reach", "learner=scripted"])
     robot = cfg.specs["robot"].factory(cfg.robot)
     env = cfg.specs["task"].factory(cfg.task, robot=robot)

@@ -8,9 +8,9 @@ def expert_env(objects: str, per_tray: int = 1, overrides: tuple[str, ...] = ())
     ``overrides`` are more ``task.KEY=VALUE`` settings."""
     from skillforge.config import compose
     from skillforge.env_factory import EnvFactory
-    from skillforge.plugin_manager import default_registry
+    from skillforge.plugin_manager import load_plugins
 
-    _, registry = default_registry()
+    registry = load_plugins().registry
     resolved = compose(registry, ["task=grasp", f"task.num_objects={per_tray}", f"task.objects={objects}",
                                   "task.image_obs=false", *overrides], need_learner=False)
     return EnvFactory(resolved.to_dict())(0)

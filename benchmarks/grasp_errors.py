@@ -28,22 +28,21 @@ def measure(source: str, objects: str, trials: int, seed: int, expert_last: int 
 
     from skillforge.config import compose
     from skillforge.env_factory import EnvFactory
-    from skillforge.evaluation import load_policy, trial_options
-    from skillforge.plugin_manager import default_registry
+    from skillforge.evaluation import load_policy
+    from skillforge.plugin_manager import load_plugins
 
-    _, registry = default_registry()
-    policy = load_policy(source, None)
-    resolved = compose(registry, [f"task.objects={objects}"], base_config=getattr(policy, "config", None),
-                       need_learner=False)
-    env = EnvFactory(resolved.to_dict())(0)
+    plugins = load_plugins()
+    policy = load_policy(source, plugins)
+    resolved = compose(plugins.registry, [f"task.objects={objects}"], base_config=policy.config, need_learner=False)
+    env = EnvFactory(resolved.to_dict(), plugins=plugins)(0)
     task = env.unwrapped
     if expert_last and not task.config.auto_descend:
         raise SystemExit("--expert-last counts the descents before the close: it needs task.auto_descend=true")
     results: dict[str, dict] = {}
-    for name in task.object_set.names():
+    for name in task.source.targets.names():
         rows = []
         for trial in range(trials):
-            obs, _ = env.reset(seed=seed + trial, options=trial_options(name, 0))
+            obs, _ = env.reset(seed=seed + trial, options={"objects": [name], "distractors": 0})
             while True:
                 pose = choose_grasp(task)
                 if task.steps_until_close() <= expert_last:  # this step is one of the last expert_last

@@ -36,17 +36,17 @@ def measure(objects: str, trials: int, seed: int, overrides: tuple[str, ...] = (
     from grasp_bench import expert_env
     from skillforge.tasks.grasp.expert import choose_grasp, scripted_grasp
 
-    from skillforge.evaluation import trial_options
+
 
     env = expert_env(objects, overrides=overrides)
     task = env.unwrapped
     results: dict[str, dict[str, float]] = {}
-    for name in task.object_set.names():
+    for name in task.source.targets.names():
         results[name] = {}
         for offset in OFFSETS:
             lifted = 0
             for trial in range(trials):
-                env.reset(seed=seed + trial, options=trial_options(name, 0))
+                env.reset(seed=seed + trial, options={"objects": [name], "distractors": 0})
                 pose = choose_grasp(task)
                 if pose is None:
                     continue

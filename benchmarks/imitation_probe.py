@@ -29,13 +29,13 @@ def collect(env, episodes: int, seed: int, noise: float,
     objects in turn, alone)."""
     from skillforge.tasks.grasp.expert import expert_action
 
-    from skillforge.evaluation import trial_options
+
 
     task, rng = env.unwrapped, np.random.default_rng(seed)
     rows, labels, names = [], [], []
     for episode in range(episodes):
         name = one_each[episode % len(one_each)] if one_each else "random"
-        options = trial_options(name, 0) if one_each else None
+        options = {"objects": [name], "distractors": 0} if one_each else None
         obs, _ = env.reset(seed=seed + episode, options=options)
         beta = rng.random()
         while True:
@@ -74,10 +74,10 @@ def probe(config: str, overrides: tuple[str, ...], episodes: int, updates: int, 
 
     from skillforge.config import compose
     from skillforge.env_factory import EnvFactory
-    from skillforge.plugin_manager import default_registry
+    from skillforge.plugin_manager import load_plugins
 
     torch.manual_seed(seed)
-    _, registry = default_registry()
+    registry = load_plugins().registry
     resolved = compose(registry, [f"config={config}", "task.objects=random", *overrides, *train_overrides])
     env = EnvFactory(resolved.to_dict())(0)
     layout = ObservationLayout.from_space(env.observation_space)

@@ -1,20 +1,12 @@
 """skillforge: plugin-based robot skills for construction robotics.
 
-The public API a plugin imports. Rendering defaults to EGL when there is no display, set before
-MuJoCo is imported anywhere so headless machines never need a window system.
+The public API a plugin imports. Importing it loads no plugin and changes no environment variable;
+``skillforge.gym_ids`` only arranges for the tasks' gymnasium ids to exist once gymnasium is imported.
 """
 
 from __future__ import annotations
 
-import os as _os
-
-if not (_os.environ.get("DISPLAY") or _os.environ.get("WAYLAND_DISPLAY")):
-    _os.environ.setdefault("MUJOCO_GL", "egl")
-    _os.environ.setdefault("PYOPENGL_PLATFORM", _os.environ["MUJOCO_GL"])
-# llvmpipe's render threads cost more than they save on 48x48 frames (2.0 -> 1.2 ms measured) and
-# compete with torch for the cores; set LP_NUM_THREADS yourself to override.
-_os.environ.setdefault("LP_NUM_THREADS", "0")
-
+from skillforge import gym_ids as _gym_ids
 from skillforge.errors import (
     ActionError,
     CheckpointError,
@@ -48,17 +40,4 @@ __all__ = [
     "hookimpl",
 ]
 
-
-def _register_gym_envs() -> None:
-    """Make ``gymnasium.make("skillforge/<Task>-v0")`` work after ``import skillforge``; never fails import."""
-    if _os.environ.get("SKILLFORGE_NO_GYM_REGISTER"):
-        return
-    try:
-        from skillforge.plugin_manager import default_registry
-
-        default_registry()
-    except Exception:  # noqa: BLE001, S110 - a broken plugin is reported by `skillforge plugins`, not at import
-        pass
-
-
-_register_gym_envs()
+_gym_ids.install()

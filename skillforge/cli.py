@@ -18,19 +18,20 @@ from skillforge.registry import KINDS
 KIND_PLURALS = {f"{kind}s": kind for kind in KINDS}
 
 
-def _registry():
-    from skillforge.plugin_manager import default_registry
+def _plugins():
+    """The installed plugins, loaded once per command and passed to whatever needs them."""
+    from skillforge.plugin_manager import load_plugins
 
-    return default_registry()
+    return load_plugins()
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     from skillforge.config import compose
     from skillforge.runner import Run
 
-    pm, registry = _registry()
-    resolved = compose(registry, args.overrides)
-    run_dir = Run(resolved, registry, pm).execute()
+    plugins = _plugins()
+    resolved = compose(plugins.registry, args.overrides)
+    run_dir = Run(resolved, plugins).execute()
     if run_dir is None:  # a torchrun rank other than 0: rank 0 reports
         return 0
     summary = json.loads((run_dir / "summary.json").read_text())
@@ -52,7 +53,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     from skillforge.errors import ConfigError
     from skillforge.evaluation import EvalConfig, evaluate, load_policy
 
-    pm, registry = _registry()
+    plugins = _plugins()
     eval_keys = {f.name for f in dataclasses.fields(EvalConfig)}
     pairs = parse_overrides(args.overrides)
     eval_overrides = [f"{k.removeprefix('eval.')}={v}" for k, v in pairs.items() if k.removeprefix("eval.") in eval_keys]
@@ -63,11 +64,11 @@ def cmd_eval(args: argparse.Namespace) -> int:
     except Exception as exc:
         raise ConfigError(f"eval option: {str(exc).splitlines()[0]}") from exc
     # loaded once here: a trained policy carries the config of the run that trained it
-    policy = None if args.source == "random" else load_policy(args.source, None, eval_cfg.device)
-    resolved = compose(registry, overrides, base_config=getattr(policy, "config", None), need_learner=False)
-    distractors = int(getattr(resolved.task, "distractors", 0) or 0)
-    result, out = evaluate(args.source, EnvFactory(resolved.to_dict()), eval_cfg, distractors=distractors,
-                           pm=pm, policy=policy, progress=not args.json)
+    policy = None if args.source == "random" else load_policy(args.source, plugins, device=eval_cfg.device)
+    trained = policy.config if policy is not None else None  # a policy carries the config of its training run
+    resolved = compose(plugins.registry, overrides, base_config=trained, need_learner=False)
+    result, out = evaluate(args.source, EnvFactory(resolved.to_dict(), plugins=plugins), eval_cfg, plugins=plugins,
+                           policy=policy, progress=not args.json)
     if args.json:
         print(json.dumps(result, indent=2))
     else:
@@ -79,13 +80,13 @@ def cmd_eval(args: argparse.Namespace) -> int:
 def cmd_show(args: argparse.Namespace) -> int:
     from skillforge.config import compose, describe
 
-    _, registry = _registry()
+    registry = _plugins().registry
     print(describe(compose(registry, args.overrides)))
     return 0
 
 
 def cmd_list(args: argparse.Namespace) -> int:
-    _, registry = _registry()
+    registry = _plugins().registry
     kind = KIND_PLURALS[args.kind]
     specs = registry.all(kind)
     if not specs:
@@ -99,7 +100,7 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 
 def cmd_plugins(args: argparse.Namespace) -> int:
-    _, registry = _registry()
+    registry = _plugins().registry
     rows = []
     for plugin in registry.plugins:
         provides = [f"{s.kind}:{s.name}" for s in registry.registered_by(plugin.name)]

@@ -24,10 +24,8 @@ from skillforge.registry import ComponentSpec, Registry
 from skillforge.runs import TraceConfig
 
 SELECTORS = ("task", "learner", "robot", "reward")
-ALIASES = {  # short top-level forms of frequent keys
+CORE_SHORTHANDS = {  # short top-level forms of the core's frequent keys; components add their own
     "trace": "trace.enabled",  # trace=false
-    "skills": "learner.skills",  # learner=skills skills="a > b"
-    "resume": "learner.resume",  # learner=ppo resume=RUN
     "episodes": "run.episodes",
 }
 
@@ -125,6 +123,19 @@ def _select(registry: Registry, chosen: dict[str, Any], need_learner: bool = Tru
     return selection, specs
 
 
+def shorthands(specs: dict[str, ComponentSpec | None]) -> dict[str, str]:
+    """Top-level keys and the dotted keys they stand for: the core's, plus each selected component's.
+
+    A component declares them when it registers, ``registrar.add(..., shorthands={"skills": "skills"})``:
+    ``skills=EXPR`` then means ``learner.skills=EXPR`` while that learner is selected.
+    """
+    table = dict(CORE_SHORTHANDS)
+    for kind, spec in specs.items():
+        for short, key in (spec.defaults.get("shorthands", {}) if spec else {}).items():
+            table[short] = f"{kind}.{key}"
+    return table
+
+
 def _section_classes(specs: dict[str, ComponentSpec | None]) -> dict[str, type]:
     classes = {kind: (spec.config_cls if spec else EmptyConfig) for kind, spec in specs.items()}
     classes.update(run=RunSection, trace=TraceConfig)
@@ -190,10 +201,10 @@ def compose(registry: Registry, overrides: list[str], base_config: dict[str, Any
     file_layer: dict[str, Any] = load_config_file(cli.pop("config")) if "config" in cli else dict(base_config or {})
     chosen = dict(file_layer.get("select", {}))
     chosen.update({k: cli.pop(k) for k in SELECTORS if k in cli})
-    for short, full in ALIASES.items():
+    selection, specs = _select(registry, chosen, need_learner)
+    for short, full in shorthands(specs).items():
         if short in cli:
             cli[full] = cli.pop(short)
-    selection, specs = _select(registry, chosen, need_learner)
     classes = _section_classes(specs)
     docs = field_docs(classes)
 

@@ -18,7 +18,8 @@ import numpy as np
 import numpy.typing as npt
 
 from skillforge.errors import ActionError
-from skillforge.ik import IKResult, top_down_rotation, yaw_of
+from skillforge.geometry import top_down_rotation, wrap_angle, yaw_of
+from skillforge.ik import IKResult
 from skillforge.robot import Robot
 
 
@@ -62,7 +63,7 @@ class CartesianController:
         if pos.shape != (3,) or not np.all(np.isfinite(pos)) or not np.isfinite(yaw):
             raise ActionError(f"controller target {pos.tolist()}, yaw {yaw} is not a finite position (3,) and yaw")
         self.target_pos = self._clip(pos)
-        self.target_yaw = _wrap(float(yaw))
+        self.target_yaw = wrap_angle(float(yaw))
 
     def command(self, q_arm: npt.ArrayLike, dpos: npt.ArrayLike, dyaw: float) -> np.ndarray:
         """Move the target by ``dpos`` (m, world) and ``dyaw`` (rad); return joint targets (n_arm,)."""
@@ -86,8 +87,3 @@ class CartesianController:
         if self.low is None or self.high is None:
             return pos
         return np.clip(pos, self.low, self.high)
-
-
-def _wrap(angle: float) -> float:
-    """Angle in [-pi, pi)."""
-    return (angle + np.pi) % (2.0 * np.pi) - np.pi

@@ -2,23 +2,40 @@
 
 A task subclasses :class:`RobotTaskEnv`, builds its world in ``build_scene``, and implements
 ``reset_task``, ``apply_action``, ``observe`` and ``quantities``. The base owns what every task
-shares: the robot's joint addressing in the scene, its controller, cameras, stepping and reward.
+shares: the robot's joint addressing in the scene, its controller, cameras, stepping and reward,
+and the skill-control surface (``skillforge.capabilities.SkillControl``).
+
+The order of calls, which a subclass relies on:
+
+- ``__init__``: the subclass sets what its scene needs, then calls ``super().__init__``, which calls
+  ``world_file()``, ``build_scene(builder)`` and ``camera_configs()`` and compiles the model; after it
+  returns, ``self.model`` and ``self.data`` exist and the subclass sets its spaces.
+- ``reset``: MuJoCo's reset, the robot at home with the gripper open, ``reset_task(rng)``, then
+  ``observe()``.
+- ``step``: ``apply_action(action)`` (already clipped to the action space), then ``quantities()``
+  exactly once (kept as ``last_quantities`` for anyone who wants them again), the reward from them,
+  then ``observe()``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import gymnasium
 import mujoco
 import numpy as np
 
 from skillforge.errors import ActionError
+from skillforge.geometry import wrap_angle
 from skillforge.render import CameraRenderer
 from skillforge.reward import Reward, check_reward_fits
 from skillforge.robot import Robot
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, PhysicsConfig, SceneBuilder
+
+if TYPE_CHECKING:
+    from skillforge.controller import CartesianController
 
 GRIPPER_TICK_STEPS = 5  # physics steps between moves of a travelling gripper command (10 ms at 2 ms steps)
 
@@ -56,6 +73,8 @@ class RobotTaskEnv(gymnasium.Env):
         self.traced_bodies = self._traced_bodies()
         self.step_count = 0
         self.last_images: dict[str, np.ndarray] = {}  # what observe() rendered last; tracers reuse it
+        self.last_quantities: dict[str, Any] = {}  # what quantities() returned at the last step or control period
+        self._skill_controller: CartesianController | None = None
 
     # ---- what a task provides -------------------------------------------------------------
     def world_file(self):  # -> Path | None
@@ -81,11 +100,21 @@ class RobotTaskEnv(gymnasium.Env):
         raise NotImplementedError
 
     def quantities(self) -> dict[str, Any]:
-        """Named task quantities after a step; must include ``success``."""
+        """Named task quantities after a step; must include ``success``. Called once per step."""
         raise NotImplementedError
+
+    def locations(self) -> dict[str, Callable[[], np.ndarray]]:
+        """The names skills may refer to (``move_to(above=NAME)``, ``place(at=NAME)``), each with a function giving
+        its world point now. A skill puts the TCP ``height`` above that point, so at ``height=0`` the TCP is at
+        the point and the finger pads reach ``robot.description.tool.pad_reach`` below it. None by default."""
+        return {}
 
     def default_reward(self, quantities: dict[str, Any]) -> float:
         return float(quantities["success"])
+
+    def reward(self, quantities: dict[str, Any]) -> float:
+        """The run's reward plugin over ``quantities``, or the task's default reward without one."""
+        return float(self.reward_fn(quantities)) if self.reward_fn else self.default_reward(quantities)
 
     # ---- robot plumbing ---------------------------------------------------------------------
     def _index_robot(self) -> None:
@@ -103,6 +132,15 @@ class RobotTaskEnv(gymnasium.Env):
     def _traced_bodies(self) -> tuple[str, ...]:
         names = [self.model.body(i).name for i in range(1, self.model.nbody)]
         return tuple(n for n in names if n)
+
+    @property
+    def control_dt(self) -> float:
+        """Seconds of simulation per env step (and per skill control period)."""
+        return float(self.config.control_dt)
+
+    @property
+    def max_episode_steps(self) -> int:
+        return int(self.config.max_steps)
 
     def arm_qpos(self) -> np.ndarray:
         return self.data.qpos[self.arm_qpos_adr].copy()
@@ -165,6 +203,7 @@ class RobotTaskEnv(gymnasium.Env):
         mujoco.mj_resetData(self.model, self.data)
         self.set_arm_qpos(self.robot.home_qpos)
         self.start_gripper_open()
+        self._skill_controller = None
         self.reset_task(self.np_random)
         mujoco.mj_forward(self.model, self.data)
         self.step_count = 0
@@ -178,8 +217,8 @@ class RobotTaskEnv(gymnasium.Env):
             raise ActionError(f"action {action.tolist()} is not finite; check the policy's output for NaN")
         self.apply_action(np.clip(action, self.action_space.low, self.action_space.high))
         self.step_count += 1
-        quantities = self.quantities()
-        reward = self.reward_fn(quantities) if self.reward_fn else self.default_reward(quantities)
+        quantities = self.last_quantities = self.quantities()
+        reward = self.reward(quantities)
         terminated = bool(quantities["success"])
         truncated = self.step_count >= self.config.max_steps and not terminated
         info = {"success": bool(quantities["success"]), "quantities": quantities}
@@ -187,14 +226,16 @@ class RobotTaskEnv(gymnasium.Env):
 
     # ---- skill-level control: what composed skills drive, beside the task's own action space ----
     @property
-    def skill_controller(self):
-        """The Cartesian controller skills steer; a task that has its own ``controller`` shares it."""
-        if getattr(self, "controller", None) is None:
-            from skillforge.controller import CartesianController
+    def skill_controller(self) -> CartesianController:
+        """The Cartesian controller skills steer (made by ``make_skill_controller`` after each reset)."""
+        if self._skill_controller is None:
+            self._skill_controller = self.make_skill_controller()
+            self._skill_controller.reset(self.arm_qpos())
+        return self._skill_controller
 
-            self.controller = CartesianController(self.robot)
-            self.controller.reset(self.arm_qpos())
-        return self.controller
+    def make_skill_controller(self) -> CartesianController:
+        """A controller without workspace bounds; a task whose actions steer a controller may return that one."""
+        return self.robot.controller()
 
     def control_step(self, target_pos: np.ndarray, yaw: float | None = None, gripper_closed: bool | None = None,
                      max_step: float = 0.03) -> None:
@@ -206,7 +247,7 @@ class RobotTaskEnv(gymnasium.Env):
         distance = float(np.linalg.norm(delta))
         if distance > max_step:
             delta *= max_step / distance
-        dyaw = 0.0 if yaw is None else float(np.clip(_wrap(yaw - controller.target_yaw), -0.3, 0.3))
+        dyaw = 0.0 if yaw is None else float(np.clip(wrap_angle(yaw - controller.target_yaw), -0.3, 0.3))
         self.set_arm_targets(controller.command(self.arm_qpos(), delta, dyaw))
         if gripper_closed is not None:
             self.set_gripper(gripper_closed)
@@ -216,26 +257,30 @@ class RobotTaskEnv(gymnasium.Env):
         """Mean finger joint position: the gripper's current opening in actuator units."""
         return float(np.mean(self.data.qpos[self.finger_qpos_adr])) if len(self.finger_qpos_adr) else 0.0
 
+    def gripper_empty(self) -> bool:
+        """The jaws have closed on nothing (the fingers are at their closed stop)."""
+        return self.robot.description.gripper_empty(self.gripper_opening())
+
+    def gripper_holding(self) -> bool:
+        """Something holds the fingers apart: neither at their closed stop nor fully open."""
+        return self.robot.description.gripper_holding(self.gripper_opening())
+
     def locate(self, name: str) -> np.ndarray:
-        """World position of a named thing a skill may refer to (``above=NAME``); tasks add their own names."""
-        body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
-        if body < 0:
+        """World position of a name of :meth:`locations`; anything else is a one-line error listing them."""
+        where = self.locations().get(name)
+        if where is None:
             from skillforge.errors import SkillError
 
             raise SkillError(f"task '{self.task_name}' has nothing called '{name}' to locate; "
-                             f"known: {', '.join(self.locatable()) or 'none'}")
-        return self.data.xpos[body].copy()
+                             f"known: {', '.join(self.locatable()) or 'none (the task declares no locations)'}")
+        return np.asarray(where(), dtype=float).copy()
 
     def locatable(self) -> list[str]:
         """Names ``locate`` understands, for error messages and docs."""
-        return [n for n in self.traced_bodies if not n.startswith(ROBOT_PREFIX)]
+        return list(self.locations())
 
     def render(self):
         return self.renderer.render(self.data, self.cameras[0].name)
 
     def close(self) -> None:
         self.renderer.close()
-
-
-def _wrap(angle: float) -> float:
-    return float((angle + np.pi) % (2 * np.pi) - np.pi)

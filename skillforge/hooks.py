@@ -1,5 +1,65 @@
-"""The marker plugins decorate their hook implementations with."""
+"""The marker plugins decorate their hook implementations with, and the typed calls the core makes.
+
+The core never calls a hook by its string name: :class:`Hooks` has one method per hook of
+``hookspecs`` (tests/test_hook_docs.py fails when one is missing), so a typo is an AttributeError at
+the call site and an editor can follow every call.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
 
 import pluggy
 
+if TYPE_CHECKING:
+    from skillforge.runs import RunContext
+    from skillforge.tracing.events import EpisodeEnd, EpisodeStart, SkillEnd, SkillStart, StepRecord
+
 hookimpl = pluggy.HookimplMarker("skillforge")
+
+
+class Hooks:
+    """Every run-time hook as a method; without a plugin manager each call does nothing."""
+
+    def __init__(self, manager: pluggy.PluginManager | None = None) -> None:
+        self._relay = manager.hook if manager is not None else None
+
+    @property
+    def active(self) -> bool:
+        return self._relay is not None
+
+    def run_start(self, run: RunContext) -> None:
+        if self._relay is not None:
+            self._relay.skillforge_run_start(run=run)
+
+    def run_end(self, run: RunContext, summary: dict[str, Any]) -> None:
+        if self._relay is not None:
+            self._relay.skillforge_run_end(run=run, summary=summary)
+
+    def episode_start(self, run: RunContext, event: EpisodeStart) -> None:
+        if self._relay is not None:
+            self._relay.skillforge_episode_start(run=run, event=event)
+
+    def step(self, run: RunContext, record: StepRecord) -> None:
+        if self._relay is not None:
+            self._relay.skillforge_step(run=run, record=record)
+
+    def episode_end(self, run: RunContext, event: EpisodeEnd) -> None:
+        if self._relay is not None:
+            self._relay.skillforge_episode_end(run=run, event=event)
+
+    def skill_start(self, run: RunContext, event: SkillStart) -> None:
+        if self._relay is not None:
+            self._relay.skillforge_skill_start(run=run, event=event)
+
+    def skill_end(self, run: RunContext, event: SkillEnd) -> None:
+        if self._relay is not None:
+            self._relay.skillforge_skill_end(run=run, event=event)
+
+    def load_policy(self, source: str, device: str) -> Any:
+        if self._relay is None:
+            return None
+        return self._relay.skillforge_load_policy(source=source, device=device)
+
+
+NO_HOOKS = Hooks()

@@ -1,24 +1,56 @@
 """Finding plugins: the ``skillforge`` entry-point group, built-ins included, each isolated.
 
-A plugin that raises on import or registration is recorded with a one-line error instead of
-taking the tool down; ``SKILLFORGE_BLOCK_PLUGINS=a,b`` skips plugins by entry-point name.
+As in pluggy's eggsample, the caller builds the plugins once (:func:`load_plugins`) and passes the
+:class:`Plugins` on; nothing here is global. A plugin that raises on import or registration is
+recorded with a one-line error instead of taking the tool down; ``SKILLFORGE_BLOCK_PLUGINS=a,b``
+skips plugins by entry-point name.
 """
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import os
-from functools import lru_cache
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
 from importlib.metadata import EntryPoint, entry_points
+from typing import Any
 
 import pluggy
 
 from skillforge import hookspecs
 from skillforge.errors import PluginError
+from skillforge.headless import prefer_egl_without_display
+from skillforge.hooks import Hooks
 from skillforge.registry import KINDS, PluginInfo, Registrar, Registry
 
 ENTRY_POINT_GROUP = "skillforge"
 BLOCK_ENV = "SKILLFORGE_BLOCK_PLUGINS"
+
+
+@dataclass(frozen=True)
+class Plugins:
+    """The plugin manager and the registry built from it: made once by the caller, passed to what needs it."""
+
+    manager: pluggy.PluginManager
+    registry: Registry
+    hooks: Hooks = field(init=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "hooks", Hooks(self.manager))
+
+    def load_policy(self, source: str, device: str = "cpu") -> Any:
+        """What a plugin's ``skillforge_load_policy`` makes of ``source``, or None when no plugin claims it."""
+        return self.hooks.load_policy(source, device)
+
+    @contextlib.contextmanager
+    def registered(self, plugin: object, name: str) -> Iterator[None]:
+        """``plugin`` (a tracer, say) receives hooks inside the block only."""
+        self.manager.register(plugin, name=name)
+        try:
+            yield
+        finally:
+            self.manager.unregister(plugin)
 
 
 def _one_line(exc: BaseException) -> str:
@@ -41,7 +73,7 @@ def new_plugin_manager() -> pluggy.PluginManager:
     return pm
 
 
-def load_plugins(pm: pluggy.PluginManager) -> list[PluginInfo]:
+def load_entry_points(pm: pluggy.PluginManager) -> list[PluginInfo]:
     """Import every entry point of the group; failures become PluginInfo with ``error`` set."""
     infos: list[PluginInfo] = []
     seen: set[str] = set()
@@ -65,13 +97,20 @@ def register_module(pm: pluggy.PluginManager, module_name: str, name: str | None
     return PluginInfo(name=name or module_name, module=module_name)
 
 
+def _register_hooks(pm: pluggy.PluginManager) -> dict[str, pluggy.HookCaller]:
+    hook = pm.hook
+    return {"robot": hook.skillforge_register_robots, "task": hook.skillforge_register_tasks,
+            "learner": hook.skillforge_register_learners, "reward": hook.skillforge_register_rewards,
+            "skill": hook.skillforge_register_skills}
+
+
 def build_registry(pm: pluggy.PluginManager, plugins: list[PluginInfo]) -> Registry:
     """Call each plugin's register hooks separately, so one failing plugin is attributed and skipped."""
     registry = Registry()
     by_name = {info.name: info for info in plugins}
+    callers = _register_hooks(pm)
     for kind in KINDS:
-        caller = getattr(pm.hook, f"skillforge_register_{kind}s")
-        for impl in reversed(caller.get_hookimpls()):  # registration order
+        for impl in reversed(callers[kind].get_hookimpls()):  # registration order
             info = by_name.get(impl.plugin_name)
             if info is None or info.error:
                 continue
@@ -90,12 +129,17 @@ def build_registry(pm: pluggy.PluginManager, plugins: list[PluginInfo]) -> Regis
     return registry
 
 
-@lru_cache(maxsize=1)
-def default_registry() -> tuple[pluggy.PluginManager, Registry]:
-    """The process-wide plugin manager and registry, loaded once from the installed entry points."""
-    from skillforge.gym_envs import register_gym_envs
+def load_plugins(modules: Iterable[str] = (), *, entry_points_too: bool = True) -> Plugins:
+    """The installed plugins (the entry-point group) plus ``modules`` (import paths, for uninstalled ones).
 
+    Their tasks also become gymnasium ids when gymnasium is in use (``skillforge.gym_ids``).
+    """
+    prefer_egl_without_display()  # before any plugin imports MuJoCo
     pm = new_plugin_manager()
-    registry = build_registry(pm, load_plugins(pm))
-    register_gym_envs(registry)
-    return pm, registry
+    infos = load_entry_points(pm) if entry_points_too else []
+    infos += [register_module(pm, module) for module in modules]
+    plugins = Plugins(pm, build_registry(pm, infos))
+    from skillforge.gym_ids import register_task_ids
+
+    register_task_ids(plugins)
+    return plugins

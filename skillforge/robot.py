@@ -24,6 +24,24 @@ if TYPE_CHECKING:
     from skillforge.kinematics import PinocchioKinematics
 
 
+GRIPPER_STOP_TOLERANCE = 2e-3  # actuator units: a finger this close to its closed (or open) stop is there
+
+
+@dataclass(kw_only=True, frozen=True)
+class ToolGeometry:
+    """Where the tool's working surfaces are, relative to the TCP (``tool_site``), in metres.
+
+    The TCP is the point the IK and every skill steer: for a parallel gripper, midway between the finger
+    pads. Its z axis is the approach axis, pointing out of the flange.
+    """
+
+    pad_reach: float = 0.0  # how far the pads extend beyond the TCP along the approach axis
+    pad_length: float = 0.0  # pad extent along the approach axis
+    pad_width: float = 0.0  # pad extent across the closing axis (tool x)
+    max_opening: float = 0.0  # distance between the pads fully open
+    min_opening: float = 0.0  # distance between the pads fully closed
+
+
 @dataclass(kw_only=True, frozen=True)
 class RobotDescription:
     """Everything the framework must know about one robot model file."""
@@ -41,6 +59,16 @@ class RobotDescription:
     gripper_speed: float = 0.0  # actuator units/s the gripper command moves at (0: it jumps to open or closed)
     finger_joints: tuple[str, ...] = ()
     base_body: str = "base"  # the body a scene attaches to its mount frame
+    tool: ToolGeometry = field(default_factory=ToolGeometry)
+
+    def gripper_empty(self, opening: float) -> bool:
+        """The fingers at their closed stop: the jaws closed on nothing."""
+        return abs(opening - self.gripper_closed) < GRIPPER_STOP_TOLERANCE
+
+    def gripper_holding(self, opening: float) -> bool:
+        """The fingers neither closed nor fully open: something holds them apart."""
+        low, high = sorted((self.gripper_closed, self.gripper_open))
+        return low + GRIPPER_STOP_TOLERANCE < opening < high - GRIPPER_STOP_TOLERANCE
 
 
 @dataclass(kw_only=True)

@@ -15,12 +15,10 @@ import traceback
 from pathlib import Path
 from typing import Any
 
-import pluggy
-
 from skillforge.config import ResolvedConfig
 from skillforge.env_factory import EnvFactory, build_env
-from skillforge.learner import LearnerContext
-from skillforge.registry import Registry
+from skillforge.learner import LearnerContext, PreparesBeforeRun
+from skillforge.plugin_manager import Plugins
 from skillforge.runs import RunContext, create_run_dir
 from skillforge.tracing.traced_env import TracedEnv
 
@@ -35,12 +33,14 @@ def write_atomic(path: Path, text: str) -> None:
 class Run:
     """One run of a resolved config, built eagerly and executed once."""
 
-    def __init__(self, resolved: ResolvedConfig, registry: Registry, pm: pluggy.PluginManager) -> None:
+    def __init__(self, resolved: ResolvedConfig, plugins: Plugins) -> None:
         self.resolved = resolved
-        self.pm = pm
-        self.env_factory = EnvFactory(resolved.to_dict())
+        self.plugins = plugins
+        self.env_factory = EnvFactory(resolved.to_dict(), plugins=plugins)
         self._first_env = build_env(resolved)
         self.learner = resolved.specs["learner"].factory(resolved.learner)
+        if isinstance(self.learner, PreparesBeforeRun):
+            self.learner.prepare(plugins, self._first_env)
 
     def _env_for(self, index: int):
         return self._first_env if index == 0 else self.env_factory(index)
@@ -58,20 +58,20 @@ class Run:
         run_dir = create_run_dir(Path(root or self.resolved.run.root), sel["task"], sel["learner"])
         write_atomic(run_dir / "config.yaml", self.resolved.to_yaml())
         trace = self.resolved.trace
-        run = RunContext(run_dir=run_dir, config=self.resolved.to_dict(), trace=trace, hook=self.pm.hook)
+        run = RunContext(run_dir=run_dir, config=self.resolved.to_dict(), trace=trace, hooks=self.plugins.hooks)
         tracer = None
         if trace.enabled:
             from skillforge.tracing.rerun_tracer import RerunTracer
 
             tracer = RerunTracer()
-            self.pm.register(tracer, name=f"rerun-tracer-{id(tracer)}")
+            self.plugins.manager.register(tracer, name=f"rerun-tracer-{id(tracer)}")
         env = TracedEnv(self._first_env, run)
         summary: dict[str, Any] = {"status": "running", **{k: v for k, v in sel.items()}, "seed": self.resolved.seed}
         started = time.perf_counter()
         try:
-            run.emit("run_start")
+            run.hooks.run_start(run)
             ctx = LearnerContext(run=run, config=self.resolved, env=env, make_env=self._env_for,
-                                 env_factory=self.env_factory, seed=self.resolved.seed)
+                                 env_factory=self.env_factory, seed=self.resolved.seed, plugins=self.plugins)
             summary.update(self.learner.run(ctx))
             summary["status"] = "completed"
         except BaseException as exc:
@@ -87,10 +87,10 @@ class Run:
             summary["trace"] = str(run.trace_path) if trace.enabled else None
             env.close()
             try:
-                run.emit("run_end", summary=summary)
+                run.hooks.run_end(run, summary)
             finally:
                 if tracer is not None:
-                    self.pm.unregister(tracer)
+                    self.plugins.manager.unregister(tracer)
                 write_atomic(run_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
         return run_dir
 
@@ -98,9 +98,9 @@ class Run:
     def _execute_follower(self) -> None:
         with tempfile.TemporaryDirectory(prefix=f"skillforge-rank{process_rank()}-") as scratch:
             run = RunContext(run_dir=Path(scratch), config=self.resolved.to_dict(),
-                             trace=dataclasses.replace(self.resolved.trace, enabled=False), hook=None)
+                             trace=dataclasses.replace(self.resolved.trace, enabled=False))
             ctx = LearnerContext(run=run, config=self.resolved, env=self._first_env, make_env=self._env_for,
-                                 env_factory=self.env_factory, seed=self.resolved.seed)
+                                 env_factory=self.env_factory, seed=self.resolved.seed, plugins=self.plugins)
             try:
                 self.learner.run(ctx)
             finally:

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from skillforge.errors import RunDirectoryError
+from skillforge.hooks import NO_HOOKS, Hooks
 
 
 @dataclass(kw_only=True)
@@ -26,7 +27,7 @@ class RunContext:
     run_dir: Path
     config: dict[str, Any]
     trace: TraceConfig
-    hook: Any = None  # pluggy HookRelay; None means no hooks are emitted
+    hooks: Hooks = NO_HOOKS  # the plugins' run-time hooks; NO_HOOKS calls nothing
 
     @property
     def trace_path(self) -> Path:
@@ -45,11 +46,6 @@ class RunContext:
         clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in row.items()}
         with self.metrics_path.open("a") as f:
             f.write(json.dumps(clean) + "\n")
-
-    def emit(self, name: str, **kwargs: Any) -> None:
-        """Call hook ``skillforge_<name>`` on every plugin, if hooks are wired."""
-        if self.hook is not None:
-            getattr(self.hook, f"skillforge_{name}")(run=self, **kwargs)
 
 
 def create_run_dir(root: Path, task: str, learner: str, now: datetime | None = None) -> Path:

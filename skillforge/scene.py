@@ -16,17 +16,11 @@ from skillforge.errors import SceneError
 from skillforge.robot import Robot
 
 ROBOT_PREFIX = "robot/"
-VIEW_KEYS = ("image_size", "cameras", "randomize")  # plus every task key starting with camera_
-
-
-def is_view_key(key: str) -> bool:
-    """Whether a task config key shapes the images a policy sees (a policy trained on one view fails on another)."""
-    return key in VIEW_KEYS or key.startswith("camera_")
 
 
 @dataclass(kw_only=True)
 class PhysicsConfig:
-    """Solver settings that hold a grasp honestly (see NOTES: elliptic cones, impratio 10)."""
+    """Solver settings that hold a grasp honestly: elliptic cones, impratio 10 (docs/DESIGN.md, "Choices")."""
 
     timestep: float = field(default=0.002, metadata={"help": "physics step (s)"})
     impratio: float = field(default=10.0, metadata={"help": "friction-to-normal impedance ratio"})

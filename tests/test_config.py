@@ -3,12 +3,12 @@ import yaml
 
 from skillforge import ConfigError, UnknownComponentError
 from skillforge.config import compose, describe
-from skillforge.plugin_manager import default_registry
+from skillforge.plugin_manager import load_plugins
 
 
 @pytest.fixture(scope="module")
 def registry():
-    return default_registry()[1]
+    return load_plugins().registry
 
 
 def test_defaults_come_from_the_task_and_overrides_reach_every_section(registry):

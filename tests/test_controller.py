@@ -9,7 +9,7 @@ from skillforge.robots.iiwa14 import IIWA14
 
 from skillforge.controller import CartesianController
 from skillforge.errors import ActionError
-from skillforge.ik import rotation_angle, top_down_rotation, yaw_of
+from skillforge.geometry import rotation_angle, top_down_rotation, yaw_of
 from skillforge.robot import Robot, RobotConfig
 
 BASE_POS = (0.3, -0.2, 0.1)

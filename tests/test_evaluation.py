@@ -14,7 +14,7 @@ def test_wilson_interval_matches_known_values():
 
 def test_headline_rate_is_the_mean_over_objects_and_categories_pool_trials():
     result = summarize_outcomes({"hammer": [True] * 3 + [False], "wrench": [True, False]},
-                                {"hammer": "rod", "wrench": "rod"})
+                                {"hammer": "rod", "wrench": "rod"}, "object", "category")
     assert result["success_rate"] == pytest.approx((0.75 + 0.5) / 2)
     assert result["per_category"]["rod"]["successes"] == 4 and result["per_category"]["rod"]["trials"] == 6
 
@@ -30,8 +30,8 @@ def test_eval_writes_table_json_chart_and_recording(tmp_path, capsys):
     (run_dir,) = out.iterdir()
     for name in ("eval.json", "eval.md", "eval.png", "trace.rrd"):
         assert (run_dir / name).is_file(), name
-    assert result["per_object"]["all"]["trials"] == 2
-    assert set(result) >= {"success_rate", "per_object", "per_category"}
+    assert result["per_case"]["all"]["trials"] == 2
+    assert set(result) >= {"success_rate", "per_case", "per_group"}
 
 
 def test_trials_are_seeded_so_worker_processes_give_the_same_outcomes(tmp_path, capsys):
@@ -39,7 +39,7 @@ def test_trials_are_seeded_so_worker_processes_give_the_same_outcomes(tmp_path, 
                   "task.max_steps=30", "task.success_radius=0.15")
     pooled = _eval(capsys, "random", "task=reach", "trials=4", "workers=2", "record=0", f"root={tmp_path}",
                    "task.max_steps=30", "task.success_radius=0.15")
-    assert local["per_object"] == pooled["per_object"]
+    assert local["per_case"] == pooled["per_case"]
 
 
 def test_unknown_policy_source_is_a_clear_error(capsys):

@@ -78,11 +78,12 @@ def test_the_grasp_recipe_is_what_trained_the_shipped_checkpoint():
     from skillforge.plugins.learners.ppo.plugin import checkpoint_for
 
     from skillforge.evaluation import load_policy
+    from skillforge.plugin_manager import load_plugins
 
     recipe = yaml.safe_load((ROOT / "examples" / "grasp_tools.yaml").read_text())
     meta = read_checkpoint(checkpoint_for("pretrained:grasp"), for_training=False)["skillforge"]
     members = meta.get("members") or [meta]  # an ensemble's members, or the one run
-    assert load_policy("pretrained:grasp", None).config == members[0]["config"]
+    assert load_policy("pretrained:grasp", load_plugins()).config == members[0]["config"]
     assert sorted(member["config"]["seed"] for member in members) == [0, 1, 2, 3, 4, 5]
     for member in members:
         trained = member["config"]
@@ -100,6 +101,7 @@ def test_the_ensemble_script_trains_a_member_per_seed_and_exports_them_as_one_po
     from skillforge.plugins.learners.ppo.checkpoint import read_checkpoint
 
     from skillforge.evaluation import load_policy
+    from skillforge.plugin_manager import load_plugins
 
     script, target = ROOT / "examples" / "train_grasp_ensemble.sh", tmp_path / "ensemble.pt"
     tiny = ("learner.warm_start_iterations=1 learner.max_iterations=1 learner.rollout_steps=8 learner.num_envs=1 "
@@ -110,7 +112,7 @@ def test_the_ensemble_script_trains_a_member_per_seed_and_exports_them_as_one_po
                    capture_output=True)
     members = read_checkpoint(target, for_training=False)["skillforge"]["members"]
     assert [m["config"]["seed"] for m in members] == [0, 1]
-    policy = load_policy(str(target), None)
+    policy = load_policy(str(target), load_plugins())
     assert policy.actor(policy.layout.zeros(2)).shape == (2, 3)  # the mean of the two members' actions
     usage = subprocess.run(["bash", str(script)], capture_output=True, text=True, check=False)
     assert usage.returncode == 2 and "usage: bash examples/train_grasp_ensemble.sh OUT.pt" in usage.stderr

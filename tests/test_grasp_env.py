@@ -18,13 +18,13 @@ from skillforge.cli import main
 from skillforge.config import compose
 from skillforge.env import GRIPPER_TICK_STEPS
 from skillforge.env_factory import build_env
-from skillforge.plugin_manager import default_registry
+from skillforge.plugin_manager import load_plugins
 
 TOOLS = ("hammer", "pipe", "scissors", "clamp", "rebar", "cordless_drill")
 
 
 def make_env(*overrides: str):
-    _, registry = default_registry()
+    registry = load_plugins().registry
     return build_env(compose(registry, ["task=grasp", "learner=scripted", *overrides]))
 
 
@@ -229,8 +229,6 @@ def test_first_frame_keeps_the_reset_image_through_the_episode_and_renews_it_at_
 
 
 def test_the_wrist_camera_rides_the_hand_looks_down_the_approach_axis_and_turns_with_the_jaw():
-    from skillforge.scene import is_view_key
-
     env = make_env("task.num_objects=1", "task.camera_wrist=true")
     try:
         obs, _ = env.reset(seed=3)
@@ -248,9 +246,9 @@ def test_the_wrist_camera_rides_the_hand_looks_down_the_approach_axis_and_turns_
             np.testing.assert_allclose(data.site_xpos[site] - data.cam_xpos[cam], 0.045 * tcp[:, 2], atol=1e-9)
         tray = np.array([0.25, 0.35, 0.45]) * 255  # looking down from 30 cm: mostly tray and object, lit
         assert np.abs(obs["wrist_image"].reshape(-1, 3).mean(axis=0) - tray).max() < 80
+        assert task.view_config()["camera_wrist"] is True  # a policy trained with it is refused without it
     finally:
         env.close()
-    assert is_view_key("camera_wrist")  # a policy trained with it is refused without it (check_view)
     with pytest.raises(skillforge.ConfigError, match="task.camera_wrist_fovy=0.0"):
         make_env("task.camera_wrist=true", "task.camera_wrist_fovy=0")
     plain = make_env("task.image_obs=false")

@@ -14,8 +14,7 @@ from skillforge.tasks.grasp.objects.tools import TEST_TOOLS
 
 from skillforge.config import compose
 from skillforge.env_factory import build_env
-from skillforge.evaluation import trial_options
-from skillforge.plugin_manager import default_registry
+from skillforge.plugin_manager import load_plugins
 
 
 def pose(x: float, yaw: float, score: float, blocked: int = 0, width: float = 0.02) -> GraspPose:
@@ -33,7 +32,7 @@ def test_with_the_wide_cost_the_expert_grasps_the_clamp_by_an_arm_not_across_bar
     def clamp_width(*overrides):
         env = make_env(*overrides)
         try:
-            env.reset(seed=10_000, options=trial_options("clamp", 0))
+            env.reset(seed=10_000, options={"objects": ["clamp"], "distractors": 0})
             return choose_grasp(env.unwrapped).width
         finally:
             env.close()
@@ -55,7 +54,7 @@ def test_the_soft_clipped_expert_moves_exactly_as_the_clipped_one_and_labels_the
     def episode(*overrides):
         env = make_env(*overrides)
         try:
-            env.reset(seed=10_001, options=trial_options("scissors", 0))
+            env.reset(seed=10_001, options={"objects": ["scissors"], "distractors": 0})
             first = env.unwrapped.expert_action()
             info = scripted_grasp(env.unwrapped)
             return first, env.unwrapped.controller.target_pos.copy(), info["success"]
@@ -86,7 +85,7 @@ def test_slack_never_trades_an_unblocked_grasp_for_a_blocked_one_and_turning_cou
 
 
 def make_env(*overrides: str):
-    _, registry = default_registry()
+    registry = load_plugins().registry
     return build_env(compose(registry, ["task=grasp", "learner=scripted", "task.objects=tools", "task.num_objects=1",
                                         "task.image_obs=false", *overrides]))
 
@@ -98,7 +97,7 @@ def test_the_expert_lifts_every_test_tool_with_slack_or_the_wide_cost(setting):
     try:
         lifted = []
         for seed, tool in enumerate(TEST_TOOLS):
-            env.reset(seed=5000 + seed, options=trial_options(tool, 0))
+            env.reset(seed=5000 + seed, options={"objects": [tool], "distractors": 0})
             lifted.append(bool(scripted_grasp(env.unwrapped).get("success")))
         assert all(lifted), dict(zip(TEST_TOOLS, lifted))
     finally:

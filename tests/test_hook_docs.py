@@ -25,3 +25,13 @@ def test_every_hook_has_a_test_of_its_own():
         short = name.removeprefix("skillforge_")
         assert any(t == f"test_hook_{short}" or t.startswith(f"test_hook_{short}_") for t in defined), \
             f"no test named test_hook_{short}"
+
+
+def test_every_run_time_hook_has_a_typed_call_with_the_same_parameters():
+    from skillforge.hooks import Hooks
+
+    for name, fn in HOOKS.items():
+        if name.startswith("skillforge_register_"):
+            continue  # called per plugin by the plugin manager, to attribute a failure
+        method = getattr(Hooks, name.removeprefix("skillforge_"))
+        assert list(inspect.signature(method).parameters)[1:] == list(inspect.signature(fn).parameters), name

@@ -7,7 +7,7 @@ import pytest
 
 from skillforge import hookimpl
 from skillforge.config import compose
-from skillforge.plugin_manager import build_registry, default_registry, new_plugin_manager
+from skillforge.plugin_manager import build_registry, load_plugins, new_plugin_manager
 from skillforge.registry import PluginInfo
 from skillforge.runner import Run
 
@@ -93,13 +93,14 @@ class Recorder:
 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
-    pm, registry = default_registry()
+    plugins = load_plugins()
+    pm, registry = plugins.manager, plugins.registry
     recorder = Recorder()
     pm.register(recorder, name="recorder")
     try:
         cfg = compose(registry, ["task=reach", "learner=scripted", "episodes=2", "trace=false",
                                  f"run.root={tmp_path_factory.mktemp('runs')}", "learner.progress=false"])
-        Run(cfg, registry, pm).execute()
+        Run(cfg, plugins).execute()
     finally:
         pm.unregister(recorder)
     return recorder.calls
@@ -159,19 +160,20 @@ class ConstantPolicyPlugin:
         return Policy()
 
 
-def test_hook_load_policy(tmp_path, capsys):
-    import json
+def test_hook_load_policy(tmp_path):
+    from skillforge.config import compose
+    from skillforge.env_factory import EnvFactory
+    from skillforge.evaluation import EvalConfig, evaluate
 
-    from skillforge.cli import main
-
-    pm, _ = default_registry()
-    pm.register(ConstantPolicyPlugin(), name="constant-policy")
-    try:
-        assert main(["eval", "constant:0", "task=reach", "trials=2", "workers=0", "baseline=false",
-                     f"root={tmp_path}", "--json"]) == 0
-        result = json.loads(capsys.readouterr().out)
-    finally:
-        pm.unregister(name="constant-policy")
-    assert result["source"] == "constant:0" and result["per_object"]["all"]["trials"] == 2
+    plugins = load_plugins()
+    assert plugins.load_policy("constant:0") is None  # no plugin claims it yet
+    plugins.manager.register(ConstantPolicyPlugin(), name="constant-policy")
+    policy = plugins.load_policy("constant:0")
+    resolved = compose(plugins.registry, ["task=reach"], need_learner=False)
+    result, _ = evaluate("constant:0", EnvFactory(resolved.to_dict(), plugins=plugins),
+                         EvalConfig(trials=2, workers=0, baseline=False, root=str(tmp_path)), plugins=plugins,
+                         policy=policy, progress=False)
+    assert result["source"] == "constant:0" and result["per_case"]["all"]["trials"] == 2
     assert result["success_rate"] == 0.0  # standing still never reaches a target
-    assert pm.hook.skillforge_load_policy(source="constant:1", device="cpu") is None  # unregistered again
+    plugins.manager.unregister(name="constant-policy")
+    assert plugins.load_policy("constant:1") is None  # unregistered again

@@ -7,7 +7,8 @@ import pytest
 from skillforge.robots.iiwa14 import IIWA14
 
 from skillforge.errors import IKError
-from skillforge.ik import InverseKinematics, rotation_angle, top_down_rotation, yaw_of
+from skillforge.geometry import rotation_angle, top_down_rotation, yaw_of
+from skillforge.ik import InverseKinematics
 from skillforge.robot import Robot
 
 

@@ -20,14 +20,14 @@ from skillforge.cli import main
 from skillforge.config import compose
 from skillforge.env_factory import EnvFactory
 from skillforge.errors import ConfigError
-from skillforge.plugin_manager import default_registry
+from skillforge.plugin_manager import load_plugins
 
 REACH = ["task=reach", "learner=ppo", "learner.num_envs=2", "learner.rollout_steps=16", "learner.minibatch_size=8",
          "learner.num_epochs=2", "learner.eval_episodes=0", "learner.progress=false", "task.max_steps=6", "seed=3"]
 
 
 def reach_envs(labels: bool = True):
-    _, registry = default_registry()
+    registry = load_plugins().registry
     cfg = compose(registry, REACH)
     vector = make_vector_env(EnvFactory(cfg.to_dict()), [0, 1], subprocess=False, expert_labels=labels)
     layout = ObservationLayout.from_space(vector.single_observation_space)

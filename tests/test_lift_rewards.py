@@ -7,7 +7,7 @@ from skillforge.plugins.rewards.lift import ShapedLift, ShapedLiftConfig
 
 import skillforge
 from skillforge.config import compose
-from skillforge.plugin_manager import default_registry
+from skillforge.plugin_manager import load_plugins
 
 IDLE = {"success": False, "grasped": False, "lift_height": 0.0, "distance": 0.3}
 
@@ -34,7 +34,7 @@ def test_shaped_lift_adds_approach_grasp_lift_and_success_terms():
 
 
 def test_lift_rewards_are_registered_and_fit_the_grasp_task_but_not_reach():
-    _, registry = default_registry()
+    registry = load_plugins().registry
     assert registry.get("reward", "sparse_lift").plugin.name == "rewards"
     assert registry.get("reward", "shaped_lift").plugin.name == "lift_rewards"
     assert registry.get("task", "grasp").defaults["reward"] == "sparse_lift"

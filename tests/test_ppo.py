@@ -23,7 +23,7 @@ from torchrun_helpers import run_two_ranks, torchrun
 import skillforge
 from skillforge.cli import main
 from skillforge.config import compose
-from skillforge.plugin_manager import default_registry
+from skillforge.plugin_manager import load_plugins
 from skillforge.tracing.reader import summarize
 
 TINY = ["task=reach", "learner=ppo", "learner.num_envs=2", "learner.rollout_steps=16", "learner.minibatch_size=8",
@@ -43,11 +43,12 @@ def metric_rows(run_dir: Path) -> list[dict]:
 @pytest.fixture(scope="module")
 def ppo_run(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("runs")
-    pm, registry = default_registry()
+    plugins = load_plugins()
+    registry = plugins.registry
     from skillforge.runner import Run
 
     cfg = compose(registry, [*TINY, "learner.max_iterations=3", "learner.save_every=2", f"run.root={root}"])
-    return Run(cfg, registry, pm).execute()
+    return Run(cfg, plugins).execute()
 
 
 def reach_obs(batch: int = 3) -> dict[str, np.ndarray]:
@@ -59,7 +60,7 @@ def reach_obs(batch: int = 3) -> dict[str, np.ndarray]:
 
 # ---- config -------------------------------------------------------------------------------
 def test_paper_preset_resolves_table_2():
-    _, registry = default_registry()
+    registry = load_plugins().registry
     cfg = compose(registry, ["task=reach", "learner=ppo", "learner.preset=paper"])
     hp = resolve_hyperparameters(cfg.learner)
     assert (hp.gamma, hp.learning_rate, hp.clip_param, hp.lam) == (0.993, 4e-4, 0.07, 0.95)
@@ -76,14 +77,14 @@ def test_paper_preset_resolves_table_2():
 
 
 def test_a_command_line_value_wins_over_the_preset():
-    _, registry = default_registry()
+    registry = load_plugins().registry
     cfg = compose(registry, ["task=reach", "learner=ppo", "learner.preset=paper", "learner.gamma=0.9"])
     hp = resolve_hyperparameters(cfg.learner)
     assert hp.gamma == 0.9 and hp.clip_param == PAPER.clip_param
 
 
 def test_a_bad_preset_or_rollout_fails_before_any_run_directory(tmp_path):
-    _, registry = default_registry()
+    registry = load_plugins().registry
     for bad in (["learner.preset=nope"], ["learner.rollout_steps=15", "learner.num_envs=2"]):
         cfg = compose(registry, ["task=reach", "learner=ppo", *bad])
         with pytest.raises(skillforge.ConfigError):
@@ -106,7 +107,7 @@ def test_dict_spaces_become_image_and_vector_groups_and_the_critic_sees_privileg
 
 # ---- the vector env -----------------------------------------------------------------------
 def test_training_envs_reset_in_the_step_they_end_and_flag_time_outs():
-    _, registry = default_registry()
+    registry = load_plugins().registry
     cfg = compose(registry, ["task=reach", "learner=ppo", "task.max_steps=3"])
     from skillforge.env_factory import EnvFactory
 
@@ -157,7 +158,7 @@ def test_a_checkpoint_holds_rsl_rl_state_and_our_metadata(ppo_run):
 
 def test_the_loaded_policy_acts_like_the_trained_actor(tmp_path):
     """Round trip: a live runner's deterministic actions equal those of its checkpoint, however it is named."""
-    _, registry = default_registry()
+    registry = load_plugins().registry
     cfg = compose(registry, TINY)
     from skillforge.env_factory import EnvFactory
 
@@ -189,7 +190,8 @@ def test_the_loaded_policy_acts_like_the_trained_actor(tmp_path):
 
 def test_the_load_policy_hook_takes_run_dirs_files_and_pretrained_names_and_declines_others(ppo_run, tmp_path,
                                                                                             monkeypatch):
-    pm, _ = default_registry()
+    plugins = load_plugins()
+    pm = plugins.manager
     obs = reach_obs(2)
     from_dir = pm.hook.skillforge_load_policy(source=str(ppo_run), device="cpu")
     from_file = pm.hook.skillforge_load_policy(source=str(ppo_run / "checkpoints" / "model_3.pt"), device="cpu")

@@ -4,7 +4,7 @@ import pluggy
 import pytest
 
 from skillforge import PluginError, UnknownComponentError
-from skillforge.plugin_manager import build_registry, default_registry, new_plugin_manager
+from skillforge.plugin_manager import build_registry, load_plugins, new_plugin_manager
 from skillforge.registry import PluginInfo, Registrar, Registry
 
 
@@ -18,7 +18,7 @@ def _registrar(registry, kind, name):
 
 
 def test_builtins_come_from_the_entry_point_group_with_their_distribution():
-    _, registry = default_registry()
+    registry = load_plugins().registry
     for kind, name in [("robot", "iiwa14"), ("task", "reach"), ("learner", "scripted"), ("reward", "sparse_success")]:
         spec = registry.get(kind, name)
         assert spec.plugin.distribution.startswith("skillforge-robotics ")

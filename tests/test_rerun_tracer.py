@@ -150,7 +150,7 @@ def test_disabled_trace_writes_nothing(tmp_path):
 def test_every_below_one_is_a_config_error(tmp_path):
     run = make_run(tmp_path, RerunTracer(), every=0)
     with pytest.raises(ConfigError, match="trace.every=0"):
-        run.emit("run_start")
+        run.hooks.run_start(run)
 
 
 def test_blueprint_gains_a_view_per_camera_once_cameras_appear(tmp_path):

@@ -23,13 +23,14 @@ def run_cli(capsys, *args) -> Path:
 def reach_run(tmp_path_factory):
     root = tmp_path_factory.mktemp("runs")
     from skillforge.config import compose
-    from skillforge.plugin_manager import default_registry
+    from skillforge.plugin_manager import load_plugins
     from skillforge.runner import Run
 
-    pm, registry = default_registry()
+    plugins = load_plugins()
+    registry = plugins.registry
     cfg = compose(registry, ["task=reach", "learner=scripted", "run.episodes=2", f"run.root={root}",
                              "learner.progress=false", "seed=5"])
-    return Run(cfg, registry, pm).execute()
+    return Run(cfg, plugins).execute()
 
 
 def test_run_directory_holds_config_trace_metrics_checkpoints_summary(reach_run):

@@ -11,6 +11,7 @@ import numpy as np
 import pluggy
 
 from skillforge import hookspecs
+from skillforge.hooks import Hooks
 from skillforge.runs import RunContext, TraceConfig
 from skillforge.tracing.events import EpisodeEnd, EpisodeStart, SkillEnd, SkillStart, StepRecord
 from skillforge.tracing.rerun_tracer import RerunTracer
@@ -73,7 +74,7 @@ def make_run(tmp_path: Path, tracer: RerunTracer, **trace: Any) -> RunContext:
     run_dir = tmp_path / "run"
     run_dir.mkdir(exist_ok=True)
     return RunContext(
-        run_dir=run_dir, config={"task": "trace-test"}, trace=TraceConfig(**trace), hook=plugin_manager(tracer).hook
+        run_dir=run_dir, config={"task": "trace-test"}, trace=TraceConfig(**trace), hooks=Hooks(plugin_manager(tracer))
     )
 
 
@@ -102,11 +103,11 @@ def simulate(
     data = mujoco.MjData(model)
     truth = Truth()
     global_step = 0
-    run.emit("run_start")
+    run.hooks.run_start(run)
     for episode in range(episodes):
         mujoco.mj_resetData(model, data)
         mujoco.mj_forward(model, data)
-        run.emit("episode_start", event=EpisodeStart(
+        run.hooks.episode_start(run, EpisodeStart(
             episode=episode, global_step=global_step, model=model, data=data, traced_bodies=TRACED))
         if skills:
             _emit_skill_start(run, "reach", "0/seq/0", global_step)
@@ -119,7 +120,7 @@ def simulate(
             reward = 0.1 * step + episode
             images = {name: frame(global_step, shape, dtype) for name, (shape, dtype) in cameras.items()}
             success = episode % 2 == 0 and step == steps - 1
-            run.emit("step", record=StepRecord(
+            run.hooks.step(run, StepRecord(
                 episode=episode, step=step, global_step=global_step, model=model, data=data,
                 traced_bodies=TRACED, action=action, reward=reward, success=success,
                 terminated=success, truncated=step == steps - 1 and not success, images=images))
@@ -139,20 +140,20 @@ def simulate(
             outcome, reason = ("success", "") if episode % 2 == 0 else ("failure", "object slipped")
             _emit_skill_end(run, "grasp", "0/seq/1", global_step, steps - steps // 2 - 1, outcome, reason)
         truth.returns[episode], truth.successes[episode] = episode_return, episode % 2 == 0
-        run.emit("episode_end", event=EpisodeEnd(
+        run.hooks.episode_end(run, EpisodeEnd(
             episode=episode, global_step=global_step, episode_return=episode_return, length=steps,
             success=episode % 2 == 0))
-    run.emit("run_end", summary={"status": "completed"})
+    run.hooks.run_end(run, {"status": "completed"})
     return truth
 
 
 def _emit_skill_start(run: RunContext, skill: str, path: str, global_step: int) -> None:
-    run.emit("skill_start", event=SkillStart(skill=skill, path=path, global_step=global_step, params={"speed": 0.5}))
+    run.hooks.skill_start(run, SkillStart(skill=skill, path=path, global_step=global_step, params={"speed": 0.5}))
 
 
 def _emit_skill_end(
     run: RunContext, skill: str, path: str, global_step: int, steps: int, outcome: str, reason: str
 ) -> None:
-    run.emit("skill_end", event=SkillEnd(
+    run.hooks.skill_end(run, SkillEnd(
         skill=skill, path=path, global_step=global_step, outcome=outcome, reason=reason,
         duration_steps=steps, duration_s=steps * 0.01))

@@ -7,6 +7,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from skillforge.capabilities import ExpertTask
 from skillforge.errors import ConfigError
 from skillforge.hooks import hookimpl
 from skillforge.learner import LearnerContext
@@ -25,27 +26,31 @@ class ScriptedLearner:
     def __init__(self, config: ScriptedConfig) -> None:
         self.config = config
 
+    def prepare(self, plugins, env) -> None:
+        task = env.unwrapped
+        if not isinstance(task, ExpertTask):
+            raise ConfigError(f"task '{getattr(task, 'task_name', type(task).__name__)}' has no scripted expert "
+                              "(skillforge.capabilities.ExpertTask: expert_action() and expert_skill); the scripted "
+                              "learner needs one, choose another learner=")
+
     def run(self, ctx: LearnerContext) -> dict[str, Any]:
         env, task = ctx.env, ctx.env.unwrapped
-        if not hasattr(task, "expert_action"):
-            raise ConfigError(f"task '{ctx.config.selection['task']}' has no expert_action(); "
-                              "the scripted learner needs one, choose another learner=")
         episodes = self.config.episodes or ctx.config.run.episodes
-        skill = getattr(task, "expert_skill", "expert")
+        skill = task.expert_skill
         for episode in tqdm(range(episodes), desc="episodes", disable=not self.config.progress, unit="ep"):
             env.reset(seed=ctx.seed + episode)
-            ctx.run.emit("skill_start", event=SkillStart(skill=skill, path=f"episode{episode}/{skill}",
-                                                         global_step=env.global_step))
+            ctx.run.hooks.skill_start(ctx.run, SkillStart(skill=skill, path=f"episode{episode}/{skill}",
+                                                          global_step=env.global_step))
             steps, done, info = 0, False, {}
             while not done:
                 _, _, terminated, truncated, info = env.step(task.expert_action())
                 steps += 1
                 done = terminated or truncated
             outcome = "success" if info.get("success") else "timeout"
-            ctx.run.emit("skill_end", event=SkillEnd(
+            ctx.run.hooks.skill_end(ctx.run, SkillEnd(
                 skill=skill, path=f"episode{episode}/{skill}", global_step=env.global_step, outcome=outcome,
                 reason="goal reached" if outcome == "success" else f"not reached in {steps} steps",
-                duration_steps=steps, duration_s=steps * task.config.control_dt))
+                duration_steps=steps, duration_s=steps * task.control_dt))
         return {}
 
 

@@ -1,4 +1,4 @@
-"""Built-in skills: move_to, open_gripper, close_gripper, lift, place, retreat, policy."""
+"""Built-in skills: move_to, open_gripper, close_gripper, lift, place, retreat, wait, policy."""
 
 from __future__ import annotations
 
@@ -6,8 +6,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from skillforge.capabilities import ApproachYaws, ImageView
+from skillforge.errors import SkillError
 from skillforge.hooks import hookimpl
-from skillforge.scene import is_view_key
 from skillforge.skills.base import Outcome, Skill, SkillConfig, SkillResult, as_vector
 
 GRIPPER_SETTLE_STEPS = 3  # control periods a gripper needs before its opening means anything
@@ -41,7 +42,7 @@ class MoveTo(Skill):
     def begin(self, ex):
         self.target = _target(ex, self.config.pos, self.config.above, self.config.height)
         self.yaw = self.config.yaw
-        if self.yaw is None and self.config.above is not None and hasattr(ex.task, "grasp_yaw"):
+        if self.yaw is None and self.config.above is not None and isinstance(ex.task, ApproachYaws):
             self.yaw = ex.task.grasp_yaw(self.config.above)  # across the object's narrow side
         if self.config.yaw_offset:
             base = self.yaw if self.yaw is not None else ex.task.skill_controller.target_yaw
@@ -80,10 +81,9 @@ class _Gripper(Skill):
         opening = ex.task.gripper_opening()
         if abs(opening - self.last_opening) > 5e-4:
             return None  # fingers still moving
-        desc = ex.task.robot.description
         if not self.closed:
             return SkillResult(Outcome.SUCCESS, "open")
-        empty = abs(opening - desc.gripper_closed) < 2e-3
+        empty = ex.task.gripper_empty()
         if empty and self.config.require_object:
             return SkillResult(Outcome.FAILURE, "jaws closed on nothing")
         return SkillResult(Outcome.SUCCESS, "closed on nothing" if empty else f"holding ({opening * 2000:.0f} mm gap)")
@@ -122,8 +122,7 @@ class Lift(Skill):
         ex.control(self.target, None)
 
     def finished(self, ex):
-        desc = ex.task.robot.description
-        if self.config.require_object and abs(ex.task.gripper_opening() - desc.gripper_closed) < 2e-3:
+        if self.config.require_object and ex.task.gripper_empty():
             return SkillResult(Outcome.FAILURE, "nothing in the gripper")
         if np.linalg.norm(ex.tcp() - self.target) < self.config.tolerance:
             return SkillResult(Outcome.SUCCESS, f"up {self.config.height:.2f} m")
@@ -153,7 +152,7 @@ class Place(Skill):
         self.high = _target(ex, self.config.pos, self.config.at, self.config.clearance)
         self.low = _target(ex, self.config.pos, self.config.at, self.config.height)
         self.yaw = self.config.yaw
-        if self.yaw is None and self.config.at is not None and hasattr(ex.task, "place_yaw"):
+        if self.yaw is None and self.config.at is not None and isinstance(ex.task, ApproachYaws):
             self.yaw = ex.task.place_yaw(self.config.at)
         self.phase, self.release_steps = "carry", 0
 
@@ -199,47 +198,40 @@ class PolicyConfig(SkillConfig):
         "help": "refuse to start when the task's camera or image keys differ from the policy's training run"})
 
 
-def view_mismatch(trained: dict, task_config) -> dict[str, tuple]:
-    """Task keys that shape the image and differ between the policy's training run and ``task_config``."""
+def view_mismatch(trained_task: dict, view: dict) -> dict[str, tuple]:
+    """Keys of the task's view (``ImageView.view_config``) whose value differs from the policy's training run."""
     differ = {}
-    for key, value in trained.items():
-        if is_view_key(key) and hasattr(task_config, key):
-            now = getattr(task_config, key)
-            if (list(now) if isinstance(now, tuple) else now) != value:
-                differ[key] = (value, now)
+    for key, now in view.items():
+        if key in trained_task:
+            plain_now = list(now) if isinstance(now, tuple) else now
+            if plain_now != trained_task[key]:
+                differ[key] = (trained_task[key], plain_now)
     return differ
 
 
 class PolicySkill(Skill):
     """A trained policy acting in the task's own action space until the task's episode ends.
 
-    A policy sees only pixels of its training camera, so a task whose camera or image keys differ
+    A policy sees only pixels of its training camera, so a task whose view (``ImageView``) differs
     from the training run's is refused at the start with the overrides that match it.
     """
 
     name = "policy"
 
-    def __init__(self, config: PolicyConfig) -> None:
-        super().__init__(config)
-        from skillforge.errors import SkillError
-        from skillforge.plugin_manager import default_registry
-
-        pm, _ = default_registry()
-        self.policy = pm.hook.skillforge_load_policy(source=config.checkpoint, device=config.device)
+    def prepare(self, plugins) -> None:
+        self.policy = plugins.load_policy(self.config.checkpoint, self.config.device)
         if self.policy is None:
-            raise SkillError(f"policy(checkpoint={config.checkpoint}): no plugin can load it; "
+            raise SkillError(f"policy(checkpoint={self.config.checkpoint}): no plugin can load it; "
                              "pass a run directory, a .pt checkpoint or pretrained:NAME")
 
     def check_start(self, ex):
-        if self.config.check_view:
-            self._check_view(ex.task.config)
+        if self.config.check_view and isinstance(ex.task, ImageView):
+            self._check_view(ex.task.view_config())
         return "the task's episode is already over" if ex.episode_over else None
 
-    def _check_view(self, task_config) -> None:
-        from skillforge.errors import SkillError
-
-        trained = (getattr(self.policy, "config", None) or {}).get("task") or {}
-        differ = view_mismatch(trained, task_config)
+    def _check_view(self, view: dict) -> None:
+        trained = (self.policy.config or {}).get("task") or {}
+        differ = view_mismatch(trained, view)
         if differ:
             fix = " ".join(f"task.{key}={trained_value}" for key, (trained_value, _) in differ.items())
             now = ", ".join(f"task.{key}={value}" for key, (_, value) in differ.items())
@@ -259,6 +251,34 @@ class PolicySkill(Skill):
         return SkillResult(Outcome.FAILURE, "the task's episode ended without success")
 
 
+@dataclass(kw_only=True)
+class WaitConfig(SkillConfig):
+    seconds: float = field(default=0.5, metadata={"help": "simulated seconds to hold the TCP and gripper where they are"})
+    max_steps: int = field(default=1000, metadata={"help": "control steps before the skill times out"})
+
+
+class Wait(Skill):
+    """Hold still for ``seconds`` of simulated time (a dwell: touch and hold, let a placed part settle)."""
+
+    name = "wait"
+
+    def check_start(self, ex):
+        return None if self.config.seconds >= 0 else f"seconds={self.config.seconds} must be >= 0"
+
+    def begin(self, ex):
+        self.hold, self.steps = ex.tcp(), 0
+        self.needed = int(np.ceil(self.config.seconds / ex.task.control_dt - 1e-9))
+
+    def step(self, ex):
+        ex.control(self.hold, None)
+        self.steps += 1
+
+    def finished(self, ex):
+        if self.steps >= self.needed:
+            return SkillResult(Outcome.SUCCESS, f"held {self.steps * ex.task.control_dt:.2f} s")
+        return None
+
+
 @hookimpl
 def skillforge_register_skills(registrar) -> None:
     registrar.add("move_to", MoveTo, MoveToConfig, "move the TCP top-down to pos= or above= a named thing (IK)",
@@ -268,5 +288,6 @@ def skillforge_register_skills(registrar) -> None:
     registrar.add("lift", Lift, LiftConfig, "raise the TCP by height= metres, holding on", positional=("height",))
     registrar.add("place", Place, PlaceConfig, "carry over at= a named thing, descend and release", positional=("at",))
     registrar.add("retreat", Retreat, RetreatConfig, "move straight up by height=", positional=("height",))
+    registrar.add("wait", Wait, WaitConfig, "hold still for seconds= of simulated time", positional=("seconds",))
     registrar.add("policy", PolicySkill, PolicyConfig, "a trained policy in the task's action space",
                   positional=("checkpoint",))

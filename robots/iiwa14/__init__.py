@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from skillforge.robot import RobotDescription
+from skillforge.robot import RobotDescription, ToolGeometry
 
 _DEG = math.pi / 180.0
 
@@ -25,4 +25,7 @@ IIWA14 = RobotDescription(
     gripper_speed=0.2,  # m/s per finger: the jaw closes at 0.4 m/s (a fast gripper; a 2F-85 does 0.02-0.15), 0.4 mm a step
     finger_joints=("left_finger_joint", "right_finger_joint"),
     base_body="base",
+    # iiwa14.xml: the TCP sits 0.107 m out of the flange, at the centre of the 30 x 20 mm pads, which therefore
+    # reach 15 mm past it: a TCP at a surface point puts the pad tips 15 mm into it.
+    tool=ToolGeometry(pad_reach=0.015, pad_length=0.030, pad_width=0.020, max_opening=0.088, min_opening=0.002),
 )

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 
 if TYPE_CHECKING:
+    from skillforge.plugin_manager import Plugins
     from skillforge.skills.executor import SkillExecutor
 
 
@@ -51,6 +52,10 @@ class Skill:
         from dataclasses import asdict
 
         return asdict(self.config)
+
+    def prepare(self, plugins: Plugins) -> None:
+        """Called once when the skill is built from an expression, before any run starts: load what it needs
+        (a policy, say) here, so a mistake fails before a run directory exists."""
 
     def check_start(self, ex: SkillExecutor) -> str | None:
         """None when the skill can start; otherwise why not (the skill then fails without acting)."""

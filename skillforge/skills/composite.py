@@ -56,12 +56,35 @@ class Retry:
         return f"retry({self.child.describe()}, n={self.attempts})"
 
 
+CONDITION_OPS = {"<": float.__lt__, "<=": float.__le__, ">": float.__gt__, ">=": float.__ge__, "==": float.__eq__}
+
+
+@dataclass
+class Condition:
+    """A test of a task quantity: ``in_bin`` (truthy) or ``distance<0.01`` (compared with a number)."""
+
+    quantity: str
+    op: str | None = None
+    threshold: float | None = None
+    name: str = "condition"
+
+    def holds(self, quantities: dict) -> bool:
+        value = quantities[self.quantity]
+        if self.op is None:
+            return bool(value)
+        return CONDITION_OPS[self.op](float(value), float(self.threshold))  # type: ignore[arg-type]
+
+    def describe(self) -> str:
+        return self.quantity if self.op is None else f"{self.quantity}{self.op}{self.threshold:g}"
+
+
 @dataclass
 class RepeatUntil:
-    """Runs ``child`` then ``until`` repeatedly (at most ``max_rounds``) until ``until`` succeeds."""
+    """Runs ``child`` then checks ``until`` (a skill that must succeed, or a :class:`Condition` on a task
+    quantity), at most ``max_rounds`` times, until it holds."""
 
     child: Node
-    until: Node
+    until: Node | Condition
     max_rounds: int = 5
     name: str = "repeat_until"
 

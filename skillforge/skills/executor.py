@@ -7,10 +7,13 @@ from typing import Any
 
 import numpy as np
 
+from skillforge.errors import SkillError
+from skillforge.hooks import NO_HOOKS, Hooks
 from skillforge.runs import RunContext
 from skillforge.skills.base import Outcome, SkillResult
-from skillforge.skills.composite import Fallback, Leaf, Node, NodeResult, RepeatUntil, Retry, Sequence
+from skillforge.skills.composite import Condition, Fallback, Leaf, Node, NodeResult, RepeatUntil, Retry, Sequence
 from skillforge.tracing.events import SkillEnd, SkillStart
+from skillforge.tracing.traced_env import TracedEnv
 
 
 class SkillExecutor:
@@ -36,7 +39,7 @@ class SkillExecutor:
         self.last_info = {"success": bool(quantities["success"]), "quantities": quantities}
         grip = np.nan if gripper_closed is None else float(gripper_closed)
         action = np.array([*np.asarray(target_pos, float), np.nan if yaw is None else yaw, grip])
-        if hasattr(self.env, "record_step"):
+        if isinstance(self.env, TracedEnv):
             self.env.record_step(action, float(reward), False, False, self.last_info)
         self.steps += 1
 
@@ -57,25 +60,27 @@ class SkillExecutor:
         return self.task.tcp_pos()
 
     # ---- running trees -------------------------------------------------------------------
-    def run(self, node: Node, path: str = "") -> NodeResult:
+    def run(self, node: Node | Condition, path: str = "") -> NodeResult:
         path = f"{path}/{_label(node)}" if path else _label(node)
         started_step, started_s = self._global_step(), time.perf_counter()
-        self._emit("skill_start", SkillStart(skill=node.name, path=path, global_step=started_step,
+        self._hooks.skill_start(self.run_ctx, SkillStart(skill=node.name, path=path, global_step=started_step,
                                              params=node.skill.params() if isinstance(node, Leaf) else
                                              {"expression": node.describe()}))
         before = self.steps
         outcome = self._dispatch(node, path)
         steps = self.steps - before
-        self._emit("skill_end", SkillEnd(
+        self._hooks.skill_end(self.run_ctx, SkillEnd(
             skill=node.name, path=path, global_step=self._global_step(), outcome=outcome.result.outcome.value,
             reason=outcome.result.reason, duration_steps=steps,
-            duration_s=steps * float(getattr(self.task.config, "control_dt", 0.0)) or time.perf_counter() - started_s))
+            duration_s=steps * self.task.control_dt or time.perf_counter() - started_s))
         outcome.steps = steps
         return outcome
 
-    def _dispatch(self, node: Node, path: str) -> NodeResult:
+    def _dispatch(self, node: Node | Condition, path: str) -> NodeResult:
         if isinstance(node, Leaf):
             return NodeResult(self._run_leaf(node))
+        if isinstance(node, Condition):
+            return NodeResult(self._check(node))
         if isinstance(node, Sequence):
             done: list[NodeResult] = []
             for i, child in enumerate(node.children):
@@ -114,6 +119,15 @@ class SkillExecutor:
                               children=done)
         raise TypeError(f"not a skill node: {node!r}")
 
+    def _check(self, condition: Condition) -> SkillResult:
+        quantities = self.task.quantities()
+        if condition.quantity not in quantities:
+            raise SkillError(f"until={condition.describe()}: task quantities are {', '.join(sorted(quantities))}; "
+                             "name one of them, or a skill")
+        held = condition.holds(quantities)
+        value = quantities[condition.quantity]
+        return SkillResult(Outcome.SUCCESS if held else Outcome.FAILURE, f"{condition.quantity} = {value}")
+
     def _run_leaf(self, leaf: Leaf) -> SkillResult:
         skill = leaf.skill
         reason = skill.check_start(self)
@@ -128,11 +142,11 @@ class SkillExecutor:
         return skill.finished(self) or SkillResult(Outcome.TIMEOUT, f"not done after {skill.config.max_steps} steps")
 
     def _global_step(self) -> int:
-        return int(getattr(self.env, "global_step", self.steps))
+        return self.env.global_step if isinstance(self.env, TracedEnv) else self.steps
 
-    def _emit(self, name: str, event: Any) -> None:
-        if self.run_ctx is not None:
-            self.run_ctx.emit(name, event=event)
+    @property
+    def _hooks(self) -> Hooks:
+        return self.run_ctx.hooks if self.run_ctx is not None else NO_HOOKS
 
 
 def _label(node: Node) -> str:

@@ -3,6 +3,8 @@
     move_to(above=tile) > close_gripper > lift(0.2)
     retry(move_to(above=nearest) > close_gripper > lift, n=3) > place(at=bin)
     repeat_until(retreat, until=lift(0.1), max=3)
+    repeat_until(nudge, until=in_bin, max=3)           # until= a task quantity: truthy...
+    repeat_until(nudge, until=distance<0.01, max=3)    # ...or compared with a number
 
 ``|`` binds tighter than ``>`` (Python's precedence); use parentheses to group otherwise. Bare
 words are strings (``above=tile``), and values like ``pretrained:grasp`` need no quotes. Every error
@@ -16,30 +18,32 @@ import dataclasses
 import difflib
 import re
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from skillforge.errors import SkillError, UnknownComponentError
-from skillforge.registry import Registry
-from skillforge.skills.composite import Fallback, Leaf, Node, RepeatUntil, Retry, Sequence
+from skillforge.skills.composite import CONDITION_OPS, Condition, Fallback, Leaf, Node, RepeatUntil, Retry, Sequence
+
+if TYPE_CHECKING:
+    from skillforge.plugin_manager import Plugins
 
 COMBINATORS = ("sequence", "fallback", "retry", "repeat_until")
 _BARE_VALUE = re.compile(r"=\s*([A-Za-z_./~][\w\-./:~]*)")  # quoted only if it holds ':' or '/' (a path, a URI)
 
 
-def parse_skills(text: str, registry: Registry) -> Node:
+def parse_skills(text: str, plugins: Plugins) -> Node:
     """A skill tree from an expression, or from a YAML file when ``text`` names one."""
     if text.strip().endswith((".yaml", ".yml")):
-        return load_skill_file(Path(text.strip()), registry)
+        return load_skill_file(Path(text.strip()), plugins)
     source = _BARE_VALUE.sub(_quote_path, text.strip())
     try:
         tree = ast.parse(source, mode="eval").body
     except SyntaxError as exc:
         raise SkillError(f"skill expression {text!r}, column {exc.offset}: {exc.msg}") from exc
-    return _Builder(text, registry).node(tree)
+    return _Builder(text, plugins).node(tree)
 
 
 def _quote_path(match: re.Match) -> str:
@@ -47,39 +51,70 @@ def _quote_path(match: re.Match) -> str:
     return f'="{value}"' if (":" in value or "/" in value) else match.group(0)
 
 
-def load_skill_file(path: Path, registry: Registry) -> Node:
+def load_skill_file(path: Path, plugins: Plugins) -> Node:
     if not path.is_file():
         raise SkillError(f"skill file {path} not found; pass skills=EXPRESSION or an existing YAML file")
     data = yaml.safe_load(path.read_text())
     data = data.get("skills", data) if isinstance(data, dict) and "skills" in data else data
-    return parse_skills(data, registry) if isinstance(data, str) else from_tree(data, registry)
+    return parse_skills(data, plugins) if isinstance(data, str) else from_tree(data, plugins)
 
 
-def from_tree(data: Any, registry: Registry, where: str = "skills") -> Node:
+def from_tree(data: Any, plugins: Plugins, where: str = "skills") -> Node:
     """A tree from YAML: a name, ``{name: {params}}``, ``{sequence: [...]}``, ``{fallback: [...]}``,
     ``{retry: {do: NODE, n: 3}}`` or ``{repeat_until: {do: NODE, until: NODE, max: 5}}``."""
     if isinstance(data, str):
-        return parse_skills(data, registry)
+        return parse_skills(data, plugins)
     if isinstance(data, list):
-        return Sequence([from_tree(d, registry, f"{where}[{i}]") for i, d in enumerate(data)])
+        return Sequence([from_tree(d, plugins, f"{where}[{i}]") for i, d in enumerate(data)])
     if not isinstance(data, dict) or len(data) != 1:
         raise SkillError(f"{where}: expected a skill name or a one-key mapping, got {data!r}")
     (key, value), = data.items()
     if key in ("sequence", "fallback"):
-        children = [from_tree(d, registry, f"{where}.{key}[{i}]") for i, d in enumerate(value or [])]
+        children = [from_tree(d, plugins, f"{where}.{key}[{i}]") for i, d in enumerate(value or [])]
         return Sequence(children) if key == "sequence" else Fallback(children)
     if key == "retry":
-        return Retry(from_tree(value["do"], registry, f"{where}.retry.do"), int(value.get("n", 3)))
+        return Retry(from_tree(value["do"], plugins, f"{where}.retry.do"), _count(value.get("n", 3), "n", where))
     if key == "repeat_until":
-        return RepeatUntil(from_tree(value["do"], registry, f"{where}.repeat_until.do"),
-                           from_tree(value["until"], registry, f"{where}.repeat_until.until"), int(value.get("max", 5)))
-    return Leaf(build_skill(registry, key, [], dict(value or {}), where))
+        until = value["until"]
+        condition = _condition_text(until, plugins) if isinstance(until, str) else None
+        return RepeatUntil(from_tree(value["do"], plugins, f"{where}.repeat_until.do"),
+                           condition or from_tree(until, plugins, f"{where}.repeat_until.until"),
+                           _count(value.get("max", 5), "max", where))
+    return Leaf(build_skill(plugins, key, [], dict(value or {}), where))
 
 
-def build_skill(registry: Registry, name: str, args: list[Any], kwargs: dict[str, Any], where: str):
+def _count(value: Any, key: str, where: str) -> int:
+    """``n=`` of retry and ``max=`` of repeat_until: a whole number of at least 1."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise SkillError(f"{where}: {key}={value!r} must be a whole number >= 1")
+    return value
+
+
+def _condition_text(text: str, plugins: Plugins) -> Condition | None:
+    """``in_bin`` or ``distance<0.01`` as a :class:`Condition`; None when it names a skill (or is not one)."""
+    try:
+        tree = ast.parse(text.strip(), mode="eval").body
+    except SyntaxError:
+        return None
+    return _condition(tree, plugins)
+
+
+def _condition(tree: ast.expr, plugins: Plugins) -> Condition | None:
+    """A bare word that is no skill is a task quantity; ``word <op> number`` compares one."""
+    if isinstance(tree, ast.Name) and tree.id not in plugins.registry.names("skill") and tree.id not in COMBINATORS:
+        return Condition(tree.id)
+    if (isinstance(tree, ast.Compare) and len(tree.ops) == 1 and isinstance(tree.left, ast.Name)
+            and isinstance(tree.comparators[0], ast.Constant) and isinstance(tree.comparators[0].value, (int, float))):
+        op = {ast.Lt: "<", ast.LtE: "<=", ast.Gt: ">", ast.GtE: ">=", ast.Eq: "=="}.get(type(tree.ops[0]))
+        if op in CONDITION_OPS:
+            return Condition(tree.left.id, op, float(tree.comparators[0].value))
+    return None
+
+
+def build_skill(plugins: Plugins, name: str, args: list[Any], kwargs: dict[str, Any], where: str):
     """Instantiate a registered skill; positional args map to the skill's declared positional fields."""
     try:
-        spec = registry.get("skill", name)
+        spec = plugins.registry.get("skill", name)
     except UnknownComponentError as exc:
         raise SkillError(f"{where}: {exc}") from exc
     positional = spec.defaults.get("positional", ())
@@ -97,13 +132,15 @@ def build_skill(registry: Registry, name: str, args: list[Any], kwargs: dict[str
         config = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(spec.config_cls), params))
     except OmegaConfBaseException as exc:
         raise SkillError(f"{where}: {name}: {str(exc).splitlines()[0]}") from exc
-    return spec.factory(config)
+    skill = spec.factory(config)
+    skill.prepare(plugins)
+    return skill
 
 
 class _Builder:
-    def __init__(self, text: str, registry: Registry) -> None:
+    def __init__(self, text: str, plugins: Plugins) -> None:
         self.text = text
-        self.registry = registry
+        self.plugins = plugins
 
     def where(self, node: ast.AST) -> str:
         return f"skill expression {self.text!r}, column {getattr(node, 'col_offset', 0) + 1}"
@@ -135,16 +172,17 @@ class _Builder:
             opts = self.values(keywords, tree)
             if len(args) != 1:
                 raise SkillError(f"{self.where(tree)}: retry takes one skill expression, e.g. retry(grasp > lift, n=3)")
-            return Retry(self.node(args[0]), int(opts.get("n", 3)))
+            return Retry(self.node(args[0]), _count(opts.get("n", 3), "n", self.where(tree)))
         if name == "repeat_until":
             until = next((k.value for k in keywords if k.arg == "until"), None)
             if len(args) != 1 or until is None:
-                raise SkillError(f"{self.where(tree)}: repeat_until takes a skill and until=SKILL, "
+                raise SkillError(f"{self.where(tree)}: repeat_until takes a skill and until=SKILL or until=QUANTITY, "
                                  "e.g. repeat_until(retreat, until=lift(0.1), max=3)")
             opts = self.values([k for k in keywords if k.arg != "until"], tree)
-            return RepeatUntil(self.node(args[0]), self.node(until), int(opts.get("max", 5)))
+            return RepeatUntil(self.node(args[0]), _condition(until, self.plugins) or self.node(until),
+                               _count(opts.get("max", 5), "max", self.where(tree)))
         values = [self.value(a) for a in args]
-        return Leaf(build_skill(self.registry, name, values, self.values(keywords, tree), self.where(tree)),
+        return Leaf(build_skill(self.plugins, name, values, self.values(keywords, tree), self.where(tree)),
                     position=getattr(tree, "col_offset", 0))
 
     def values(self, keywords: list[ast.keyword], tree: ast.AST) -> dict[str, Any]:

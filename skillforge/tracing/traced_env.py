@@ -33,7 +33,7 @@ class TracedEnv(gymnasium.Wrapper):
         self.episode += 1
         self._return, self._length, self._open = 0.0, 0, True
         task = self.env.unwrapped
-        self.run.emit("episode_start", event=EpisodeStart(
+        self.run.hooks.episode_start(self.run, EpisodeStart(
             episode=self.episode, global_step=self.global_step, model=task.model, data=task.data,
             traced_bodies=task.traced_bodies, images=dict(task.last_images), info=dict(info)))
         return obs, info
@@ -48,7 +48,7 @@ class TracedEnv(gymnasium.Wrapper):
     def record_step(self, action, reward: float, terminated: bool, truncated: bool, info: dict[str, Any]) -> None:
         """Count and trace one step; also used for skill control steps that bypass ``env.step``."""
         task = self.env.unwrapped
-        self.run.emit("step", record=StepRecord(
+        self.run.hooks.step(self.run, StepRecord(
             episode=self.episode, step=self._length, global_step=self.global_step, model=task.model,
             data=task.data, traced_bodies=task.traced_bodies, action=np.asarray(action, dtype=float),
             reward=reward, success=bool(info.get("success", False)), terminated=terminated,
@@ -61,7 +61,7 @@ class TracedEnv(gymnasium.Wrapper):
         row = {"episode": self.episode, "return": self._return, "length": self._length, "success": success}
         self.episodes.append(row)
         self.run.log_metrics(row)
-        self.run.emit("episode_end", event=EpisodeEnd(
+        self.run.hooks.episode_end(self.run, EpisodeEnd(
             episode=self.episode, global_step=self.global_step, episode_return=self._return,
             length=self._length, success=success))
         self._open = False

@@ -16,7 +16,9 @@ Observation (gymnasium Dict):
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium
@@ -28,9 +30,10 @@ from skillforge.tasks.grasp.grasping import GraspOutcome, close_and_lift, settle
 from skillforge.tasks.grasp.pool import ObjectPool, ObjectSource
 from skillforge.tasks.grasp.scene import ObjectSlots, TrayGeometry, add_bin, add_object_slot, add_table_and_tray
 
+from skillforge.capabilities import EvalCase, EvalPlan
 from skillforge.env import RobotTaskEnv
-from skillforge.errors import ConfigError
-from skillforge.ik import top_down_rotation, yaw_of
+from skillforge.errors import ConfigError, SkillError
+from skillforge.geometry import top_down_rotation, yaw_of
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, SceneBuilder
 
 _REACH = 10.0  # m: observation bounds; a position beyond (an object flung away) is clipped to them
@@ -144,7 +147,7 @@ class GraspEnv(RobotTaskEnv):
         mujoco.mj_forward(model, data)
         settle(self, self.active_slots)
         self.controller.reset(self.arm_qpos())
-        self._skill_controller = None
+        self._skill_controller = None  # skills leave the tray (to a bin): theirs is made unbounded
         self._rest_z = np.array([data.xipos[self.slots.body_ids[s], 2] for s in self.target_slots])
         self.step_count, self.outcome = 0, None
         self._first_image = None  # the next observation is the episode's first
@@ -289,44 +292,40 @@ class GraspEnv(RobotTaskEnv):
         rel = coms - centre
         return int(np.sum((np.abs(rel[:, 0]) < 0.12) & (np.abs(rel[:, 1]) < 0.12) & (rel[:, 2] < 0.12)))
 
-    # ---- what skills may refer to -----------------------------------------------------------
-    @property
-    def skill_controller(self):
-        """Skills may leave the tray (to a bin): their controller has no workspace bounds."""
-        if getattr(self, "_skill_controller", None) is None:
-            self._skill_controller = self.robot.controller()
-            self._skill_controller.reset(self.arm_qpos())
-        return self._skill_controller
+    # ---- capabilities (skillforge.capabilities) ----------------------------------------------
+    def evaluation_cases(self) -> EvalPlan:
+        """One case per object of the configured set, alone in the tray (plus ``distractors``), by category."""
+        catalog = self.source.targets
+        options = {"distractors": self.config.distractors}
+        cases = tuple(EvalCase(name=name, group=catalog.get(name).category, options={"objects": [name], **options})
+                      for name in catalog.names())
+        return EvalPlan(cases=cases, case_kind="object", group_kind="category",
+                        description=f"objects `{self.config.objects}`")
 
-    @property
-    def object_set(self):
-        """The configured object set (evaluation iterates over its names)."""
-        return self.source.targets
+    def view_config(self) -> dict[str, Any]:
+        """The keys that shape the images: image size, cameras (every ``camera_*``) and the look randomization."""
+        return {f.name: getattr(self.config, f.name) for f in dataclasses.fields(self.config)
+                if f.name in ("image_size", "cameras", "randomize") or f.name.startswith("camera_")}
 
-    def locate(self, name: str) -> np.ndarray:
-        """``nearest``: the expert's grasp point on the nearest target object, at grasp height;
-        ``bin`` (with ``task.bin=true``), ``tray``, or an object's name: its position."""
-        if name == "nearest":
-            from skillforge.tasks.grasp.expert import choose_grasp
-
-            pose = choose_grasp(self)
-            if pose is None:
-                from skillforge.errors import SkillError
-
-                raise SkillError("no target object in the tray to locate as 'nearest'")
-            return np.array([pose.xy[0], pose.xy[1], self.grasp_z])
-        if name == "bin" and self.config.bin:
-            return self.data.xpos[self.model.body("bin").id] + np.array([0.0, 0.0, 0.12])
-        if name == "tray":
-            return self.tray.origin.copy()
+    def locations(self) -> dict[str, Callable[[], np.ndarray]]:
+        """``nearest``: the expert's grasp point on the nearest target object, at grasp height; ``tray`` (its floor
+        centre), ``bin`` (with ``task.bin=true``: 12 cm above its floor) and each object in the tray by name (its
+        centre of mass)."""
+        places: dict[str, Callable[[], np.ndarray]] = {"nearest": self._nearest_grasp_point,
+                                                       "tray": lambda: self.tray.origin}
+        if self.config.bin:
+            places["bin"] = lambda: self.data.xpos[self.model.body("bin").id] + np.array([0.0, 0.0, 0.12])
         for slot in self.active_slots:
-            if self.slots.objects[slot].name == name:
-                return self.data.xipos[self.slots.body_ids[slot]].copy()
-        return super().locate(name)
+            places[self.slots.objects[slot].name] = lambda slot=slot: self.data.xipos[self.slots.body_ids[slot]]
+        return places
 
-    def locatable(self) -> list[str]:
-        names = ["nearest", "tray", *(["bin"] if self.config.bin else [])]
-        return names + [self.slots.objects[s].name for s in self.active_slots]
+    def _nearest_grasp_point(self) -> np.ndarray:
+        from skillforge.tasks.grasp.expert import choose_grasp
+
+        pose = choose_grasp(self)
+        if pose is None:
+            raise SkillError("no target object in the tray to locate as 'nearest'")
+        return np.array([pose.xy[0], pose.xy[1], self.grasp_z])
 
     def grasp_yaw(self, name: str) -> float | None:
         """The jaw yaw the expert would grasp ``nearest`` with, turned the short way from the current yaw."""
@@ -339,6 +338,10 @@ class GraspEnv(RobotTaskEnv):
             return None
         current = self.skill_controller.target_yaw
         return float(current + turn_needed(pose.yaw, current))
+
+    def place_yaw(self, name: str) -> float | None:
+        """Objects go into the bin at whatever yaw they were lifted with."""
+        return None
 
     def render(self):
         return self._render_image()[:, :, :3]

@@ -15,6 +15,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from skillforge.geometry import wrap_angle
+
 if TYPE_CHECKING:
     from skillforge.tasks.grasp.env import GraspEnv
 
@@ -39,14 +41,10 @@ class GraspPose:
         return self.blocked > 0, self.score
 
 
-def _wrap(angle: float) -> float:
-    return float((angle + np.pi) % (2.0 * np.pi) - np.pi)
-
-
 def turn_needed(yaw: float, current: float) -> float:
     """The jaw's turn from ``current`` to ``yaw`` the short way (the jaw is symmetric): in [-pi/2, pi/2]."""
-    error = _wrap(yaw - current)
-    return _wrap(error + np.pi) if abs(error) > np.pi / 2 else error
+    error = wrap_angle(yaw - current)
+    return wrap_angle(error + np.pi) if abs(error) > np.pi / 2 else error
 
 
 def _in_jaw(points: np.ndarray, centre: np.ndarray, axis: np.ndarray, across: np.ndarray) -> np.ndarray:

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from skillforge.ik import top_down_rotation
+from skillforge.geometry import top_down_rotation
 
 if TYPE_CHECKING:
     from skillforge.tasks.grasp.env import GraspEnv

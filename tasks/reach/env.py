@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium
@@ -58,6 +60,18 @@ class ReachEnv(RobotTaskEnv):
     def quantities(self) -> dict[str, Any]:
         distance = float(np.linalg.norm(self.tcp_pos() - self.target))
         return {"distance": distance, "success": distance < self.config.success_radius}
+
+    # ---- capabilities (skillforge.capabilities) ----------------------------------------------
+    def make_skill_controller(self) -> CartesianController:
+        """Skills steer the same controller the actions do, so the two never fight over the arm."""
+        return self.controller
+
+    def locations(self) -> dict[str, Callable[[], np.ndarray]]:
+        """``target``: the sphere's centre."""
+        return {"target": lambda: self.target}
+
+    def view_config(self) -> dict[str, Any]:
+        return {"camera": dataclasses.asdict(self.config.camera)}
 
     def expert_action(self) -> np.ndarray:
         """Straight-line servoing of the TCP toward the target, through the same Cartesian controller."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium
@@ -9,6 +10,7 @@ import mujoco
 import numpy as np
 
 from skillforge.env import RobotTaskEnv
+from skillforge.geometry import wrap_angle, yaw_of_quaternion
 from skillforge.scene import CameraConfig, SceneBuilder
 
 from brick_course.config import BrickCourseConfig
@@ -77,9 +79,7 @@ class BrickCourseEnv(RobotTaskEnv):
         self.skill_controller.reset(self.arm_qpos())
 
     def brick_pose(self) -> tuple[np.ndarray, float]:
-        quat = self.data.xquat[self.brick_body]
-        yaw = 2 * np.arctan2(quat[3], quat[0])
-        return self.data.xpos[self.brick_body].copy(), float((yaw + np.pi) % (2 * np.pi) - np.pi)
+        return self.data.xpos[self.brick_body].copy(), yaw_of_quaternion(self.data.xquat[self.brick_body])
 
     def apply_action(self, action: np.ndarray) -> None:
         self.control_step(self.skill_controller.target_pos + action[:3] * self.config.action_scale,
@@ -94,27 +94,21 @@ class BrickCourseEnv(RobotTaskEnv):
     def quantities(self) -> dict[str, Any]:
         pos, yaw = self.brick_pose()
         distance = float(np.linalg.norm(pos - self.slot))
-        yaw_error = abs(float((yaw + np.pi / 2) % np.pi - np.pi / 2))  # a brick is symmetric under a half turn
+        yaw_error = abs(wrap_angle(2 * yaw)) / 2  # a brick is symmetric under a half turn
         released = self.gripper_opening() > 0.8 * self.robot.description.gripper_open
         success = distance < self.config.tolerance and yaw_error < self.config.yaw_tolerance and released
         return {"distance": distance, "yaw_error": yaw_error, "brick_height": float(pos[2]), "success": success}
 
-    # ---- what skills may refer to: above=brick, at=slot ---------------------------------
-    def locate(self, name: str) -> np.ndarray:
-        if name == "brick":
-            return self.brick_pose()[0]
-        if name == "slot":
-            return self.slot.copy()
-        return super().locate(name)
-
-    def locatable(self) -> list[str]:
-        return ["brick", "slot"]
+    # ---- what skills may refer to: above=brick, at=slot (skillforge.capabilities) ------------
+    def locations(self) -> dict[str, Callable[[], np.ndarray]]:
+        """``brick``: its centre; ``slot``: the centre of the empty place at the end of the course."""
+        return {"brick": lambda: self.brick_pose()[0], "slot": lambda: self.slot}
 
     def grasp_yaw(self, name: str) -> float | None:
         """Close the jaws across the brick's 65 mm width: the tool's closing axis (its y) along the brick's x."""
         if name != "brick":
             return None
-        return float((self.brick_pose()[1] + np.pi / 2 + np.pi) % (2 * np.pi) - np.pi)
+        return wrap_angle(self.brick_pose()[1] + np.pi / 2)
 
     def place_yaw(self, name: str) -> float | None:
         """The tool yaw that lays a brick grasped by ``grasp_yaw`` along the course."""

@@ -21,10 +21,7 @@ class TapDown(Skill):
     name = "tap_down"
 
     def check_start(self, ex):
-        desc = ex.task.robot.description
-        opening = ex.task.gripper_opening()
-        holding = desc.gripper_closed + 2e-3 < opening < desc.gripper_open - 2e-3
-        return None if holding else "the gripper holds nothing to tap"
+        return None if ex.task.gripper_holding() else "the gripper holds nothing to tap"
 
     def begin(self, ex):
         self.target = ex.tcp() - np.array([0.0, 0.0, self.config.depth])

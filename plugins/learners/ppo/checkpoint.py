@@ -19,7 +19,6 @@ import torch
 from skillforge.plugins.learners.ppo.plugin import PRETRAINED_DIR, PRETRAINED_PREFIX, pretrained_path
 
 from skillforge.errors import CheckpointError
-from skillforge.scene import is_view_key
 
 FORMAT = "skillforge-ppo"
 FORMAT_VERSION = 1
@@ -103,6 +102,11 @@ def export_ensemble(sources: list[Path], target: Path, rule: str = "mean") -> Pa
             "ensemble_rule": rule}
     return _write_policy_file(target, {"actor_state_dict": state_dicts[0], "member_state_dicts": state_dicts,
                                        "skillforge": plain(meta)})
+
+
+def is_view_key(key: str) -> bool:
+    """The grasp task's view keys, as files written before tasks declared theirs (``ImageView``) recorded them."""
+    return key in ("image_size", "cameras", "randomize") or key.startswith("camera_")
 
 
 def _view(meta: dict) -> dict[str, Any]:

@@ -29,7 +29,8 @@ def skillforge_register_learners(registrar) -> None:
     from skillforge.plugins.learners.ppo.config import PPOConfig
 
     registrar.add(LEARNER_NAME, make_ppo, PPOConfig,
-                  "PPO from rsl-rl: CNN actor-critic on env worker processes, checkpoints, torchrun scale-out")
+                  "PPO from rsl-rl: CNN actor-critic on env worker processes, checkpoints, torchrun scale-out",
+                  shorthands={"resume": "resume"})
 
 
 @hookimpl
