@@ -46,3 +46,33 @@ def test_a_bad_skill_fails_before_any_run_directory_exists(tmp_path, capsys):
     assert main(["run", "task=reach", "learner=skills", "skills=move_to(above=target) > lfit", f"run.root={tmp_path}"]) == 2
     assert "unknown skill 'lfit'" in capsys.readouterr().err
     assert not any(tmp_path.iterdir())
+
+
+def test_wait_holds_still_for_its_simulated_seconds(tmp_path, capsys):
+    run_dir, summary = run(capsys, tmp_path, "wait(0.5)")  # reach's control period is 0.05 s
+    (span,) = [s for s in read_skill_spans(run_dir / "trace.rrd") if s["skill"] == "wait"]
+    assert span["outcome"] == "success" and span["duration_steps"] == 10 and span["reason"] == "held 0.50 s"
+
+
+def test_repeat_until_a_task_quantity_stops_when_it_holds(tmp_path, capsys):
+    run_dir, summary = run(capsys, tmp_path, "repeat_until(move_to(above=target, height=0), until=distance<0.02, max=3)")
+    spans = {s["path"]: s for s in read_skill_spans(run_dir / "trace.rrd")}
+    assert spans["ep0/repeat_until"]["reason"] == "condition met after 1 round(s)"
+    assert spans["ep0/repeat_until/until1/condition"]["reason"].startswith("distance = ")
+    run_dir, summary = run(capsys, tmp_path, "repeat_until(wait(0.05), until=distance<0, max=2)")
+    assert summary["composition_outcomes"] == ["timeout"]
+
+
+def test_success_task_is_the_tasks_own_check_whatever_the_composition_did(tmp_path, capsys):
+    _, summary = run(capsys, tmp_path, "move_to(above=target, height=0) > close_gripper(require_object=true)",
+                     "learner.success=task")
+    assert summary["composition_outcomes"] == ["failure"] and summary["success_rate"] == 1.0
+    _, summary = run(capsys, tmp_path, "move_to(above=target, height=0) > close_gripper(require_object=true)")
+    assert summary["success_rate"] == 0.0  # the default, both, also needs the composition
+
+
+def test_locate_knows_only_the_names_the_task_declares(tmp_path, capsys):
+    """The reach scene has a body called 'ground'; only the task's declared locations count."""
+    assert main(["run", "task=reach", "learner=skills", "skills=move_to(above=ground)", f"run.root={tmp_path}",
+                 "episodes=1", "learner.progress=false"]) == 2
+    assert "task 'reach' has nothing called 'ground' to locate; known: target" in capsys.readouterr().err

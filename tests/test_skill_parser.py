@@ -70,3 +70,20 @@ def test_yaml_tree_and_yaml_expression(plugins, tmp_path):
     expr_file = tmp_path / "expr.yaml"
     expr_file.write_text("skills: open_gripper > retreat(0.1)\n")
     assert parse_skills(str(expr_file), plugins).describe() == "open_gripper > retreat(height=0.1)"
+
+
+def test_until_takes_a_task_quantity_truthy_or_compared(plugins):
+    from skillforge.skills import Condition
+
+    tree = parse_skills("repeat_until(retreat, until=in_bin, max=2)", plugins)
+    assert tree.until == Condition("in_bin") and tree.describe() == "repeat_until(retreat, until=in_bin, max=2)"
+    tree = parse_skills("repeat_until(retreat, until=distance<0.01)", plugins)
+    assert tree.until == Condition("distance", "<", 0.01) and tree.until.holds({"distance": 0.005})
+    assert isinstance(parse_skills("repeat_until(retreat, until=lift)", plugins).until, Leaf)  # a skill stays one
+
+
+def test_counts_below_one_are_refused(plugins):
+    with pytest.raises(SkillError, match="n=0 must be a whole number >= 1"):
+        parse_skills("retry(open_gripper, n=0)", plugins)
+    with pytest.raises(SkillError, match="max=0 must be"):
+        parse_skills("repeat_until(open_gripper, until=lift, max=0)", plugins)
