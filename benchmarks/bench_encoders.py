@@ -62,9 +62,9 @@ def fit(name: str, overrides: dict, shift: int, data: dict[str, np.ndarray], val
     import torch
     from rsl_rl.utils import resolve_class
     from skillforge.plugins.learners.ppo.config import DEFAULT
-    from skillforge.plugins.learners.ppo.imitation import random_shift
+    from skillforge.plugins.learners.dagger.imitation import random_shift
     from skillforge.plugins.learners.ppo.learner import build_train_cfg
-    from skillforge.plugins.learners.ppo.observations import ObservationLayout
+    from skillforge.plugins.learners.policies.observations import ObservationLayout
 
     torch.manual_seed(seed)
     space = gymnasium.spaces.Dict({k: gymnasium.spaces.Box(-np.inf, np.inf, data[k].shape[1:], data[k].dtype)

@@ -21,9 +21,9 @@ import torch
 
 
 def bench_envs(workers: list[int], steps: int, repeats: int) -> list[dict]:
-    from skillforge.plugins.learners.ppo.observations import ObservationLayout
-    from skillforge.plugins.learners.ppo.vec_env import TrainingEnvs
-    from skillforge.plugins.learners.ppo.workers import make_vector_env
+    from skillforge.plugins.learners.policies.observations import ObservationLayout
+    from skillforge.plugins.learners.policies.vec_env import TrainingEnvs
+    from skillforge.plugins.learners.policies.workers import make_vector_env
 
     from skillforge.config import compose
     from skillforge.env_factory import EnvFactory

@@ -66,10 +66,10 @@ def probe(config: str, overrides: tuple[str, ...], episodes: int, updates: int, 
           train_overrides: tuple[str, ...] = ()) -> dict:
     import torch
     from skillforge.plugins.learners.ppo.config import resolve_hyperparameters
-    from skillforge.plugins.learners.ppo.imitation import DemonstrationSet, fit_actor
+    from skillforge.plugins.learners.dagger.imitation import DemonstrationSet, fit_actor
     from skillforge.plugins.learners.ppo.learner import build_train_cfg
-    from skillforge.plugins.learners.ppo.observations import ObservationLayout
-    from skillforge.plugins.learners.ppo.policy import build_actor
+    from skillforge.plugins.learners.policies.observations import ObservationLayout
+    from skillforge.plugins.learners.policies.policy import build_actor
     from skillforge.tasks.grasp.objects.tools import TEST_TOOLS
 
     from skillforge.config import compose

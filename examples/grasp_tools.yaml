@@ -4,19 +4,18 @@
 # view from the hand (task.camera_wrist: it turns with the jaw; the paper has the tray view only), and half the
 # task's default descent per step, so the jaw takes 19 steps down instead of 10.
 #   .venv/bin/skillforge run config=examples/grasp_tools.yaml seed=0   (~21-25 min on 2 CPU cores)
-#   .venv/bin/skillforge eval runs/grasp-ppo/<stamp> task.objects=tools trials=100
+#   .venv/bin/skillforge eval runs/grasp-dagger/<stamp> task.objects=tools trials=100
 # pretrained:grasp is seeds 0-5 of this file as one ensemble (~75 min, two members at a time):
 #   bash examples/train_grasp_ensemble.sh grasp.pt
-# Until runs 66-67 this file had warm_start_last_weight 5 and the task's default descend_step (0.03): docs/RESULTS.md's
-# runs 40-65 name "the recipe" as it was then (add `learner.warm_start_last_weight=5 task.descend_step=0.03`), and
-# earlier rows say how their file differed.
-# (run 11, shipped before the ensembles, was that file without camera_wrist, warm_start_shift_groups and
-# warm_start_last_weight, with warm_start_iterations=240 max_iterations=280 max_wall_time_s=4800: 240 iterations
-# of DAgger, then 40 of PPO).
+# The members were trained as learner=ppo with a warm start as long as the run (learner.warm_start_*), before
+# dagger was a learner of its own; these are the same keys in dagger's terms (docs/lab/ names "the recipe" of
+# runs 40-65 as it was then: add `learner.last_weight=5 task.descend_step=0.03`).
+# PPO on top of it is a second run: skillforge run task=grasp learner=ppo learner.init=runs/grasp-dagger/<stamp>
+# with this file's task keys and the actor keys below (plugins/learners/dagger/README.md).
 # Any key can still be overridden on the command line after config=.
 select:
   task: grasp
-  learner: ppo
+  learner: dagger
 task:
   num_objects: 1
   camera_distance: 0.66
@@ -25,17 +24,15 @@ task:
   camera_wrist: true  # the hand's view: an object's angle in it is the turn still needed
   descend_step: 0.015  # 19 moves before the close instead of 10: more chances to correct where it lands
 learner:
-  image_encoder: keypoints
-  cnn_kernels: [8, 3, 3]
-  cnn_strides: [4, 1, 1]
-  warm_start_iterations: 40
-  warm_start_updates: 150
-  warm_start_std: 0.15
-  warm_start_shift: 4
-  warm_start_shift_groups: [image]  # the tray view only: in the wrist view an offset is the move still needed
-  warm_start_last_weight: 10  # each episode's last action, the one that sets where the jaw closes, weighs 10x
-  learning_rate: 1.0e-4
   max_iterations: 40
+  updates: 150
+  shift: 4
+  shift_groups: [image]  # the tray view only: in the wrist view an offset is the move still needed
+  last_weight: 10  # each episode's last action, the one that sets where the jaw closes, weighs 10x
   save_every: 20
   eval_episodes: 10
   max_wall_time_s: 3600
+  actor:
+    image_encoder: keypoints
+    cnn_kernels: [8, 3, 3]
+    cnn_strides: [4, 1, 1]

@@ -55,4 +55,4 @@ for seed in "${seeds[@]}"; do
   [[ -d "$run_dir" ]] || { echo "member seed=$seed wrote no run directory (last line: $run_dir)" >&2; exit 1; }
   runs+=("$run_dir")
 done
-"$bin/python" -m skillforge.plugins.learners.ppo.export "${runs[@]}" "$target"
+"$bin/python" -m skillforge.plugins.learners.policies.export "${runs[@]}" "$target"

@@ -48,7 +48,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
     from omegaconf import OmegaConf
 
-    from skillforge.config import compose, parse_overrides
+    from skillforge.config import compose, parse_overrides, without_learner
     from skillforge.env_factory import EnvFactory
     from skillforge.errors import ConfigError
     from skillforge.evaluation import EvalConfig, evaluate, load_policy
@@ -65,7 +65,8 @@ def cmd_eval(args: argparse.Namespace) -> int:
         raise ConfigError(f"eval option: {str(exc).splitlines()[0]}") from exc
     # loaded once here: a trained policy carries the config of the run that trained it
     policy = None if args.source == "random" else load_policy(args.source, plugins, device=eval_cfg.device)
-    trained = policy.config if policy is not None else None  # a policy carries the config of its training run
+    # a policy carries the config of its training run: its task, robot and reward are the default here
+    trained = without_learner(policy.config) if policy is not None and policy.config else None
     resolved = compose(plugins.registry, overrides, base_config=trained, need_learner=False)
     result, out = evaluate(args.source, EnvFactory(resolved.to_dict(), plugins=plugins), eval_cfg, plugins=plugins,
                            policy=policy, progress=not args.json)

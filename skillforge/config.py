@@ -123,6 +123,44 @@ def _select(registry: Registry, chosen: dict[str, Any], need_learner: bool = Tru
     return selection, specs
 
 
+def task_presets(spec: ComponentSpec) -> dict[str, Path]:
+    """The config files a task ships for its learners (``registrar.add(..., presets=FOLDER)``): name -> file."""
+    folder = spec.defaults.get("presets")
+    return {p.stem: p for p in sorted(Path(folder).glob("*.yaml"))} if folder else {}
+
+
+def load_preset(registry: Registry, chosen: dict[str, Any], name: str) -> dict[str, Any]:
+    """``preset=NAME``: the selected task's ``presets/NAME.yaml``, a partial config laid over the defaults (and
+    over ``config=``), under the command line. Its ``select`` picks components not chosen otherwise and must
+    agree with those that are. Presets belong to the task they were tuned for (a paper's Table 2 for grasp)."""
+    if not chosen.get("task"):
+        raise ConfigError(f"preset={name} is a task's preset; add task=NAME first")
+    task = registry.get("task", chosen["task"])
+    presets = task_presets(task)
+    if name not in presets:
+        known = ", ".join(presets) or "none"
+        raise ConfigError(f"task '{task.name}' has no preset '{name}'; its presets: {known}")
+    data = yaml.safe_load(presets[name].read_text()) or {}
+    for kind, component in (data.get("select") or {}).items():
+        if chosen.get(kind) and chosen[kind] != component:
+            raise ConfigError(f"preset={name} of task '{task.name}' is for {kind}={component}, not {chosen[kind]}")
+        chosen[kind] = component
+    return data
+
+
+def upgrade_section(spec: ComponentSpec, section: dict[str, Any]) -> dict[str, Any]:
+    """A stored section in the component's current layout: ``registrar.add(..., upgrade=fn)`` maps what an older
+    version wrote (flat keys that are now nested, renamed keys) onto today's keys; without one it is unchanged."""
+    upgrade = spec.defaults.get("upgrade")
+    return upgrade(dict(section)) if upgrade is not None else section
+
+
+def without_learner(config: dict[str, Any]) -> dict[str, Any]:
+    """A resolved config dict with its learner dropped: what evaluation composes a trained policy's task from."""
+    return {**{k: v for k, v in config.items() if k != "learner"},
+            "select": {k: v for k, v in (config.get("select") or {}).items() if k != "learner"}}
+
+
 def shorthands(specs: dict[str, ComponentSpec | None]) -> dict[str, str]:
     """Top-level keys and the dotted keys they stand for: the core's, plus each selected component's.
 
@@ -201,6 +239,7 @@ def compose(registry: Registry, overrides: list[str], base_config: dict[str, Any
     file_layer: dict[str, Any] = load_config_file(cli.pop("config")) if "config" in cli else dict(base_config or {})
     chosen = dict(file_layer.get("select", {}))
     chosen.update({k: cli.pop(k) for k in SELECTORS if k in cli})
+    preset = load_preset(registry, chosen, cli.pop("preset")) if "preset" in cli else {}
     selection, specs = _select(registry, chosen, need_learner)
     for short, full in shorthands(specs).items():
         if short in cli:
@@ -217,10 +256,17 @@ def compose(registry: Registry, overrides: list[str], base_config: dict[str, Any
         for kind in SELECTORS:  # a section whose component is re-selected starts from defaults
             if chosen.get(kind) != file_layer["select"].get(kind):
                 stored.pop(kind, None)
+            elif kind in stored and specs.get(kind) is not None and isinstance(stored[kind], dict):
+                stored[kind] = upgrade_section(specs[kind], stored[kind])  # type: ignore[arg-type]
         try:
             base = OmegaConf.merge(base, OmegaConf.create(stored))  # type: ignore[assignment]
         except OmegaConfBaseException as exc:
             raise ConfigError(f"config file does not fit the selected components: {str(exc).splitlines()[0]}") from exc
+    if preset:
+        try:
+            base = OmegaConf.merge(base, OmegaConf.create({k: v for k, v in preset.items() if k != "select"}))  # type: ignore[assignment]
+        except OmegaConfBaseException as exc:
+            raise ConfigError(f"preset does not fit the selected components: {str(exc).splitlines()[0]}") from exc
     for key, value in cli.items():
         base = _merge_override(base, key, value, docs)
     try:

@@ -74,7 +74,7 @@ def test_the_grasp_recipe_is_what_trained_the_shipped_checkpoint():
     """examples/grasp_tools.yaml and pretrained:grasp must not drift apart: the shipped policy is seeds 0-5 of the
     recipe (README, docs/RESULTS.md), so every key the recipe sets is the value each member's training run had."""
     import yaml
-    from skillforge.plugins.learners.ppo.checkpoint import read_checkpoint
+    from skillforge.plugins.learners.policies.checkpoint import read_checkpoint
     from skillforge.plugins.learners.ppo.plugin import checkpoint_for
 
     from skillforge.evaluation import load_policy
@@ -98,14 +98,14 @@ def test_the_grasp_recipe_is_what_trained_the_shipped_checkpoint():
 
 
 def test_the_ensemble_script_trains_a_member_per_seed_and_exports_them_as_one_policy(tmp_path):
-    from skillforge.plugins.learners.ppo.checkpoint import read_checkpoint
+    from skillforge.plugins.learners.policies.checkpoint import read_checkpoint
 
     from skillforge.evaluation import load_policy
     from skillforge.plugin_manager import load_plugins
 
     script, target = ROOT / "examples" / "train_grasp_ensemble.sh", tmp_path / "ensemble.pt"
-    tiny = ("learner.warm_start_iterations=1 learner.max_iterations=1 learner.rollout_steps=8 learner.num_envs=1 "
-            "learner.warm_start_updates=2 learner.eval_episodes=1 learner.progress=false")
+    tiny = ("learner.max_iterations=1 learner.rollout_steps=8 learner.num_envs=1 learner.updates=2 "
+            "learner.eval_episodes=1 learner.progress=false")
     env = {**os.environ, "SKILLFORGE_BIN": str(Path(sys.executable).parent),
            "SKILLFORGE_OVERRIDES": f"{tiny} run.root={tmp_path / 'runs'}"}
     subprocess.run(["bash", str(script), str(target), "0", "1"], env=env, check=True, timeout=600,

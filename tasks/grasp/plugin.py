@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from skillforge.hooks import hookimpl
 
 
@@ -16,4 +18,5 @@ def skillforge_register_tasks(registrar) -> None:
     from skillforge.tasks.grasp.config import GraspConfig
 
     registrar.add("grasp", make_grasp, GraspConfig, "pick an object out of a tray with a top-down grasp and lift it",
-                  robot="iiwa14", reward="sparse_lift", gym_id="skillforge/Grasp-v0")
+                  robot="iiwa14", reward="sparse_lift", gym_id="skillforge/Grasp-v0",
+                  presets=Path(__file__).parent / "presets")

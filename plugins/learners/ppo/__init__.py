@@ -1,7 +1,6 @@
-"""The ``ppo`` learner: rsl-rl's PPO on vectorized skillforge envs, with checkpoints and a policy loader.
+"""The ``ppo`` learner: rsl-rl's PPO on vectorized skillforge envs.
 
-Rooms: ``config`` (the dataclass and presets), ``observations`` (Dict spaces as rsl-rl groups),
-``workers`` (env processes), ``vec_env`` (them as an rsl-rl ``VecEnv``), ``runner`` (the rsl-rl runner
-with gloo), ``training`` (one session), ``checkpoint`` (atomic save, safe load), ``policy``
-(inference), ``curves``, ``learner``, ``plugin``. See README.md.
+Rooms: ``config`` (rsl-rl's sections as dataclasses), ``learner`` (the rsl-rl config), ``init`` (starting the
+actor from a trained policy), ``runner`` (rsl-rl's runner with gloo and a per-iteration callback),
+``training`` (one session), ``plugin``. What it shares with dagger is in ``learners/policies``. See README.md.
 """

@@ -8,11 +8,11 @@ the run's trace: the policy as it was at each checkpoint, on the same fixed set 
 from __future__ import annotations
 
 import copy
-import os
 from typing import Any
 
-from skillforge.plugins.learners.ppo.config import Hyperparameters, PPOConfig, num_mini_batches, resolve_hyperparameters
-from skillforge.plugins.learners.ppo.observations import ObservationLayout
+from skillforge.plugins.learners.policies.networks import model_cfg
+from skillforge.plugins.learners.policies.observations import ObservationLayout
+from skillforge.plugins.learners.ppo.config import PPOConfig, check_config, num_mini_batches
 
 from skillforge.learner import LearnerContext
 
@@ -21,63 +21,41 @@ class PPOLearner:
     """Trains with rsl-rl's ``OnPolicyRunner``; the config is checked when built, before a run directory exists."""
 
     def __init__(self, config: PPOConfig) -> None:
+        check_config(config)
         self.config = config
-        self.hyperparameters = resolve_hyperparameters(config)
+
+    def prepare(self, plugins, env) -> None:
+        """A ``learner.init`` policy must load and fit this actor before the run directory exists."""
+        if self.config.init:
+            from skillforge.plugins.learners.ppo.init import read_init
+
+            layout = ObservationLayout.from_space(env.observation_space)
+            read_init(self.config, layout, int(env.action_space.shape[0]))
 
     def run(self, ctx: LearnerContext) -> dict[str, Any]:
-        from skillforge.plugins.learners.ppo.training import Training
+        from skillforge.plugins.learners.ppo.training import PPOTraining
 
-        return Training(self.config, self.hyperparameters, ctx).run()
+        return PPOTraining(self.config, ctx).run()
 
 
-def build_train_cfg(hp: Hyperparameters, layout: ObservationLayout, num_envs: int, num_actions: int,
-                    asymmetric_critic: bool, actor_obs: list[str] | None = None) -> dict[str, Any]:
-    """rsl-rl 5.5's runner config: algorithm, actor and critic (CNNModel when they see an image)."""
-    groups = layout.model_groups(asymmetric_critic, actor_obs)
-
-    def model(names: list[str], actor: bool) -> dict[str, Any]:
-        cfg: dict[str, Any] = {"class_name": "rsl_rl.models:MLPModel", "hidden_dims": list(hp.hidden_dims),
-                               "activation": "elu", "obs_normalization": hp.obs_normalization}
-        if layout.has_images(names):
-            conv = {"output_channels": list(hp.cnn_channels), "kernel_size": list(hp.cnn_kernels),
-                    "stride": list(hp.cnn_strides), "activation": "elu"}
-            if hp.image_encoder == "keypoints":
-                cfg.update(class_name="skillforge.plugins.learners.ppo.models:KeypointCNNModel", keypoint_cfg=conv)
-            else:
-                cfg.update(class_name="rsl_rl.models:CNNModel", cnn_cfg={**conv, "flatten": True})
-        if actor:
-            cfg["distribution_cfg"] = {"class_name": "rsl_rl.modules:GaussianDistribution",
-                                       "init_std": hp.init_std, "std_type": "scalar"}
-        return cfg
-
-    share = hp.share_cnn and layout.has_images(groups["actor"]) and layout.has_images(groups["critic"])
+def build_train_cfg(config: PPOConfig, layout: ObservationLayout, num_actions: int) -> dict[str, Any]:
+    """rsl-rl 5.5's runner config: algorithm, actor and critic (CNN models when they see an image)."""
+    actor, critic, alg = config.actor, config.critic, config.algorithm
+    groups = layout.model_groups(critic.privileged, actor.observations)
+    share = critic.share_cnn and layout.has_images(groups["actor"]) and layout.has_images(groups["critic"])
     return {
-        "num_steps_per_env": hp.rollout_steps // num_envs,
+        "num_steps_per_env": config.rollout_steps // config.num_envs,
         "save_interval": 10**9,  # rsl-rl's own saves are off (SkillforgeRunner.save); ours follow save_every
         "check_for_nan": True,
         "logger": "tensorboard",
         "obs_groups": copy.deepcopy(groups),
         "algorithm": {
-            "class_name": "rsl_rl.algorithms:PPO", "num_learning_epochs": hp.num_epochs,
-            "num_mini_batches": num_mini_batches(hp), "clip_param": hp.clip_param, "gamma": hp.gamma,
-            "lam": hp.lam, "value_loss_coef": hp.value_loss_coef, "entropy_coef": hp.entropy_coef,
-            "learning_rate": hp.learning_rate, "max_grad_norm": hp.max_grad_norm, "use_clipped_value_loss": True,
-            "schedule": hp.schedule, "desired_kl": hp.desired_kl, "optimizer": "adam", "share_cnn_encoders": share,
+            "class_name": "rsl_rl.algorithms:PPO", "num_learning_epochs": alg.num_epochs,
+            "num_mini_batches": num_mini_batches(config), "clip_param": alg.clip_param, "gamma": alg.gamma,
+            "lam": alg.lam, "value_loss_coef": alg.value_loss_coef, "entropy_coef": alg.entropy_coef,
+            "learning_rate": alg.learning_rate, "max_grad_norm": alg.max_grad_norm, "use_clipped_value_loss": True,
+            "schedule": alg.schedule, "desired_kl": alg.desired_kl, "optimizer": "adam", "share_cnn_encoders": share,
         },
-        "actor": model(groups["actor"], actor=True),
-        "critic": model(groups["critic"], actor=False),
+        "actor": model_cfg(actor, layout, groups["actor"], actor.hidden_dims, distribution=True),
+        "critic": model_cfg(actor, layout, groups["critic"], critic.hidden_dims, distribution=False),
     }
-
-
-def process_ranks() -> tuple[int, int, int]:
-    """(rank, local rank, world size) from torchrun's environment; (0, 0, 1) outside it."""
-    return int(os.getenv("RANK", "0")), int(os.getenv("LOCAL_RANK", "0")), int(os.getenv("WORLD_SIZE", "1"))
-
-
-def resolve_device(device: str, local_rank: int) -> str:
-    """``auto`` is the local GPU when there is one; under torchrun a GPU must be ``cuda:LOCAL_RANK``."""
-    import torch
-
-    if device == "auto":
-        device = "cuda" if torch.cuda.is_available() else "cpu"
-    return f"cuda:{local_rank}" if device == "cuda" else device

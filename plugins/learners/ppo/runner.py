@@ -19,7 +19,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-import torch
 import torch.distributed as dist
 from rsl_rl.runners import OnPolicyRunner
 from rsl_rl.utils.logger import Logger
@@ -105,21 +104,3 @@ class SkillforgeRunner(OnPolicyRunner):
             self.logger.writer.close()
         if self.owns_process_group and dist.is_initialized():
             dist.destroy_process_group()
-
-
-def broadcast_flag(value: bool, runner: SkillforgeRunner) -> bool:
-    """Rank 0's ``value`` on every rank, so all ranks stop after the same iteration."""
-    if not runner.is_distributed:
-        return value
-    flag = torch.tensor([1 if value else 0], dtype=torch.int64, device=runner.device)
-    dist.broadcast(flag, src=0)
-    return bool(flag.item())
-
-
-def all_reduce_sum(values: Any, runner: SkillforgeRunner) -> Any:
-    """``values`` (a float array) summed over ranks."""
-    if not runner.is_distributed:
-        return values
-    tensor = torch.as_tensor(values, dtype=torch.float64, device=runner.device)
-    dist.all_reduce(tensor, op=dist.ReduceOp.SUM)
-    return tensor.cpu().numpy()

@@ -58,7 +58,7 @@ class ObservationLayout:
         """rsl-rl's ``obs_groups``: by default the actor never sees ``privileged``; the critic may."""
         unknown = [n for n in actor_obs or [] if n not in self.names]
         if unknown:
-            raise ConfigError(f"learner.actor_obs names {', '.join(unknown)}; the task observes {', '.join(self.names)}")
+            raise ConfigError(f"learner.actor.observations names {', '.join(unknown)}; the task observes {', '.join(self.names)}")
         if actor_obs:
             critic = list(dict.fromkeys([*actor_obs, *([PRIVILEGED] if asymmetric_critic and PRIVILEGED in self.names
                                                      else [])]))

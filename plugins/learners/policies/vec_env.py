@@ -1,6 +1,6 @@
 """Training envs in worker processes, seen by rsl-rl as one ``VecEnv``.
 
-The envs come from :func:`skillforge.plugins.learners.ppo.workers.make_vector_env` (one process
+The envs come from :func:`skillforge.plugins.learners.policies.workers.make_vector_env` (one process
 each); this module turns their numpy batches into the TensorDicts, done flags and time-outs of
 rsl-rl's env contract and counts finished episodes for the metrics.
 """
@@ -14,8 +14,8 @@ import gymnasium
 import numpy as np
 import torch
 from rsl_rl.env import VecEnv
-from skillforge.plugins.learners.ppo.observations import ObservationLayout
-from skillforge.plugins.learners.ppo.workers import EXPERT_KEY
+from skillforge.plugins.learners.policies.observations import ObservationLayout
+from skillforge.plugins.learners.policies.workers import EXPERT_KEY
 from tensordict import TensorDict
 
 SUCCESS_KEY = "/episode/success_rate"  # extras["log"] key: rsl-rl writes "/"-keys to TensorBoard as they are

@@ -1,12 +1,12 @@
-"""Warm start by DAgger: the actor imitates the task's scripted expert, then PPO takes over.
+"""DAgger (Ross et al. 2011): the actor imitates the task's scripted expert on the states it visits itself.
 
-Each warm-start iteration rolls out ``rollout_steps`` env steps. Per env and step the expert's action
-is executed with probability beta (falling linearly from ``warm_start_beta`` to 0 over the warm
-start), the actor's mean action otherwise; every visited observation is stored with the expert's
-action for it (DAgger's aggregated data set), and the actor's mean is then regressed onto those
-labels (mean squared error) for ``warm_start_updates`` minibatches drawn from the whole set. Each
-minibatch's images may be shifted by a few random pixels (``warm_start_shift``, DrQ's augmentation):
-without it the actor memorizes which turn goes with which object and does not learn the turn.
+Each iteration rolls out ``rollout_steps`` env steps. Per env and step the expert's action is executed
+with probability beta (falling linearly from ``learner.beta`` to 0 over the iterations), the actor's
+mean action otherwise; every visited observation is stored with the expert's action for it (DAgger's
+aggregated data set), and the actor's mean is then regressed onto those labels (mean squared error)
+for ``learner.updates`` minibatches drawn from the whole set. Each minibatch's images may be shifted by a
+few random pixels (``learner.shift``, DrQ's augmentation): without it the actor memorizes which turn
+goes with which object and does not learn the turn.
 
 The expert (``expert_action()`` of the task) may read the simulator's state; the actor sees only its
 own observation groups, so what it learns is a policy from pixels. Why not rsl-rl's
@@ -24,7 +24,7 @@ import numpy as np
 import torch
 from numpy.lib.stride_tricks import sliding_window_view
 from rsl_rl.utils import reduce_gradients_in_buckets
-from skillforge.plugins.learners.ppo.observations import ObservationLayout
+from skillforge.plugins.learners.policies.observations import ObservationLayout
 from tensordict import TensorDict
 
 from skillforge.errors import ConfigError
@@ -59,11 +59,11 @@ class DemonstrationSet:
     def __init__(self, layout: ObservationLayout, num_actions: int, capacity: int, image_shift: int = 0,
                  shift_groups: list[str] | None = None) -> None:
         if image_shift < 0:
-            raise ConfigError(f"learner.warm_start_shift={image_shift} must be a number of pixels >= 0")
+            raise ConfigError(f"learner.shift={image_shift} must be a number of pixels >= 0")
         images = [g.name for g in layout.groups if g.image]
         unknown = sorted(set(shift_groups or ()) - set(images))
         if unknown:
-            raise ConfigError(f"learner.warm_start_shift_groups names {', '.join(unknown)}; the image groups are "
+            raise ConfigError(f"learner.shift_groups names {', '.join(unknown)}; the image groups are "
                               f"{', '.join(images) or 'none'}")
         self.layout, self.capacity, self.image_shift = layout, capacity, image_shift
         self._images = set(images if shift_groups is None else shift_groups)  # the groups a shift moves
@@ -106,7 +106,7 @@ class DemonstrationSet:
         return obs, torch.from_numpy(self.labels[rows]).to(device), torch.from_numpy(self.weights[rows]).to(device)
 
 
-class DaggerWarmStart:
+class Dagger:
     """Collects with the expert/actor mixture and fits the actor's mean to the expert's labels."""
 
     def __init__(self, actor: torch.nn.Module, envs, layout: ObservationLayout, *, iterations: int,
@@ -114,16 +114,16 @@ class DaggerWarmStart:
                  seed: int, device: str, image_shift: int = 0, shift_groups: list[str] | None = None,
                  final_learning_rate: float | None = None, last_weight: float = 1.0, last_steps: int = 1) -> None:
         if not 0.0 <= beta <= 1.0:
-            raise ConfigError(f"learner.warm_start_beta={beta} must be in [0, 1]")
-        for key, rate in (("warm_start_lr", learning_rate), ("warm_start_lr_final", final_learning_rate)):
+            raise ConfigError(f"learner.beta={beta} must be in [0, 1]")
+        for key, rate in (("learning_rate", learning_rate), ("learning_rate_final", final_learning_rate)):
             if rate is not None and not (math.isfinite(rate) and rate > 0):
                 raise ConfigError(f"learner.{key}={rate} must be a learning rate > 0")
         if not (math.isfinite(last_weight) and last_weight > 0):
-            raise ConfigError(f"learner.warm_start_last_weight={last_weight} must be a weight > 0")
+            raise ConfigError(f"learner.last_weight={last_weight} must be a weight > 0")
         if last_steps < 1:
-            raise ConfigError(f"learner.warm_start_last_steps={last_steps} must be at least 1 (the action that ends it)")
+            raise ConfigError(f"learner.last_steps={last_steps} must be at least 1 (the action that ends it)")
         if envs.expert_actions is None:
-            raise ConfigError("the warm start's envs give no expert labels; build them with expert_labels=True")
+            raise ConfigError("the envs give no expert labels; build them with expert_labels=True")
         self.actor, self.envs, self.layout = actor, envs, layout
         self.iterations, self.steps_per_env, self.updates = iterations, steps_per_env, updates
         self.batch_size, self.beta0, self.device = batch_size, beta, device
@@ -145,7 +145,8 @@ class DaggerWarmStart:
         """The imitation's rate at ``iteration``: a cosine from the first rate to the final one at the last.
 
         The usual way to let a regression settle at its end (on the grasp recipe it did not lower the loss:
-        docs/RESULTS.md, run 37). The rate follows from the iteration alone, so a resumed run keeps the schedule.
+        docs/lab/dagger-runs.md, run 37). The rate follows from the iteration alone, so a resumed run keeps the
+        schedule.
         """
         progress = min(1.0, iteration / max(self.iterations - 1, 1))
         first, final = self.learning_rate0, self.final_learning_rate

@@ -1,4 +1,4 @@
-"""A trained ppo policy for inference: the actor's mean action on a batch of numpy observations."""
+"""A trained policy for inference: the actor's mean action on a batch of numpy observations."""
 
 from __future__ import annotations
 
@@ -8,27 +8,48 @@ from typing import Any
 import numpy as np
 import torch
 from rsl_rl.utils import resolve_class
-from skillforge.plugins.learners.ppo.checkpoint import ENSEMBLE_RULES, load_state_or_raise, read_checkpoint
-from skillforge.plugins.learners.ppo.observations import ObservationLayout, layout_from_description
+from skillforge.plugins.learners.policies.checkpoint import load_state_or_raise, read_checkpoint
+from skillforge.plugins.learners.policies.networks import comparable
+from skillforge.plugins.learners.policies.observations import ObservationLayout, layout_from_description
 from tensordict import TensorDict
 
 from skillforge.errors import CheckpointError, ConfigError
 
+ENSEMBLE_RULES = ("mean", "medoid")  # how an ensemble's members act as one (EnsembleActor)
 
-class PPOPolicy:
+
+class TrainedPolicy:
     """``act(obs)`` -> actions, deterministic (the Gaussian's mean; the env clips to its bounds).
 
-    ``config`` is the resolved config dict of the run that trained it; ``iteration`` its iterations.
+    ``config`` is the resolved config dict of the run that trained it, ``iteration`` its iterations, ``view``
+    what shaped its images (``ImageView``) and ``card`` where it came from: learner, versions, commit,
+    members and, for a shipped file, its evaluation table (``skillforge show pretrained:NAME`` prints it).
     """
 
-    def __init__(self, actor: torch.nn.Module, layout: ObservationLayout, config: dict[str, Any] | None,
-                 iteration: int, device: str, source: str = "") -> None:
+    def __init__(self, actor: torch.nn.Module, layout: ObservationLayout, meta: dict[str, Any], device: str,
+                 source: str = "") -> None:
         self.actor = actor.eval()
         self.layout = layout
-        self.config = config
-        self.iteration = iteration
+        self.meta = meta
+        self.config: dict[str, Any] | None = meta.get("config")
+        self.iteration = int(meta["iteration"])
+        self.view: dict[str, Any] = meta.get("view") or {}
         self.device = device
         self.source = source
+
+    @property
+    def card(self) -> dict[str, Any]:
+        meta = self.meta
+        members = meta.get("members") or []
+        return {
+            "source": self.source, "learner": meta.get("learner"), "iterations": self.iteration,
+            "env_steps": meta.get("env_steps"), "members": len(members) or 1,
+            "ensemble_rule": meta.get("ensemble_rule") if members else None,
+            "task": (self.config or {}).get("select", {}).get("task"), "view": self.view,
+            "provenance": meta.get("provenance") or {"note": f"written before provenance was recorded "
+                                                             f"({meta.get('legacy_format', 'format 1')})"},
+            "exported_from": meta.get("exported_from"), "evaluation": meta.get("evaluation"),
+        }
 
     def act(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         """Actions for a batch (leading dimension = envs); one env's observation gives one action."""
@@ -72,17 +93,24 @@ class EnsembleActor(torch.nn.Module):
 
 def build_actor(model_cfg: dict[str, Any], layout: ObservationLayout, device: str) -> torch.nn.Module:
     """The actor network of an rsl-rl config (as stored in a checkpoint), freshly initialized."""
-    actor_class, actor_kwargs = resolve_class(model_cfg["actor"])
+    actor_class, actor_kwargs = resolve_class(comparable(model_cfg["actor"]))
     return actor_class(layout.zeros(), model_cfg["obs_groups"], "actor", model_cfg["num_actions"],
                        **actor_kwargs).to(device)
 
 
-def load_policy(path: Path, device: str = "cpu") -> PPOPolicy:
-    """The policy of a checkpoint file (``plugin.checkpoint_for`` maps run dirs and names to files); a file
-    of several members (``export.py`` with several runs) acts with their mean action, or by the rule it was
-    exported with (``EnsembleActor``)."""
+def _current_class_names(cfg: dict[str, Any]) -> dict[str, Any]:
+    """Format-1 files name the keypoint model by its old module (``learners.policies.models``)."""
+    name = str(cfg.get("class_name", ""))
+    if name.startswith("skillforge.plugins.learners.ppo.models:"):
+        cfg = {**cfg, "class_name": name.replace(".ppo.models:", ".policies.models:")}
+    return cfg
+
+
+def load_policy(path: Path, device: str = "cpu", payload: Any = None, source: str = "") -> TrainedPolicy:
+    """The policy of a policy file; a file of several members (``export`` with several runs) acts with their
+    mean action, or by the rule it was exported with (``EnsembleActor``)."""
     device = "cuda" if device == "auto" and torch.cuda.is_available() else ("cpu" if device == "auto" else device)
-    payload = read_checkpoint(path, device, for_training=False)
+    payload = read_checkpoint(path, device, for_training=False, payload=payload)
     meta = payload["skillforge"]
     layout = layout_from_description(meta["spaces"])
     states = payload.get("member_state_dicts") or [payload["actor_state_dict"]]
@@ -92,5 +120,5 @@ def load_policy(path: Path, device: str = "cpu") -> PPOPolicy:
     try:
         actor = actors[0] if len(actors) == 1 else EnsembleActor(actors, meta.get("ensemble_rule", "mean"))
     except ConfigError as exc:  # a file written by something else: name it, and the fix
-        raise CheckpointError(f"{path}: {exc}; export its members again (ppo/export.py --rule)") from exc
-    return PPOPolicy(actor, layout, meta.get("config"), int(meta["iteration"]), device, source=str(path))
+        raise CheckpointError(f"{path}: {exc}; export its members again (policies/export.py --rule)") from exc
+    return TrainedPolicy(actor, layout, meta, device, source=source or str(path))

@@ -52,7 +52,7 @@ class ExpertLabels(gymnasium.Wrapper):
 class WorkerEnv:
     """Builds env ``index`` in a worker process, with torch and OpenMP held to one thread there.
 
-    NOTES: torch's default threads and the software renderer fight for the cores (2-3x slower).
+    torch's default threads and the software renderer fight for the cores (2-3x slower, measured).
     """
 
     factory: Callable[[int], gymnasium.Env]

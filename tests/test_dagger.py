@@ -1,4 +1,4 @@
-"""The ppo learner's DAgger warm start: expert labels from the workers, the aggregated set, the hand-over to PPO."""
+"""The dagger learner: expert labels from the workers, the aggregated set, the fit, runs, resume, torchrun."""
 
 import itertools
 import json
@@ -7,13 +7,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from skillforge.plugins.learners.ppo.config import resolve_hyperparameters
-from skillforge.plugins.learners.ppo.imitation import DaggerWarmStart, DemonstrationSet, random_shift
-from skillforge.plugins.learners.ppo.learner import build_train_cfg
-from skillforge.plugins.learners.ppo.observations import ObservationLayout
-from skillforge.plugins.learners.ppo.runner import SkillforgeRunner
-from skillforge.plugins.learners.ppo.vec_env import TrainingEnvs
-from skillforge.plugins.learners.ppo.workers import EXPERT_KEY, ExpertLabels, make_vector_env
+from skillforge.plugins.learners.dagger.imitation import Dagger, DemonstrationSet, random_shift
+from skillforge.plugins.learners.policies.config import ActorConfig
+from skillforge.plugins.learners.policies.networks import actor_model
+from skillforge.plugins.learners.policies.observations import ObservationLayout
+from skillforge.plugins.learners.policies.policy import build_actor
+from skillforge.plugins.learners.policies.vec_env import TrainingEnvs
+from skillforge.plugins.learners.policies.workers import EXPERT_KEY, ExpertLabels, make_vector_env
 from torchrun_helpers import run_two_ranks, torchrun
 
 from skillforge.cli import main
@@ -22,8 +22,12 @@ from skillforge.env_factory import EnvFactory
 from skillforge.errors import ConfigError
 from skillforge.plugin_manager import load_plugins
 
-REACH = ["task=reach", "learner=ppo", "learner.num_envs=2", "learner.rollout_steps=16", "learner.minibatch_size=8",
-         "learner.num_epochs=2", "learner.eval_episodes=0", "learner.progress=false", "task.max_steps=6", "seed=3"]
+REACH = ["task=reach", "learner=dagger", "learner.num_envs=2", "learner.rollout_steps=16", "learner.batch_size=8",
+         "learner.eval_episodes=0", "learner.progress=false", "task.max_steps=6", "seed=3"]
+
+
+def reach_actor(layout):
+    return build_actor(actor_model(ActorConfig(), layout, 4), layout, "cpu")
 
 
 def reach_envs(labels: bool = True):
@@ -71,7 +75,7 @@ def test_the_demonstration_set_keeps_uint8_images_and_replaces_the_oldest_when_f
     assert len(data) == 5 and data.columns["image"].dtype == np.uint8
     assert sorted(data.labels[:, 0].tolist()) == [1, 2, 3, 4, 5]
     batch, labels, weights = data.sample(64, np.random.default_rng(0), "cpu")
-    assert torch.all(weights == 1.0)  # every sample weighs the same unless the warm start says otherwise
+    assert torch.all(weights == 1.0)  # every sample weighs the same unless last_weight says otherwise
     assert batch["image"].shape == (5, 3, 4, 4)  # never more rows than stored
     # each sampled image matches its label's row: image value 10k belongs to labels 2k and 2k+1
     np.testing.assert_allclose(batch["image"][:, 0, 0, 0].numpy() * 255, 10 * (labels[:, 0].numpy() // 2), atol=1e-3)
@@ -102,7 +106,7 @@ def test_the_demonstration_set_shifts_images_only_when_asked():
     rng = np.random.default_rng(1)
     assert all(plain.sample(1, rng, "cpu")[0]["image"][0, 0, 4, 4] == 1.0 for _ in range(20))
     assert any(shifted.sample(1, rng, "cpu")[0]["image"][0, 0, 4, 4] == 0.0 for _ in range(20))
-    with pytest.raises(ConfigError, match="warm_start_shift=-1"):
+    with pytest.raises(ConfigError, match="learner.shift=-1"):
         DemonstrationSet(layout, 1, 1, image_shift=-1)
 
 
@@ -123,30 +127,28 @@ def test_a_samples_images_shift_together_so_the_first_and_current_frame_stay_ali
     batch, _, _ = only.sample(64, np.random.default_rng(2), "cpu")
     assert not torch.equal(batch["image"], torch.from_numpy(image).permute(0, 3, 1, 2) / 255.0)
     assert torch.equal(batch["first_image"], torch.from_numpy(image).permute(0, 3, 1, 2) / 255.0)  # left alone
-    with pytest.raises(ConfigError, match="warm_start_shift_groups names wrist_image; the image groups are first_image, image"):
+    with pytest.raises(ConfigError, match="learner.shift_groups names wrist_image; the image groups are first_image, image"):
         DemonstrationSet(layout, 1, 1, image_shift=3, shift_groups=["wrist_image"])
 
 
 def test_beta_falls_linearly_from_its_start_to_zero_at_the_last_iteration():
     cfg, layout, envs = reach_envs()
-    hp = resolve_hyperparameters(cfg.learner)
-    runner = SkillforgeRunner(envs, build_train_cfg(hp, layout, 2, 4, True), None, "cpu", lambda report: None)
-    dagger = DaggerWarmStart(runner.alg.get_policy(), envs, layout, iterations=5, steps_per_env=2, updates=1,
+
+    dagger = Dagger(reach_actor(layout), envs, layout, iterations=5, steps_per_env=2, updates=1,
                              batch_size=4, learning_rate=1e-3, beta=0.8, seed=0, device="cpu")
     assert [round(dagger.beta(i), 3) for i in range(5)] == [0.8, 0.6, 0.4, 0.2, 0.0]
-    with pytest.raises(ConfigError, match="warm_start_beta"):
-        DaggerWarmStart(runner.alg.get_policy(), envs, layout, iterations=5, steps_per_env=2, updates=1,
+    with pytest.raises(ConfigError, match="learner.beta"):
+        Dagger(reach_actor(layout), envs, layout, iterations=5, steps_per_env=2, updates=1,
                         batch_size=4, learning_rate=1e-3, beta=1.5, seed=0, device="cpu")
     envs.close()
 
 
 def test_the_imitation_rate_falls_by_a_cosine_to_its_final_value_and_stays_fixed_without_one():
     cfg, layout, envs = reach_envs()
-    hp = resolve_hyperparameters(cfg.learner)
-    runner = SkillforgeRunner(envs, build_train_cfg(hp, layout, 2, 4, True), None, "cpu", lambda report: None)
+
     kwargs = {"iterations": 5, "steps_per_env": 2, "updates": 1, "batch_size": 4, "beta": 0.5, "seed": 0,
               "device": "cpu"}
-    decayed = DaggerWarmStart(runner.alg.get_policy(), envs, layout, learning_rate=1e-3, final_learning_rate=1e-4,
+    decayed = Dagger(reach_actor(layout), envs, layout, learning_rate=1e-3, final_learning_rate=1e-4,
                               **kwargs)
     rates = [decayed.learning_rate(i) for i in range(5)]
     assert rates[0] == pytest.approx(1e-3) and rates[-1] == pytest.approx(1e-4)
@@ -154,19 +156,18 @@ def test_the_imitation_rate_falls_by_a_cosine_to_its_final_value_and_stays_fixed
     decayed.collect(0)
     decayed.fit(3)  # the optimizer steps with the iteration's rate
     assert decayed.optimizer.param_groups[0]["lr"] == pytest.approx(rates[3])
-    fixed = DaggerWarmStart(runner.alg.get_policy(), envs, layout, learning_rate=1e-3, **kwargs)
+    fixed = Dagger(reach_actor(layout), envs, layout, learning_rate=1e-3, **kwargs)
     assert [fixed.learning_rate(i) for i in range(5)] == pytest.approx([1e-3] * 5)
-    with pytest.raises(ConfigError, match="warm_start_lr_final=0.0 must be a learning rate > 0"):
-        DaggerWarmStart(runner.alg.get_policy(), envs, layout, learning_rate=1e-3, final_learning_rate=0.0, **kwargs)
+    with pytest.raises(ConfigError, match="learner.learning_rate_final=0.0 must be a learning rate > 0"):
+        Dagger(reach_actor(layout), envs, layout, learning_rate=1e-3, final_learning_rate=0.0, **kwargs)
     envs.close()
 
 
-def test_each_episodes_last_action_weighs_what_warm_start_last_weight_says():
+def test_each_episodes_last_action_weighs_what_last_weight_says():
     """The action that ends an episode (where a grasp closes) can weigh more in the loss than the others."""
     cfg, layout, envs = reach_envs()
-    hp = resolve_hyperparameters(cfg.learner)
-    runner = SkillforgeRunner(envs, build_train_cfg(hp, layout, 2, 4, True), None, "cpu", lambda report: None)
-    dagger = DaggerWarmStart(runner.alg.get_policy(), envs, layout, iterations=1, steps_per_env=13, updates=2,
+
+    dagger = Dagger(reach_actor(layout), envs, layout, iterations=1, steps_per_env=13, updates=2,
                              batch_size=8, learning_rate=1e-3, beta=1.0, seed=0, device="cpu", last_weight=3.0)
     dagger.collect(0)
     episodes = int(envs.stats.drain()[0])
@@ -174,20 +175,18 @@ def test_each_episodes_last_action_weighs_what_warm_start_last_weight_says():
     assert episodes >= 4 and int(np.sum(weights == 3.0)) == episodes  # 2 envs, 13 steps, at most 6 an episode
     assert np.all((weights == 1.0) | (weights == 3.0))
     assert np.isfinite(dagger.fit(0))
-    with pytest.raises(ConfigError, match="warm_start_last_weight=0.0 must be a weight > 0"):
-        DaggerWarmStart(runner.alg.get_policy(), envs, layout, iterations=1, steps_per_env=2, updates=1,
+    with pytest.raises(ConfigError, match="learner.last_weight=0.0 must be a weight > 0"):
+        Dagger(reach_actor(layout), envs, layout, iterations=1, steps_per_env=2, updates=1,
                         batch_size=4, learning_rate=1e-3, beta=1.0, seed=0, device="cpu", last_weight=0.0)
     envs.close()
 
 
-def test_warm_start_last_steps_weighs_the_moves_before_the_last_one_too():
+def test_last_steps_weighs_the_moves_before_the_last_one_too():
     """With last_steps=2 the move before each episode's last action weighs as much (the clamp needs both)."""
     weighted = {}
     for steps in (1, 2):  # the same seeds and the expert's actions only: the same episodes both times
         cfg, layout, envs = reach_envs()
-        hp = resolve_hyperparameters(cfg.learner)
-        runner = SkillforgeRunner(envs, build_train_cfg(hp, layout, 2, 4, True), None, "cpu", lambda report: None)
-        dagger = DaggerWarmStart(runner.alg.get_policy(), envs, layout, iterations=2, steps_per_env=7, updates=1,
+        dagger = Dagger(reach_actor(layout), envs, layout, iterations=2, steps_per_env=7, updates=1,
                                  batch_size=8, learning_rate=1e-3, beta=1.0, seed=0, device="cpu", last_weight=3.0,
                                  last_steps=steps)
         dagger.collect(0)
@@ -198,8 +197,8 @@ def test_warm_start_last_steps_weighs_the_moves_before_the_last_one_too():
     num_envs = envs.num_envs
     assert weighted[1] and weighted[1] < weighted[2]
     assert weighted[2] == weighted[1] | {row - num_envs for row in weighted[1] if row >= num_envs}
-    with pytest.raises(ConfigError, match="warm_start_last_steps=0 must be at least 1"):
-        DaggerWarmStart(runner.alg.get_policy(), envs, layout, iterations=1, steps_per_env=2, updates=1,
+    with pytest.raises(ConfigError, match="learner.last_steps=0 must be at least 1"):
+        Dagger(reach_actor(layout), envs, layout, iterations=1, steps_per_env=2, updates=1,
                         batch_size=4, learning_rate=1e-3, beta=1.0, seed=0, device="cpu", last_steps=0)
     envs.close()
 
@@ -207,10 +206,9 @@ def test_warm_start_last_steps_weighs_the_moves_before_the_last_one_too():
 def test_imitation_fits_the_expert_on_the_states_it_visited():
     """Reach's expert is a clipped straight line to the target: a few hundred minibatches cut the error."""
     cfg, layout, envs = reach_envs()
-    hp = resolve_hyperparameters(cfg.learner)
     torch.manual_seed(0)
-    runner = SkillforgeRunner(envs, build_train_cfg(hp, layout, 2, 4, True), None, "cpu", lambda report: None)
-    dagger = DaggerWarmStart(runner.alg.get_policy(), envs, layout, iterations=4, steps_per_env=30, updates=0,
+
+    dagger = Dagger(reach_actor(layout), envs, layout, iterations=4, steps_per_env=30, updates=0,
                              batch_size=32, learning_rate=3e-3, beta=1.0, seed=0, device="cpu")
     for k in range(4):
         dagger.collect(k)
@@ -225,48 +223,54 @@ def test_imitation_fits_the_expert_on_the_states_it_visited():
     envs.close()
 
 
-def test_a_warm_started_run_imitates_first_then_trains_ppo(tmp_path, capsys):
-    assert main(["run", *REACH, "learner.warm_start_iterations=2", "learner.max_iterations=3",
-                 "learner.warm_start_updates=3", "learner.warm_start_std=0.2", "learner.save_every=2",
-                 "learner.warm_start_lr_final=1e-4", "trace=false", f"run.root={tmp_path}"]) == 0
+def test_a_dagger_run_imitates_with_a_falling_expert_share_and_writes_a_policy_ppo_can_start_from(tmp_path, capsys):
+    assert main(["run", *REACH, "learner.max_iterations=2", "learner.updates=3", "learner.save_every=2",
+                 "learner.learning_rate_final=1e-4", "trace=false", f"run.root={tmp_path}"]) == 0
     run_dir = Path(capsys.readouterr().out.strip().splitlines()[-1])
+    assert run_dir.parent.name == "reach-dagger"
     rows = [json.loads(line) for line in (run_dir / "metrics.jsonl").read_text().splitlines()]
     rows = [r for r in rows if "iteration" in r]
-    assert [(r["iteration"], r["phase"]) for r in rows] == [(1, "dagger"), (2, "dagger"), (3, "ppo")]
+    assert [(r["iteration"], r["phase"]) for r in rows] == [(1, "dagger"), (2, "dagger")]
     assert rows[0]["losses"]["imitation"] > 0 and rows[1]["demonstrations"] == 32
     assert rows[0]["expert_share"] == 0.5 and rows[1]["expert_share"] == 0.0
     assert [r["learning_rate"] for r in rows[:2]] == pytest.approx([1e-3, 1e-4])  # the imitation's schedule
-    assert abs(rows[2]["action_std"] - 0.2) < 0.05  # PPO starts from the std the warm start set
-    from skillforge.plugins.learners.ppo.checkpoint import read_checkpoint
+    from skillforge.plugins.learners.policies.checkpoint import read_checkpoint
 
-    history = read_checkpoint(run_dir / "checkpoints" / "model_3.pt", "cpu")["skillforge"]["history"]
-    assert history["phase"] == ["dagger", "dagger", "ppo"]  # the learning curve shades the warm start
+    payload = read_checkpoint(run_dir / "checkpoints" / "model_2.pt", "cpu")
+    assert payload["skillforge"]["learner"] == "dagger" and set(payload) >= {"actor_state_dict", "optimizer_state_dict"}
+    assert payload["skillforge"]["history"]["phase"] == ["dagger", "dagger"]
     assert (run_dir / "learning_curve.png").is_file()
+    ppo = ["task=reach", "learner=ppo", "learner.num_envs=2", "learner.rollout_steps=16",
+           "learner.algorithm.minibatch_size=8", "learner.eval_episodes=0", "learner.progress=false", "task.max_steps=6"]
+    assert main(["run", *ppo, "learner.max_iterations=1", f"init={run_dir}", "learner.actor.init_std=0.2",
+                 "trace=false", f"run.root={tmp_path}"]) == 0  # DAgger then PPO: two runs
+    ppo_dir = Path(capsys.readouterr().out.strip().splitlines()[-1])
+    ppo_rows = [json.loads(line) for line in (ppo_dir / "metrics.jsonl").read_text().splitlines()]
+    assert ppo_rows[0]["phase"] == "ppo" and abs(ppo_rows[0]["action_std"] - 0.2) < 0.05
 
 
-def test_resuming_inside_the_warm_start_says_its_demonstrations_start_empty(tmp_path, capsys):
-    warm = [*REACH, "learner.warm_start_iterations=2", "learner.warm_start_updates=2", "learner.eval_episodes=0",
-            "trace=false", f"run.root={tmp_path}"]
-    assert main(["run", *warm, "learner.max_iterations=3", "learner.save_every=1"]) == 0
+def test_resuming_dagger_says_its_demonstrations_start_empty(tmp_path, capsys):
+    args = [*REACH, "learner.updates=2", "learner.eval_episodes=0", "trace=false", f"run.root={tmp_path}"]
+    assert main(["run", *args, "learner.max_iterations=2", "learner.save_every=1"]) == 0
     first = Path(capsys.readouterr().out.strip().splitlines()[-1])
-    assert main(["run", *warm, "learner.max_iterations=3", f"resume={first / 'checkpoints' / 'model_1.pt'}"]) == 0
+    assert main(["run", *args, "learner.max_iterations=2", f"resume={first / 'checkpoints' / 'model_1.pt'}"]) == 0
     err = capsys.readouterr().err
-    assert "resuming inside the DAgger warm start at iteration 1" in err and "iterations 2-2" in err
+    assert "resuming DAgger at iteration 1" in err and "iterations 2-2" in err
 
 
-def test_a_warm_start_on_a_task_without_an_expert_names_the_task_and_the_fix(tmp_path, capsys, monkeypatch):
+def test_dagger_on_a_task_without_an_expert_names_the_task_and_fails_before_a_run_directory(tmp_path, capsys,
+                                                                                          monkeypatch):
     from skillforge.tasks.reach.env import ReachEnv
 
     monkeypatch.delattr(ReachEnv, "expert_action")
-    assert main(["run", *REACH, "learner.warm_start_iterations=1", "learner.max_iterations=2", "trace=false",
-                 f"run.root={tmp_path}"]) != 0
+    assert main(["run", *REACH, "learner.max_iterations=2", "trace=false", f"run.root={tmp_path}"]) == 2
     err = capsys.readouterr().err
-    assert "expert_action()" in err and "task 'reach'" in err and "warm_start_iterations" in err
+    assert "expert_action()" in err and "task 'reach'" in err and not tmp_path.joinpath("reach-dagger").exists()
 
 
 # ---- the keypoint encoder -----------------------------------------------------------------
 def test_the_soft_argmax_finds_a_bright_spot_where_it_is():
-    from skillforge.plugins.learners.ppo.models import SpatialSoftmaxEncoder
+    from skillforge.plugins.learners.policies.models import SpatialSoftmaxEncoder
 
     encoder = SpatialSoftmaxEncoder((9, 9), 3, output_channels=[1], kernel_size=[1], stride=[1])
     with torch.no_grad():
@@ -283,32 +287,32 @@ def test_the_soft_argmax_finds_a_bright_spot_where_it_is():
 
 
 def test_keypoint_actors_train_export_and_load_like_the_flat_cnn(tmp_path, capsys):
-    assert main(["run", "task=grasp", "learner=ppo", "task.num_objects=1", "learner.image_encoder=keypoints",
-                 "learner.cnn_kernels=[8,3]", "learner.cnn_strides=[4,1]", "learner.cnn_channels=[8,8]",
-                 "learner.rollout_steps=8", "learner.minibatch_size=4", "learner.max_iterations=2",
-                 "learner.warm_start_iterations=1", "learner.warm_start_updates=2", "learner.eval_episodes=0",
+    assert main(["run", "task=grasp", "learner=dagger", "task.num_objects=1", "learner.actor.image_encoder=keypoints",
+                 "learner.actor.cnn_kernels=[8,3]", "learner.actor.cnn_strides=[4,1]", "learner.actor.cnn_channels=[8,8]",
+                 "learner.rollout_steps=8", "learner.batch_size=4", "learner.max_iterations=2",
+                 "learner.updates=2", "learner.eval_episodes=0",
                  "learner.progress=false", "learner.subprocess_envs=false", "task.pool_size=2",
                  "trace=false", f"run.root={tmp_path}"]) == 0
     run_dir = Path(capsys.readouterr().out.strip().splitlines()[-1])
-    from skillforge.plugins.learners.ppo.models import KeypointCNNModel
-    from skillforge.plugins.learners.ppo.policy import load_policy
+    from skillforge.plugins.learners.policies.models import KeypointCNNModel
+    from skillforge.plugins.learners.policies.policy import load_policy
 
     policy = load_policy(run_dir / "checkpoints" / "model_2.pt")
     assert isinstance(policy.actor, KeypointCNNModel)
     obs = {"image": np.zeros((48, 48, 3), np.uint8), "proprio": np.zeros(7, np.float32),
            "privileged": np.zeros(7, np.float32)}
     assert policy.act(obs).shape == (3,)
-    from skillforge.plugins.learners.ppo.config import PPOConfig
+    from skillforge.plugins.learners.dagger.config import DaggerConfig
+    from skillforge.plugins.learners.dagger.learner import DaggerLearner
 
     with pytest.raises(ConfigError, match="image_encoder=resnet is unknown"):
-        resolve_hyperparameters(PPOConfig(image_encoder="resnet"))
+        DaggerLearner(DaggerConfig(actor=ActorConfig(image_encoder="resnet")))
 
 
 @pytest.mark.skipif(torchrun() is None, reason="torchrun is not installed")
 def test_two_processes_imitate_in_sync_under_torchrun(tmp_path):
-    """Only warm-start iterations (PPO's start-of-learn broadcast never runs): ranks stay equal by themselves."""
+    """Rank 0's actor is broadcast at the start and gradients are averaged: ranks stay equal."""
     proc, digests = run_two_ranks(["run", *REACH, "learner.num_envs=1", "learner.max_iterations=2",
-                                   "learner.warm_start_iterations=2", "learner.warm_start_updates=3",
-                                   f"run.root={tmp_path}"], tmp_path)
+                                   "learner.updates=3", f"run.root={tmp_path}"], tmp_path)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert set(digests) == {"0", "1"} and digests["0"] == digests["1"]

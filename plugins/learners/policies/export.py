@@ -1,0 +1,117 @@
+"""Write a policy-only copy of a checkpoint (what ships as ``pretrained:NAME``):
+
+    .venv/bin/python -m skillforge.plugins.learners.policies.export runs/grasp-dagger/<stamp> grasp.pt
+
+The learner's training state (critic, optimizer) is dropped; the copy acts exactly like the original
+but cannot be resumed. Several runs before the target make an ensemble, one file that acts with the
+mean of their actions (the runs must share the task view and the network):
+
+    .venv/bin/python -m skillforge.plugins.learners.policies.export runs/grasp-dagger/A runs/grasp-dagger/B grasp.pt
+
+An ensemble source (a file or ``pretrained:NAME``) adds all its members: ``pretrained:grasp runs/grasp-dagger/C``.
+``--evaluation eval.json`` (what ``skillforge eval`` wrote) puts that table into the file, for ``skillforge show``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from skillforge.plugins.learners.policies.checkpoint import (
+    plain,
+    read_checkpoint,
+    resolve_checkpoint,
+    write_policy_file,
+)
+from skillforge.plugins.learners.policies.policy import ENSEMBLE_RULES
+from skillforge.plugins.learners.policies.provenance import provenance
+
+from skillforge.errors import CheckpointError, SkillforgeError
+
+EVALUATION_KEYS = ("source", "task", "cases", "trials", "seed", "success_rate", "per_object", "per_category",
+                   "per_case", "per_group", "per_view", "random_baseline")
+
+
+def export_policy(source: Path, target: Path, evaluation: dict[str, Any] | None = None) -> Path:
+    """A policy-only copy of a checkpoint (actor weights and metadata)."""
+    return export_ensemble([source], target, evaluation=evaluation)
+
+
+def export_ensemble(sources: list[Path], target: Path, rule: str = "mean",
+                    evaluation: dict[str, Any] | None = None) -> Path:
+    """One policy-only file holding the actors of several runs of one recipe (seeds, say): it acts with the mean
+    of their actions. The members must see the same observations, from the same task view, through the same
+    network; the file's config and metadata are the first member's, and ``members`` lists each member's origin,
+    iterations and config. A source that is an ensemble already adds all its members. ``rule`` is how they
+    combine (``policy.EnsembleActor``)."""
+    if rule not in ENSEMBLE_RULES:
+        raise CheckpointError(f"ensemble rule {rule!r} is not one of {', '.join(ENSEMBLE_RULES)}")
+    payloads = [read_checkpoint(path, for_training=False) for path in sources]
+    first = payloads[0]["skillforge"]
+    for path, payload in zip(sources[1:], payloads[1:], strict=True):
+        _check_member(path, payload["skillforge"], sources[0], first)
+    members, state_dicts = [], []
+    for path, payload in zip(sources, payloads, strict=True):
+        meta = payload["skillforge"]
+        if "member_state_dicts" in payload:
+            members += meta["members"]
+            state_dicts += payload["member_state_dicts"]
+        else:
+            members.append({"exported_from": str(path), "iteration": meta["iteration"], "config": meta.get("config"),
+                            "provenance": meta.get("provenance")})
+            state_dicts.append(payload["actor_state_dict"])
+    meta = {**first, "policy_only": True, "exported_from": str(sources[0]), "export_provenance": provenance()}
+    if evaluation is not None:
+        meta["evaluation"] = {k: v for k, v in evaluation.items() if k in EVALUATION_KEYS}
+    file: dict[str, Any] = {"actor_state_dict": state_dicts[0]}
+    if len(state_dicts) > 1:
+        meta.update(members=members, ensemble_rule=rule)
+        file["member_state_dicts"] = state_dicts
+    else:
+        meta.pop("members", None)
+        meta.pop("ensemble_rule", None)
+    return write_policy_file(target, {**file, "skillforge": plain(meta)})
+
+
+def _check_member(path: Path, meta: dict[str, Any], first_path: Path, first: dict[str, Any]) -> None:
+    for key in ("spaces", "model"):
+        if meta.get(key) != first.get(key):
+            raise CheckpointError(f"ensemble member {path} has other {key} than {first_path}; members must be "
+                                  "runs of one task view and one network (differing only in seed, say)")
+    view, first_view = meta.get("view") or {}, first.get("view") or {}
+    differ = sorted(key for key in set(view) | set(first_view) if view.get(key) != first_view.get(key))
+    if differ:
+        key = differ[0]
+        raise CheckpointError(f"ensemble member {path} was trained with task.{key}={view.get(key)} where "
+                              f"{first_path} has {first_view.get(key)}; members must see one task view (the "
+                              "file's config, which eval and the policy skill check the view against, is the "
+                              "first member's)")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("sources", nargs="+", help="run directories, checkpoint files or pretrained:NAME "
+                                                    "(several: an ensemble)")
+    parser.add_argument("target", type=Path, help="the .pt file to write")
+    parser.add_argument("--rule", default="mean", choices=ENSEMBLE_RULES,
+                        help="how an ensemble's members combine: their mean action, or the member action nearest "
+                             "the others")
+    parser.add_argument("--evaluation", type=Path, help="an eval.json of this policy, kept in the file")
+    args = parser.parse_args(argv)
+    try:
+        evaluation = json.loads(args.evaluation.read_text()) if args.evaluation else None
+        print(export_ensemble([resolve_checkpoint(s) for s in args.sources], args.target, args.rule, evaluation))
+    except (OSError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except SkillforgeError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
