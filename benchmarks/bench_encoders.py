@@ -6,7 +6,7 @@ the executed actions the expert's, half uniform random, as a DAgger set would ho
 by minibatch MSE and prints the validation error per action dimension every ``--report`` steps,
 against the labels' variance (what predicting the mean scores), and the error on as many training
 samples (a training error far below the validation error is memorization). ``--task`` overrides
-pick the camera, e.g. the recipe's ``task.camera_distance=0.66 task.camera_elevation=62``. Run:
+pick the camera, e.g. the recipe's ``task.cameras.distance=0.66 task.cameras.elevation=62``. Run:
 
     python benchmarks/bench_encoders.py [--samples 40000] [--steps 1500] [--json] [--task KEY=VALUE ...]
 """
@@ -37,7 +37,7 @@ def collect(job: tuple[int, int, list[str]]) -> dict[str, np.ndarray]:
     from skillforge.plugin_manager import load_plugins
 
     registry = load_plugins().registry
-    env = build_env(compose(registry, ["task=grasp", "task.num_objects=1", *task_overrides], need_learner=False))
+    env = build_env(compose(registry, ["task=grasp", "task.objects.count=1", *task_overrides], need_learner=False))
     task, rng = env.unwrapped, np.random.default_rng(seed)
     rows: dict[str, list] = {"image": [], "proprio": [], "privileged": [], "label": []}
     obs, _ = env.reset(seed=seed)
@@ -61,10 +61,10 @@ def fit(name: str, overrides: dict, shift: int, data: dict[str, np.ndarray], val
     import gymnasium
     import torch
     from rsl_rl.utils import resolve_class
-    from skillforge.plugins.learners.ppo.config import DEFAULT
     from skillforge.plugins.learners.dagger.imitation import random_shift
-    from skillforge.plugins.learners.ppo.learner import build_train_cfg
     from skillforge.plugins.learners.policies.observations import ObservationLayout
+    from skillforge.plugins.learners.ppo.config import DEFAULT
+    from skillforge.plugins.learners.ppo.learner import build_train_cfg
 
     torch.manual_seed(seed)
     space = gymnasium.spaces.Dict({k: gymnasium.spaces.Box(-np.inf, np.inf, data[k].shape[1:], data[k].dtype)

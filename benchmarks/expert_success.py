@@ -40,7 +40,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=5000)
     parser.add_argument("--objects-per-tray", type=int, default=1)
     parser.add_argument("--set", action="append", default=[], metavar="task.KEY=VALUE",
-                        help="a task setting, e.g. task.expert_grasp_slack=1 (repeatable)")
+                        help="a task setting, e.g. task.expert.grasp_slack=1 (repeatable)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     result = measure(args.objects, args.episodes, args.seed, args.objects_per_tray, tuple(args.set))

@@ -11,6 +11,6 @@ def expert_env(objects: str, per_tray: int = 1, overrides: tuple[str, ...] = ())
     from skillforge.plugin_manager import load_plugins
 
     registry = load_plugins().registry
-    resolved = compose(registry, ["task=grasp", f"task.num_objects={per_tray}", f"task.objects={objects}",
-                                  "task.image_obs=false", *overrides], need_learner=False)
+    resolved = compose(registry, ["task=grasp", f"task.objects.count={per_tray}", f"task.objects={objects}",
+                                  "task.cameras.render=false", *overrides], need_learner=False)
     return EnvFactory(resolved.to_dict())(0)

@@ -36,8 +36,8 @@ def measure(source: str, objects: str, trials: int, seed: int, expert_last: int 
     resolved = compose(plugins.registry, [f"task.objects={objects}"], base_config=policy.config, need_learner=False)
     env = EnvFactory(resolved.to_dict(), plugins=plugins)(0)
     task = env.unwrapped
-    if expert_last and not task.config.auto_descend:
-        raise SystemExit("--expert-last counts the descents before the close: it needs task.auto_descend=true")
+    if expert_last and not task.config.actions.auto_descend:
+        raise SystemExit("--expert-last counts the descents before the close: it needs task.actions.auto_descend=true")
     results: dict[str, dict] = {}
     for name in task.source.targets.names():
         rows = []

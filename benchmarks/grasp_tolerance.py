@@ -65,7 +65,7 @@ def main() -> None:
     parser.add_argument("--trials", type=int, default=10)
     parser.add_argument("--seed", type=int, default=10_000, help="the first trial's seed (skillforge eval's seed=)")
     parser.add_argument("--set", action="append", default=[], metavar="task.KEY=VALUE",
-                        help="a task setting, e.g. task.grasp_height=0.015 (repeatable)")
+                        help="a task setting, e.g. task.actions.grasp_height=0.015 (repeatable)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     results = measure(args.objects, args.trials, args.seed, tuple(args.set))

@@ -65,11 +65,11 @@ def r_squared(actor, layout, obs: dict, labels: np.ndarray) -> list[float]:
 def probe(config: str, overrides: tuple[str, ...], episodes: int, updates: int, seed: int, noise: float,
           train_overrides: tuple[str, ...] = ()) -> dict:
     import torch
-    from skillforge.plugins.learners.ppo.config import resolve_hyperparameters
     from skillforge.plugins.learners.dagger.imitation import DemonstrationSet, fit_actor
-    from skillforge.plugins.learners.ppo.learner import build_train_cfg
     from skillforge.plugins.learners.policies.observations import ObservationLayout
     from skillforge.plugins.learners.policies.policy import build_actor
+    from skillforge.plugins.learners.ppo.config import resolve_hyperparameters
+    from skillforge.plugins.learners.ppo.learner import build_train_cfg
     from skillforge.tasks.grasp.objects.tools import TEST_TOOLS
 
     from skillforge.config import compose
@@ -113,9 +113,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--config", default="examples/grasp_tools.yaml", help="the run config whose task and actor to probe")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                        help="an override on top of the config, e.g. task.start_yaw_range=0 (repeatable)")
+                        help="an override on top of the config, e.g. task.start.yaw_range=0 (repeatable)")
     parser.add_argument("--train-set", action="append", default=[], metavar="KEY=VALUE",
-                        help="an override for the training episodes only, e.g. task.randomize=true (repeatable)")
+                        help="an override for the training episodes only, e.g. task.cameras.randomize=true (repeatable)")
     parser.add_argument("--episodes", type=int, default=600, help="training episodes (held-out random: half)")
     parser.add_argument("--updates", type=int, default=1200)
     parser.add_argument("--noise", type=float, default=0.6, help="std of the noise on the non-expert steps")

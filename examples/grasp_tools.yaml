@@ -9,7 +9,7 @@
 #   bash examples/train_grasp_ensemble.sh grasp.pt
 # The members were trained as learner=ppo with a warm start as long as the run (learner.warm_start_*), before
 # dagger was a learner of its own; these are the same keys in dagger's terms (docs/lab/ names "the recipe" of
-# runs 40-65 as it was then: add `learner.last_weight=5 task.descend_step=0.03`).
+# runs 40-65 as it was then: add `learner.last_weight=5 task.actions.descend_step=0.03`).
 # PPO on top of it is a second run: skillforge run task=grasp learner=ppo learner.init=runs/grasp-dagger/<stamp>
 # with this file's task keys and the actor keys below (plugins/learners/dagger/README.md).
 # Any key can still be overridden on the command line after config=.
@@ -17,12 +17,16 @@ select:
   task: grasp
   learner: dagger
 task:
-  num_objects: 1
-  camera_distance: 0.66
-  camera_elevation: 62
-  start_yaw_range: 0  # the jaw starts at yaw 0, as pybullet's Kuka does: it makes the turn learnable
-  camera_wrist: true  # the hand's view: an object's angle in it is the turn still needed
-  descend_step: 0.015  # 19 moves before the close instead of 10: more chances to correct where it lands
+  objects:
+    count: 1
+  start:
+    yaw_range: 0  # the jaw starts at yaw 0, as pybullet's Kuka does: it makes the turn learnable
+  actions:
+    descend_step: 0.015  # 19 moves before the close instead of 10: more chances to correct where it lands
+  cameras:
+    distance: 0.66
+    elevation: 62
+    wrist: true  # the hand's view: an object's angle in it is the turn still needed
 learner:
   max_iterations: 40
   updates: 150

@@ -79,11 +79,52 @@ def cmd_eval(args: argparse.Namespace) -> int:
 
 
 def cmd_show(args: argparse.Namespace) -> int:
+    """The resolved config with help and the task's capabilities, or, for a policy source, its card."""
     from skillforge.config import compose, describe
 
-    registry = _plugins().registry
-    print(describe(compose(registry, args.overrides)))
+    plugins = _plugins()
+    if args.overrides and "=" not in args.overrides[0]:
+        print(_describe_policy(args.overrides[0], plugins))
+        return 0
+    resolved = compose(plugins.registry, args.overrides)
+    print(describe(resolved))
+    print(_describe_capabilities(resolved))
     return 0
+
+
+def _describe_capabilities(resolved) -> str:
+    from skillforge.capabilities import CAPABILITIES, capabilities_of
+    from skillforge.env_factory import build_env
+
+    env = build_env(resolved)
+    try:
+        has = capabilities_of(env.unwrapped)
+    finally:
+        env.close()
+    lines = [f"capabilities:  # of task '{resolved.selection['task']}' (skillforge.capabilities, docs/DESIGN.md)"]
+    for name, (protocol, enables) in CAPABILITIES.items():
+        lines.append(f"  {name}: {'yes' if has[name] else 'no'}  # {protocol.__name__}: {enables}")
+    return "\n".join(lines)
+
+
+def _describe_policy(source: str, plugins) -> str:
+    """A policy's card (learner, iterations, provenance, view), its evaluation table and its training config."""
+    import yaml
+
+    from skillforge.eval_report import markdown_table
+    from skillforge.evaluation import load_policy
+
+    policy = load_policy(source, plugins)
+    card = dict(getattr(policy, "card", None) or {"source": source})  # a policy may carry no card (hookspecs)
+    evaluation = card.pop("evaluation", None)
+    parts = [yaml.safe_dump({"policy": card}, sort_keys=False, default_flow_style=None, width=110).rstrip()]
+    if evaluation:
+        table = markdown_table(evaluation, evaluation.get("case_kind", "object"), evaluation.get("group_kind", "category"))
+        parts += ["evaluation (stored in the file):", table.rstrip()]
+    if policy.config:
+        parts.append(yaml.safe_dump({"trained with": policy.config}, sort_keys=False, default_flow_style=None,
+                                    width=110).rstrip())
+    return "\n".join(parts)
 
 
 def cmd_list(args: argparse.Namespace) -> int:
@@ -155,8 +196,10 @@ def build_parser() -> argparse.ArgumentParser:
                                                  "baseline=, seed=, root=, device=")
     ev.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
     ev.set_defaults(func=cmd_eval)
-    show = sub.add_parser("show", help="print the fully resolved config with defaults and help")
-    show.add_argument("overrides", nargs="*")
+    show = sub.add_parser("show", help="print the fully resolved config with defaults, help and the task's "
+                                       "capabilities; or a policy's card: skillforge show pretrained:grasp")
+    show.add_argument("overrides", nargs="*", help="key=value overrides, or one policy source (run dir, .pt, "
+                                                   "pretrained:NAME)")
     show.set_defaults(func=cmd_show)
     lst = sub.add_parser("list", help="list registered components of one kind")
     lst.add_argument("kind", choices=sorted(KIND_PLURALS))

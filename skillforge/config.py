@@ -200,6 +200,26 @@ def field_docs(classes: dict[str, type]) -> dict[str, tuple[str, Any, str]]:
     return docs
 
 
+def group_shorthands(classes: dict[str, type]) -> dict[str, str]:
+    """Dotted config groups that take a bare value, and the field it sets: a group's dataclass declares it as
+    ``SHORTHAND: ClassVar[str] = "set"``, so ``task.objects=tools`` means ``task.objects.set=tools``."""
+    found: dict[str, str] = {}
+
+    def visit(prefix: str, cls: type) -> None:
+        hints = typing.get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            hint = hints.get(f.name, f.type)
+            if dataclasses.is_dataclass(hint):
+                shorthand = getattr(hint, "SHORTHAND", None)
+                if shorthand:
+                    found[f"{prefix}{f.name}"] = f"{prefix}{f.name}.{shorthand}"
+                visit(f"{prefix}{f.name}.", hint)  # type: ignore[arg-type]
+
+    for section, cls in classes.items():
+        visit(f"{section}.", cls)
+    return found
+
+
 def _type_name(hint: Any) -> str:
     if isinstance(hint, type):
         return hint.__name__
@@ -246,6 +266,9 @@ def compose(registry: Registry, overrides: list[str], base_config: dict[str, Any
             cli[full] = cli.pop(short)
     classes = _section_classes(specs)
     docs = field_docs(classes)
+    for group, key in group_shorthands(classes).items():
+        if group in cli:
+            cli[key] = cli.pop(group)
 
     base = OmegaConf.create({"seed": 0})
     for name, cls in classes.items():

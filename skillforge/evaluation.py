@@ -154,8 +154,8 @@ def evaluate(source: str, factory: EnvFactory, cfg: EvalConfig, *, plugins: Plug
         return summarize_outcomes({c.name: results for c, results in zip(plan.cases, per_case, strict=True)},
                                   {c.name: c.group for c in plan.cases}, plan.case_kind, plan.group_kind)
 
-    result = {"source": source, "task": task_name, "cases": plan.description or "-", "trials": cfg.trials,
-              "seed": cfg.seed, **table(outcomes[source])}
+    result = {"source": source, "task": task_name, "cases": plan.description or "-", "case_kind": plan.case_kind,
+              "group_kind": plan.group_kind, "trials": cfg.trials, "seed": cfg.seed, **table(outcomes[source])}
     if "random" in outcomes and source != "random":
         result["random_baseline"] = table(outcomes["random"])
     result["wall_time_s"] = round(time.perf_counter() - started, 2)

@@ -287,11 +287,11 @@ def test_the_soft_argmax_finds_a_bright_spot_where_it_is():
 
 
 def test_keypoint_actors_train_export_and_load_like_the_flat_cnn(tmp_path, capsys):
-    assert main(["run", "task=grasp", "learner=dagger", "task.num_objects=1", "learner.actor.image_encoder=keypoints",
+    assert main(["run", "task=grasp", "learner=dagger", "task.objects.count=1", "learner.actor.image_encoder=keypoints",
                  "learner.actor.cnn_kernels=[8,3]", "learner.actor.cnn_strides=[4,1]", "learner.actor.cnn_channels=[8,8]",
                  "learner.rollout_steps=8", "learner.batch_size=4", "learner.max_iterations=2",
                  "learner.updates=2", "learner.eval_episodes=0",
-                 "learner.progress=false", "learner.subprocess_envs=false", "task.pool_size=2",
+                 "learner.progress=false", "learner.subprocess_envs=false", "task.objects.pool_size=2",
                  "trace=false", f"run.root={tmp_path}"]) == 0
     run_dir = Path(capsys.readouterr().out.strip().splitlines()[-1])
     from skillforge.plugins.learners.policies.models import KeypointCNNModel

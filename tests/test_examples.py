@@ -74,17 +74,24 @@ def test_the_grasp_recipe_is_what_trained_the_shipped_checkpoint():
     """examples/grasp_tools.yaml and pretrained:grasp must not drift apart: the shipped policy is seeds 0-5 of the
     recipe (README, docs/RESULTS.md), so every key the recipe sets is the value each member's training run had."""
     import yaml
-    from skillforge.plugins.learners.policies.checkpoint import read_checkpoint
-    from skillforge.plugins.learners.ppo.plugin import checkpoint_for
+    from skillforge.plugins.learners.policies.checkpoint import read_checkpoint, resolve_checkpoint
 
     from skillforge.evaluation import load_policy
     from skillforge.plugin_manager import load_plugins
 
     recipe = yaml.safe_load((ROOT / "examples" / "grasp_tools.yaml").read_text())
-    meta = read_checkpoint(checkpoint_for("pretrained:grasp"), for_training=False)["skillforge"]
+    meta = read_checkpoint(resolve_checkpoint("pretrained:grasp"), for_training=False)["skillforge"]
     members = meta.get("members") or [meta]  # an ensemble's members, or the one run
-    assert load_policy("pretrained:grasp", load_plugins()).config == members[0]["config"]
+    assert meta["learner"] == "dagger" and load_policy("pretrained:grasp", load_plugins()).config == members[0]["config"]
     assert sorted(member["config"]["seed"] for member in members) == [0, 1, 2, 3, 4, 5]
+
+    def leaves(section, prefix=""):
+        for key, value in section.items():
+            if isinstance(value, dict):
+                yield from leaves(value, f"{prefix}{key}.")
+            else:
+                yield f"{prefix}{key}", value
+
     for member in members:
         trained = member["config"]
         assert trained["select"]["task"] == recipe["select"]["task"]
@@ -92,9 +99,12 @@ def test_the_grasp_recipe_is_what_trained_the_shipped_checkpoint():
         # the wall-time budget may differ as long as it stopped none of them
         assert member["iteration"] == recipe["learner"]["max_iterations"]
         for section in ("task", "learner"):
-            for key, value in recipe[section].items():
+            for key, value in leaves(recipe[section]):
                 if key != "max_wall_time_s":
-                    assert trained[section][key] == value, f"{section}.{key}: recipe {value}, checkpoint {trained[section][key]}"
+                    got = trained[section]
+                    for part in key.split("."):
+                        got = got[part]
+                    assert got == value, f"{section}.{key}: recipe {value}, checkpoint {got}"
 
 
 def test_the_ensemble_script_trains_a_member_per_seed_and_exports_them_as_one_policy(tmp_path):

@@ -37,14 +37,14 @@ def env():
 
 @pytest.fixture(scope="module")
 def select_env():
-    env = make_env("task.objects=tools_select", "task.num_objects=1")
+    env = make_env("task.objects=tools_select", "task.objects.count=1")
     yield env
     env.close()
 
 
 @pytest.fixture(scope="module")
 def tools_env():
-    env = make_env("task.objects=tools", "task.distractors=4")
+    env = make_env("task.objects=tools", "task.objects.distractors=4")
     yield env
     env.close()
 
@@ -73,7 +73,7 @@ def test_grasp_is_a_gymnasium_env_id_with_its_defaults():
 
 
 def test_four_cameras_give_four_different_views_stacked_on_the_channels():
-    env = make_env("task.cameras=4", "task.image_size=32")
+    env = make_env("task.cameras.count=4", "task.cameras.image_size=32")
     obs, _ = env.reset(seed=1)
     assert obs["image"].shape == (32, 32, 12) and env.observation_space.contains(obs)
     views = [obs["image"][:, :, 3 * k:3 * k + 3].astype(int) for k in range(4)]
@@ -98,7 +98,7 @@ def test_random_policy_episodes_end_with_one_grasp_within_max_steps(env):
 @pytest.mark.parametrize("overrides", [(), ("task.max_steps=4",)])
 def test_steps_until_close_counts_down_to_the_step_whose_end_closes_the_jaw(overrides):
     """The bottom of the descent, or the last step when that comes first (benchmarks/grasp_errors.py uses it)."""
-    env = make_env("task.num_objects=1", "task.image_obs=false", *overrides)
+    env = make_env("task.objects.count=1", "task.cameras.render=false", *overrides)
     env.reset(seed=0)
     counts = []
     while True:
@@ -109,7 +109,7 @@ def test_steps_until_close_counts_down_to_the_step_whose_end_closes_the_jaw(over
     assert terminated and counts == list(range(len(counts), 0, -1))
     assert len(counts) == (4 if overrides else counts[0]) and counts[0] <= env.config.max_steps
     env.close()
-    free = make_env("task.num_objects=1", "task.image_obs=false", "task.auto_descend=false")
+    free = make_env("task.objects.count=1", "task.cameras.render=false", "task.actions.auto_descend=false")
     free.reset(seed=0)
     assert free.steps_until_close() is None
     free.close()
@@ -121,7 +121,7 @@ def test_scripted_grasp_lifts_each_test_tool_and_holds_it(tools_env, tool):
     info = scripted_grasp(tools_env)
     q = info["quantities"]
     assert info["success"] and q["lifted_object"] == tool
-    assert q["object_height"] >= 0.2 and q["slip"] < tools_env.config.max_slip
+    assert q["object_height"] >= 0.2 and q["slip"] < tools_env.config.lift.max_slip
 
 
 @pytest.mark.parametrize("tool", SELECTION_TOOLS)
@@ -176,7 +176,7 @@ def test_reset_options_put_exactly_the_named_object_and_k_distractors_in_the_tra
     assert all(name.startswith("random_") for name in info["objects"][1:])
     rows = obs["privileged"].reshape(-1, 7)
     assert np.all(np.any(rows[:4] != 0, axis=1)) and np.all(rows[4:] == 0)
-    half = np.asarray(tools_env.config.tray_size) / 2
+    half = np.asarray(tools_env.config.tray.size) / 2
     assert np.all(np.abs(rows[:4, :2]) <= half) and np.all(np.abs(rows[:4, 2]) < 0.1)  # in the tray, at rest
     for slot in set(range(len(tools_env.slots))) - set(tools_env.active_slots):  # the rest are parked
         geoms = tools_env.slots.geom_ids[slot]
@@ -190,7 +190,7 @@ def test_reset_options_put_exactly_the_named_object_and_k_distractors_in_the_tra
 def test_reset_options_that_cannot_be_honoured_are_clear_errors(tools_env):
     with pytest.raises(skillforge.ConfigError, match="not in object set"):
         tools_env.reset(options={"objects": ["spirit_level"]})
-    with pytest.raises(skillforge.ConfigError, match="task.num_objects"):
+    with pytest.raises(skillforge.ConfigError, match="task.objects.count"):
         tools_env.reset(options={"objects": ["hammer"], "distractors": 9})
 
 
@@ -198,8 +198,8 @@ def test_the_jaw_starts_at_yaw_zero_unless_start_yaw_range_spreads_it():
     def start_yaws(env):
         return [float(np.arctan2(*env.reset(seed=seed)[0]["proprio"][3:5])) for seed in range(4)]
 
-    spread = make_env("task.num_objects=1", "task.image_obs=false", "task.start_yaw_range=1.5708")
-    fixed = make_env("task.num_objects=1", "task.image_obs=false")
+    spread = make_env("task.objects.count=1", "task.cameras.render=false", "task.start.yaw_range=1.5708")
+    fixed = make_env("task.objects.count=1", "task.cameras.render=false")
     try:
         assert np.ptp(start_yaws(spread)) > 0.3
         assert start_yaws(fixed) == pytest.approx([0.0] * 4, abs=0.01)  # as in pybullet's Kuka: angle 0
@@ -209,7 +209,7 @@ def test_the_jaw_starts_at_yaw_zero_unless_start_yaw_range_spreads_it():
 
 
 def test_first_frame_keeps_the_reset_image_through_the_episode_and_renews_it_at_reset():
-    env = make_env("task.num_objects=1", "task.first_frame=true")
+    env = make_env("task.objects.count=1", "task.cameras.first_frame=true")
     try:
         obs, _ = env.reset(seed=3)
         first = obs["first_image"].copy()
@@ -223,13 +223,13 @@ def test_first_frame_keeps_the_reset_image_through_the_episode_and_renews_it_at_
         assert not np.array_equal(obs["first_image"], first)
     finally:
         env.close()
-    plain = make_env("task.image_obs=false")
+    plain = make_env("task.cameras.render=false")
     assert "first_image" not in plain.observation_space.spaces
     plain.close()
 
 
 def test_the_wrist_camera_rides_the_hand_looks_down_the_approach_axis_and_turns_with_the_jaw():
-    env = make_env("task.num_objects=1", "task.camera_wrist=true")
+    env = make_env("task.objects.count=1", "task.cameras.wrist=true")
     try:
         obs, _ = env.reset(seed=3)
         assert env.observation_space["wrist_image"].contains(obs["wrist_image"])
@@ -246,12 +246,12 @@ def test_the_wrist_camera_rides_the_hand_looks_down_the_approach_axis_and_turns_
             np.testing.assert_allclose(data.site_xpos[site] - data.cam_xpos[cam], 0.045 * tcp[:, 2], atol=1e-9)
         tray = np.array([0.25, 0.35, 0.45]) * 255  # looking down from 30 cm: mostly tray and object, lit
         assert np.abs(obs["wrist_image"].reshape(-1, 3).mean(axis=0) - tray).max() < 80
-        assert task.view_config()["camera_wrist"] is True  # a policy trained with it is refused without it
+        assert task.view_config()["cameras.wrist"] is True  # a policy trained with it is refused without it
     finally:
         env.close()
-    with pytest.raises(skillforge.ConfigError, match="task.camera_wrist_fovy=0.0"):
-        make_env("task.camera_wrist=true", "task.camera_wrist_fovy=0")
-    plain = make_env("task.image_obs=false")
+    with pytest.raises(skillforge.ConfigError, match="task.cameras.wrist_fovy=0.0"):
+        make_env("task.cameras.wrist=true", "task.cameras.wrist_fovy=0")
+    plain = make_env("task.cameras.render=false")
     assert "wrist_image" not in plain.observation_space.spaces
     plain.close()
 
@@ -259,7 +259,7 @@ def test_the_wrist_camera_rides_the_hand_looks_down_the_approach_axis_and_turns_
 def test_episodes_swap_objects_without_recompiling_until_the_pool_is_spent(env):
     env.reset(seed=6)
     model, seen = env.model, []
-    for _ in range(env.config.pool_episodes - 1):
+    for _ in range(env.config.objects.pool_episodes - 1):
         _, info = env.reset()
         assert env.model is model
         seen.append(tuple(info["objects"]))
@@ -300,7 +300,7 @@ def test_nan_action_is_an_action_error(env):
 
 
 def test_manual_descent_has_a_five_d_action_and_closing_lifts():
-    env = make_env("task.objects=tools", "task.auto_descend=false")
+    env = make_env("task.objects=tools", "task.actions.auto_descend=false")
     assert env.action_space.shape == (5,)
     env.reset(seed=9, options={"objects": ["rebar"]})
     _, _, terminated, _, info = env.step(np.array([0, 0, 0, 0, 1.0]))  # close high above the tray
@@ -313,7 +313,7 @@ def test_manual_descent_has_a_five_d_action_and_closing_lifts():
 
 
 def test_randomize_changes_cameras_light_and_colours_but_not_the_objects():
-    env = make_env("task.randomize=true")
+    env = make_env("task.cameras.randomize=true")
     env.reset(seed=10)
     cam, light, rgba = env.model.cam_pos.copy(), env.model.light_dir.copy(), env.model.geom_rgba.copy()
     env.reset()

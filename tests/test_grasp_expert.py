@@ -38,7 +38,7 @@ def test_with_the_wide_cost_the_expert_grasps_the_clamp_by_an_arm_not_across_bar
             env.close()
 
     assert clamp_width() > 0.06  # the best-holding grasp spans 66 mm of the 78 the jaw allows
-    assert clamp_width("task.expert_wide_cost=1") < 0.03
+    assert clamp_width("task.expert.wide_cost=1") < 0.03
 
 
 def test_soft_saturation_keeps_the_unit_range_and_the_order_beyond_it():
@@ -61,7 +61,7 @@ def test_the_soft_clipped_expert_moves_exactly_as_the_clipped_one_and_labels_the
         finally:
             env.close()
 
-    (clipped, clipped_end, clipped_ok), (soft, soft_end, soft_ok) = episode(), episode("task.expert_soft_clip=true")
+    (clipped, clipped_end, clipped_ok), (soft, soft_end, soft_ok) = episode(), episode("task.expert.soft_clip=true")
     assert np.array_equal(np.clip(soft, -1, 1), clipped)
     assert np.max(np.abs(soft)) > 1.0  # the first step's turn or move is more than one step's worth
     assert np.allclose(soft_end, clipped_end) and soft_ok == clipped_ok
@@ -86,12 +86,12 @@ def test_slack_never_trades_an_unblocked_grasp_for_a_blocked_one_and_turning_cou
 
 def make_env(*overrides: str):
     registry = load_plugins().registry
-    return build_env(compose(registry, ["task=grasp", "learner=scripted", "task.objects=tools", "task.num_objects=1",
-                                        "task.image_obs=false", *overrides]))
+    return build_env(compose(registry, ["task=grasp", "learner=scripted", "task.objects=tools", "task.objects.count=1",
+                                        "task.cameras.render=false", *overrides]))
 
 
-@pytest.mark.parametrize("setting", ["task.expert_grasp_slack=0", "task.expert_grasp_slack=0.2",
-                                     "task.expert_wide_cost=1"])
+@pytest.mark.parametrize("setting", ["task.expert.grasp_slack=0", "task.expert.grasp_slack=0.2",
+                                     "task.expert.wide_cost=1"])
 def test_the_expert_lifts_every_test_tool_with_slack_or_the_wide_cost(setting):
     env = make_env(setting)
     try:

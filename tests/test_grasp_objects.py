@@ -74,7 +74,7 @@ def test_revision_1_is_the_family_every_earlier_result_used_and_revision_2_adds_
     assert 0.1 < len(bladed) / len(revised) < 0.2
     thinnest = min(float(p.bounds[1][2] - p.bounds[0][2]) for o in bladed for p in o.parts)
     assert thinnest < 0.004  # blades 3-6 mm thick: thinner than any part of revision 1
-    with pytest.raises(ConfigError, match=r"revision 3 is unknown \(task.random_revision\); valid: 1, 2"):
+    with pytest.raises(ConfigError, match=r"revision 3 is unknown \(task.objects.random_revision\); valid: 1, 2"):
         load_object_set("random", revision=3)
 
 

@@ -19,7 +19,7 @@ def run(capsys, *args) -> tuple[Path, dict]:
 
 
 def test_scripted_pick_into_the_bin_with_a_retry(tmp_path, capsys):
-    run_dir, summary = run(capsys, "task=grasp", "task.bin=true", "learner=skills", f"skills={PICK_TO_BIN}",
+    run_dir, summary = run(capsys, "task=grasp", "task.tray.bin=true", "learner=skills", f"skills={PICK_TO_BIN}",
                            "learner.success=in_bin", "episodes=3", "seed=0", f"run.root={tmp_path}")
     assert summary["success_rate"] >= 2 / 3  # the expert's grasp point; most picks land in the bin
     spans = read_skill_spans(run_dir / "trace.rrd")
@@ -39,7 +39,7 @@ def trained(tmp_path_factory) -> Path:
 
 
 def test_a_policy_skill_hands_over_to_ik_skills(trained, tmp_path, capsys):
-    run_dir, summary = run(capsys, "task=grasp", "task.bin=true", "learner=skills",
+    run_dir, summary = run(capsys, "task=grasp", "task.tray.bin=true", "learner=skills",
                            f"skills=policy(checkpoint={trained}) > place(at=bin, height=0.05)",
                            "learner.success=composition", "episodes=1", f"run.root={tmp_path}")
     spans = {s["skill"]: s for s in read_skill_spans(run_dir / "trace.rrd")}
@@ -50,11 +50,11 @@ def test_a_policy_skill_hands_over_to_ik_skills(trained, tmp_path, capsys):
 
 
 def test_a_policy_skill_refuses_a_camera_it_was_not_trained_with(trained, tmp_path, capsys):
-    args = ["run", "task=grasp", "task.camera_distance=0.66", "learner=skills", "episodes=1",
+    args = ["run", "task=grasp", "task.cameras.distance=0.66", "learner=skills", "episodes=1",
             "learner.progress=false", f"run.root={tmp_path}"]
     assert main([*args, f"skills=policy(checkpoint={trained})"]) != 0
     error = capsys.readouterr().err
-    assert "task.camera_distance=0.66" in error and "pass task.camera_distance=0.85" in error
+    assert "task.cameras.distance=0.66" in error and "pass task.cameras.distance=0.85" in error
     assert main([*args, f"skills=policy(checkpoint={trained}, check_view=false)"]) == 0  # on the user's word
 
 
@@ -70,7 +70,7 @@ def test_a_failed_grasp_falls_back_to_a_grasp_at_another_pose(tmp_path, capsys):
     the two fallbacks lift one on mujoco 4.0.1 and none on 4.1.0; in all eight, three of four and two of four."""
     run_dir, summary = run(capsys, "task=grasp", "learner=skills", f"skills={FALLBACK_PICK}", "episodes=8",
                            "learner.success=composition", f"run.root={tmp_path}", "task.objects=tools",
-                           "task.num_objects=1")
+                           "task.objects.count=1")
     spans = read_skill_spans(run_dir / "trace.rrd")
     first_failed = [s for s in spans if s["path"].endswith("/fallback/0/sequence") and s["outcome"] == "failure"]
     second = [s for s in spans if s["path"].endswith("/fallback/1/sequence")]

@@ -198,14 +198,26 @@ class PolicyConfig(SkillConfig):
         "help": "refuse to start when the task's camera or image keys differ from the policy's training run"})
 
 
+_MISSING = object()
+
+
+def _lookup(data: dict, dotted: str) -> object:
+    for part in dotted.split("."):
+        if not isinstance(data, dict) or part not in data:
+            return _MISSING
+        data = data[part]
+    return data
+
+
 def view_mismatch(trained_task: dict, view: dict) -> dict[str, tuple]:
-    """Keys of the task's view (``ImageView.view_config``) whose value differs from the policy's training run."""
+    """Keys of the task's view (``ImageView.view_config``, dotted) whose value differs in the training run's task
+    section; a key the training run's config does not have is not compared."""
     differ = {}
     for key, now in view.items():
-        if key in trained_task:
-            plain_now = list(now) if isinstance(now, tuple) else now
-            if plain_now != trained_task[key]:
-                differ[key] = (trained_task[key], plain_now)
+        trained = _lookup(trained_task, key)
+        plain_now = list(now) if isinstance(now, tuple) else now
+        if trained is not _MISSING and plain_now != trained:
+            differ[key] = (trained, plain_now)
     return differ
 
 
@@ -219,10 +231,16 @@ class PolicySkill(Skill):
     name = "policy"
 
     def prepare(self, plugins) -> None:
+        from skillforge.config import compose, without_learner
+
         self.policy = plugins.load_policy(self.config.checkpoint, self.config.device)
         if self.policy is None:
             raise SkillError(f"policy(checkpoint={self.config.checkpoint}): no plugin can load it; "
                              "pass a run directory, a .pt checkpoint or pretrained:NAME")
+        self.trained_task: dict = {}
+        if self.policy.config:  # in today's layout, whatever version wrote it
+            trained = compose(plugins.registry, [], base_config=without_learner(self.policy.config), need_learner=False)
+            self.trained_task = trained.to_dict()["task"]
 
     def check_start(self, ex):
         if self.config.check_view and isinstance(ex.task, ImageView):
@@ -230,8 +248,7 @@ class PolicySkill(Skill):
         return "the task's episode is already over" if ex.episode_over else None
 
     def _check_view(self, view: dict) -> None:
-        trained = (self.policy.config or {}).get("task") or {}
-        differ = view_mismatch(trained, view)
+        differ = view_mismatch(self.trained_task, view)
         if differ:
             fix = " ".join(f"task.{key}={trained_value}" for key, (trained_value, _) in differ.items())
             now = ", ".join(f"task.{key}={value}" for key, (_, value) in differ.items())

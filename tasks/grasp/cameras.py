@@ -35,7 +35,7 @@ def add_wrist_camera(spec: mujoco.MjSpec, tool_site: str, back: float, fovy: flo
     looking along that axis with its image x along the site's x: it moves and turns with the jaw."""
     site = spec.site(tool_site)
     if site is None:
-        raise ConfigError(f"task.camera_wrist: the robot has no site '{tool_site}' to mount the wrist camera on")
+        raise ConfigError(f"task.cameras.wrist: the robot has no site '{tool_site}' to mount the wrist camera on")
     rot = np.empty(9)
     mujoco.mju_quat2Mat(rot, np.asarray(site.quat, float))
     rot = rot.reshape(3, 3)

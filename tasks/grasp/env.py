@@ -54,11 +54,11 @@ class GraspEnv(RobotTaskEnv):
     def __init__(self, config: GraspConfig, robot, reward=None, reward_name: str = "",
                  source: ObjectSource | None = None) -> None:
         check_config(config)
-        self.tray = TrayGeometry(center=tuple(config.tray_center), inner_size=tuple(config.tray_size))
-        self.rigs = camera_rigs(count=config.cameras, lookat=self.tray.origin, azimuth=config.camera_azimuth,
-                                elevation=config.camera_elevation, distance=config.camera_distance,
-                                fovy=config.camera_fovy, size=config.image_size)
-        self.camera_names = [rig.name for rig in self.rigs] + ([WRIST_CAMERA] if config.camera_wrist else [])
+        self.tray = TrayGeometry(center=tuple(config.tray.center), inner_size=tuple(config.tray.size))
+        self.rigs = camera_rigs(count=config.cameras.count, lookat=self.tray.origin, azimuth=config.cameras.azimuth,
+                                elevation=config.cameras.elevation, distance=config.cameras.distance,
+                                fovy=config.cameras.fovy, size=config.cameras.image_size)
+        self.camera_names = [rig.name for rig in self.rigs] + ([WRIST_CAMERA] if config.cameras.wrist else [])
         self.source = source or ObjectSource.from_config(config)
         self.pool = ObjectPool.empty()
         self.target_slots: list[int] = []
@@ -68,18 +68,18 @@ class GraspEnv(RobotTaskEnv):
         self._rest_z = np.zeros(0)
         super().__init__(config, robot, reward, reward_name)
         self.config: GraspConfig = config
-        hx, hy = config.tray_size[0] / 2 - 0.02, config.tray_size[1] / 2 - 0.02
-        cx, cy = config.tray_center
-        self.grasp_z = self.tray.floor_z + config.grasp_height
+        hx, hy = config.tray.size[0] / 2 - 0.02, config.tray.size[1] / 2 - 0.02
+        cx, cy = config.tray.center
+        self.grasp_z = self.tray.floor_z + config.actions.grasp_height
         self.controller = robot.controller(bounds=((cx - hx, cy - hy, self.grasp_z),
-                                                   (cx + hx, cy + hy, self.tray.floor_z + config.start_height)))
-        size, n_act = config.image_size, 3 if config.auto_descend else 5
-        image_space = gymnasium.spaces.Box(0, 255, (size, size, 3 * config.cameras), np.uint8)
+                                                   (cx + hx, cy + hy, self.tray.floor_z + config.start.height)))
+        size, n_act = config.cameras.image_size, 3 if config.actions.auto_descend else 5
+        image_space = gymnasium.spaces.Box(0, 255, (size, size, 3 * config.cameras.count), np.uint8)
         self.observation_space = gymnasium.spaces.Dict({
             "image": image_space,
-            **({"wrist_image": gymnasium.spaces.Box(0, 255, (size, size, 3), np.uint8)} if config.camera_wrist
+            **({"wrist_image": gymnasium.spaces.Box(0, 255, (size, size, 3), np.uint8)} if config.cameras.wrist
                else {}),
-            **({"first_image": image_space} if config.first_frame else {}),
+            **({"first_image": image_space} if config.cameras.first_frame else {}),
             "proprio": gymnasium.spaces.Box(_PROPRIO_LOW, _PROPRIO_HIGH, dtype=np.float32),
             "privileged": gymnasium.spaces.Box(-_REACH, _REACH, (config.max_objects * 7,), np.float32),
         })
@@ -95,14 +95,14 @@ class GraspEnv(RobotTaskEnv):
         quality = builder.spec.visual.quality  # coarser primitives: 48 px frames look the same, render 3x faster
         quality.numslices, quality.numstacks, quality.numquads = 12, 6, 1
         add_table_and_tray(builder.spec, self.tray)
-        if self.config.bin:
-            add_bin(builder.spec, self.tray, tuple(self.config.bin_pos))
+        if self.config.tray.bin:
+            add_bin(builder.spec, self.tray, tuple(self.config.tray.bin_pos))
         builder.attach_robot(self.robot)
         for rig in self.rigs:
             builder.add_camera(rig)
-        if self.config.camera_wrist:
+        if self.config.cameras.wrist:
             add_wrist_camera(builder.spec, ROBOT_PREFIX + self.robot.description.tool_site,
-                             self.config.camera_wrist_back, self.config.camera_wrist_fovy)
+                             self.config.cameras.wrist_back, self.config.cameras.wrist_fovy)
         for slot, obj in enumerate(self.pool.objects):
             add_object_slot(builder.spec, slot, obj, self.tray)
 
@@ -123,7 +123,7 @@ class GraspEnv(RobotTaskEnv):
         scene_geoms = [model.geom(n).id for n in ("table", "tray_floor", "tray_wall_px", "tray_wall_nx",
                                                   "tray_wall_py", "tray_wall_ny")]
         recolour = np.concatenate([np.array(scene_geoms, dtype=int), *self.slots.geom_ids])
-        self.look = SceneLook(model, self.rigs, self.config.camera_jitter, recolour)
+        self.look = SceneLook(model, self.rigs, self.config.cameras.jitter, recolour)
         if self._renderer is not None:
             self._renderer.bind(model)
 
@@ -142,7 +142,7 @@ class GraspEnv(RobotTaskEnv):
             self.slots.park(model, data, slot)
         self._start_arm(rng)
         self._drop_objects(rng)
-        if self.config.randomize:
+        if self.config.cameras.randomize:
             self.look.randomize(model, rng)
         mujoco.mj_forward(model, data)
         settle(self, self.active_slots)
@@ -160,16 +160,16 @@ class GraspEnv(RobotTaskEnv):
     def _start_arm(self, rng: np.random.Generator) -> None:
         """Teleport the arm top-down above a random point of the tray, the jaw within ``start_yaw_range`` of yaw 0, open."""
         cfg = self.config
-        xy = self.tray.origin[:2] + rng.uniform(-cfg.start_spread, cfg.start_spread, 2)
-        target = np.array([xy[0], xy[1], self.tray.floor_z + cfg.start_height])
-        yaw = float(rng.uniform(-cfg.start_yaw_range, cfg.start_yaw_range))
+        xy = self.tray.origin[:2] + rng.uniform(-cfg.start.spread, cfg.start.spread, 2)
+        target = np.array([xy[0], xy[1], self.tray.floor_z + cfg.start.height])
+        yaw = float(rng.uniform(-cfg.start.yaw_range, cfg.start.yaw_range))
         result = self.robot.ik.solve(self.robot.home_qpos, target - self.robot.base_pos, top_down_rotation(yaw))
         self.set_arm_qpos(result.q_arm)
         self.start_gripper_open()
 
     def _drop_objects(self, rng: np.random.Generator) -> None:
         """Random yaw and place in the tray; an object that would overlap one already placed goes on top of it."""
-        half = np.asarray(self.config.tray_size) / 2
+        half = np.asarray(self.config.tray.size) / 2
         placed: list[tuple[np.ndarray, float, float]] = []  # (xy, radius, top z)
         for slot in self.active_slots:
             obj = self.slots.objects[slot]
@@ -191,26 +191,26 @@ class GraspEnv(RobotTaskEnv):
     # ---- actions ----------------------------------------------------------------------------
     def apply_action(self, action: np.ndarray) -> None:
         cfg = self.config
-        if cfg.auto_descend:
+        if cfg.actions.auto_descend:
             dx, dy, dyaw = action
-            dz, close = -cfg.descend_step, False
+            dz, close = -cfg.actions.descend_step, False
         else:
             dx, dy, dz_unit, dyaw, close_cmd = action
-            dz, close = dz_unit * cfg.action_scale, bool(close_cmd > 0.0)
-        dpos = np.array([dx * cfg.action_scale, dy * cfg.action_scale, dz])
-        self.set_arm_targets(self.controller.command(self.arm_qpos(), dpos, float(dyaw) * cfg.yaw_scale))
+            dz, close = dz_unit * cfg.actions.move_scale, bool(close_cmd > 0.0)
+        dpos = np.array([dx * cfg.actions.move_scale, dy * cfg.actions.move_scale, dz])
+        self.set_arm_targets(self.controller.command(self.arm_qpos(), dpos, float(dyaw) * cfg.actions.yaw_scale))
         self.simulate()
         last_step = self.step_count + 1 >= cfg.max_steps
-        if close or last_step or (cfg.auto_descend and self._height_above_bottom() <= 0.0):
+        if close or last_step or (cfg.actions.auto_descend and self._height_above_bottom() <= 0.0):
             self.outcome = close_and_lift(self)
 
     def steps_until_close(self) -> int | None:
         """How many steps, this one included, until the jaw closes on its own (the descent reaching the bottom,
         or the last step); None without the automatic descent, where the policy decides."""
         cfg = self.config
-        if not cfg.auto_descend:
+        if not cfg.actions.auto_descend:
             return None
-        descents = math.ceil(self._height_above_bottom() / cfg.descend_step)
+        descents = math.ceil(self._height_above_bottom() / cfg.actions.descend_step)
         return max(1, min(descents, cfg.max_steps - self.step_count))
 
     def _height_above_bottom(self) -> float:
@@ -234,15 +234,15 @@ class GraspEnv(RobotTaskEnv):
     def observe(self) -> dict[str, np.ndarray]:
         cfg = self.config
         wrist = {}
-        if cfg.image_obs:
+        if cfg.cameras.render:
             frames = self._render_image()
             self.last_images = {name: frames[:, :, 3 * k:3 * k + 3] for k, name in enumerate(self.camera_names)}
             image = frames[:, :, :3 * len(self.rigs)]
-            if cfg.camera_wrist:
+            if cfg.cameras.wrist:
                 wrist = {"wrist_image": frames[:, :, 3 * len(self.rigs):].copy()}
         else:
             image = np.zeros(self.observation_space["image"].shape, np.uint8)
-            if cfg.camera_wrist:
+            if cfg.cameras.wrist:
                 wrist = {"wrist_image": np.zeros(self.observation_space["wrist_image"].shape, np.uint8)}
         tcp = self.tcp_pos() - self.tray.origin
         yaw = yaw_of(self.data.site_xmat[self.tcp_site_id].reshape(3, 3))
@@ -254,7 +254,7 @@ class GraspEnv(RobotTaskEnv):
             privileged[row, :3] = pose[:3] - self.tray.origin
             privileged[row, 3:] = pose[3:]
         first = {}
-        if cfg.first_frame:
+        if cfg.cameras.first_frame:
             if self._first_image is None:
                 self._first_image = image.copy()
             first = {"first_image": self._first_image.copy()}  # a copy: a consumer may write into it
@@ -264,7 +264,7 @@ class GraspEnv(RobotTaskEnv):
     def _render_image(self) -> np.ndarray:
         """Every camera the env observes, stacked along the channels: the tray rigs, then the wrist."""
         if self._renderer is None:
-            self._renderer = TrayRenderer(self.config.image_size, self.camera_names)
+            self._renderer = TrayRenderer(self.config.cameras.image_size, self.camera_names)
             self._renderer.bind(self.model)
         return self._renderer.render(self.data)
 
@@ -285,10 +285,10 @@ class GraspEnv(RobotTaskEnv):
         }
 
     def _objects_in_bin(self, coms: np.ndarray) -> int:
-        """Target objects whose centre of mass is inside the bin (0 without ``task.bin``)."""
-        if not self.config.bin:
+        """Target objects whose centre of mass is inside the bin (0 without ``task.tray.bin``)."""
+        if not self.config.tray.bin:
             return 0
-        centre = np.array([*self.config.bin_pos, self.tray.table_top])
+        centre = np.array([*self.config.tray.bin_pos, self.tray.table_top])
         rel = coms - centre
         return int(np.sum((np.abs(rel[:, 0]) < 0.12) & (np.abs(rel[:, 1]) < 0.12) & (rel[:, 2] < 0.12)))
 
@@ -296,24 +296,24 @@ class GraspEnv(RobotTaskEnv):
     def evaluation_cases(self) -> EvalPlan:
         """One case per object of the configured set, alone in the tray (plus ``distractors``), by category."""
         catalog = self.source.targets
-        options = {"distractors": self.config.distractors}
+        options = {"distractors": self.config.objects.distractors}
         cases = tuple(EvalCase(name=name, group=catalog.get(name).category, options={"objects": [name], **options})
                       for name in catalog.names())
         return EvalPlan(cases=cases, case_kind="object", group_kind="category",
-                        description=f"objects `{self.config.objects}`")
+                        description=f"objects `{self.config.objects.set}`")
 
     def view_config(self) -> dict[str, Any]:
-        """The keys that shape the images: image size, cameras (every ``camera_*``) and the look randomization."""
-        return {f.name: getattr(self.config, f.name) for f in dataclasses.fields(self.config)
-                if f.name in ("image_size", "cameras", "randomize") or f.name.startswith("camera_")}
+        """Every key of the ``cameras`` group (image size, poses, the wrist view, randomization), dotted."""
+        cameras = self.config.cameras
+        return {f"cameras.{f.name}": getattr(cameras, f.name) for f in dataclasses.fields(cameras) if f.name != "render"}
 
     def locations(self) -> dict[str, Callable[[], np.ndarray]]:
         """``nearest``: the expert's grasp point on the nearest target object, at grasp height; ``tray`` (its floor
-        centre), ``bin`` (with ``task.bin=true``: 12 cm above its floor) and each object in the tray by name (its
+        centre), ``bin`` (with ``task.tray.bin=true``: 12 cm above its floor) and each object in the tray by name (its
         centre of mass)."""
         places: dict[str, Callable[[], np.ndarray]] = {"nearest": self._nearest_grasp_point,
                                                        "tray": lambda: self.tray.origin}
-        if self.config.bin:
+        if self.config.tray.bin:
             places["bin"] = lambda: self.data.xpos[self.model.body("bin").id] + np.array([0.0, 0.0, 0.12])
         for slot in self.active_slots:
             places[self.slots.objects[slot].name] = lambda slot=slot: self.data.xipos[self.slots.body_ids[slot]]
@@ -356,22 +356,22 @@ class GraspEnv(RobotTaskEnv):
 def check_config(config: GraspConfig) -> None:
     """Reject configs the env cannot honour, naming the key."""
     problems = []
-    if config.num_objects < 1:
-        problems.append(f"task.num_objects={config.num_objects} must be >= 1")
-    if config.distractors < 0:
-        problems.append(f"task.distractors={config.distractors} must be >= 0")
-    if config.cameras < 1:
-        problems.append(f"task.cameras={config.cameras} must be >= 1")
-    if config.camera_wrist and not (0.0 < config.camera_wrist_fovy < 180.0 and config.camera_wrist_back > 0.0):
-        problems.append(f"task.camera_wrist_fovy={config.camera_wrist_fovy} must be in (0, 180) and "
-                        f"task.camera_wrist_back={config.camera_wrist_back} > 0")
-    if not 8 <= config.image_size <= 640:
-        problems.append(f"task.image_size={config.image_size} must be in 8..640")
-    if config.max_steps < 1 or config.pool_episodes < 1:
-        problems.append("task.max_steps and task.pool_episodes must be >= 1")
-    if not 0.0 < config.grasp_height < config.start_height:
-        problems.append(f"task.grasp_height={config.grasp_height} must be in (0, task.start_height)")
-    if config.lift_to <= config.lift_threshold:
-        problems.append(f"task.lift_to={config.lift_to} must exceed task.lift_threshold")
+    if config.objects.count < 1:
+        problems.append(f"task.objects.count={config.objects.count} must be >= 1")
+    if config.objects.distractors < 0:
+        problems.append(f"task.objects.distractors={config.objects.distractors} must be >= 0")
+    if config.cameras.count < 1:
+        problems.append(f"task.cameras.count={config.cameras.count} must be >= 1")
+    if config.cameras.wrist and not (0.0 < config.cameras.wrist_fovy < 180.0 and config.cameras.wrist_back > 0.0):
+        problems.append(f"task.cameras.wrist_fovy={config.cameras.wrist_fovy} must be in (0, 180) and "
+                        f"task.cameras.wrist_back={config.cameras.wrist_back} > 0")
+    if not 8 <= config.cameras.image_size <= 640:
+        problems.append(f"task.cameras.image_size={config.cameras.image_size} must be in 8..640")
+    if config.max_steps < 1 or config.objects.pool_episodes < 1:
+        problems.append("task.max_steps and task.objects.pool_episodes must be >= 1")
+    if not 0.0 < config.actions.grasp_height < config.start.height:
+        problems.append(f"task.actions.grasp_height={config.actions.grasp_height} must be in (0, task.start.height)")
+    if config.lift.end_height <= config.lift.success_height:
+        problems.append(f"task.lift.end_height={config.lift.end_height} must exceed task.lift.success_height")
     if problems:
         raise ConfigError("; ".join(problems))

@@ -4,7 +4,7 @@ The grasp comes from the object's geometry in the world (privileged, so it is an
 policy): candidates along each geom's long horizontal axis (PCA), the jaw closing across it; a
 candidate must fit the open jaw with nothing of the object under a finger, and the one kept holds
 the weight with the least torque (centre-of-mass offset over the height the pads can grip), and
-grasps with another object between or under the fingers come last. With ``task.expert_wide_cost`` a
+grasps with another object between or under the fingers come last. With ``task.expert.wide_cost`` a
 grasp wider than 5 cm pays for each cm beyond: it must be placed within millimetres.
 """
 
@@ -128,16 +128,16 @@ def with_wide_cost(pose: GraspPose, cost: float) -> GraspPose:
 
 def object_grasp(env: GraspEnv, slot: int) -> GraspPose | None:
     """The grasp on the object in ``slot`` as it lies now: unblocked if it can be, then best-holding
-    (with ``task.expert_grasp_slack``: the nearest of those almost as good)."""
+    (with ``task.expert.grasp_slack``: the nearest of those almost as good)."""
     parts = _world_parts(env, slot)
     own = np.concatenate(parts)
     others = [points for other in env.active_slots if other != slot for points in _world_parts(env, other)]
     other_points = np.concatenate(others) if others else np.zeros((0, 3))
     com_xy = env.data.xipos[env.slots.body_ids[slot]][:2]
-    candidates = [with_wide_cost(pose, env.config.expert_wide_cost)
+    candidates = [with_wide_cost(pose, env.config.expert.wide_cost)
                   for part in parts for pose in part_grasps(part, own, other_points, com_xy)]
     target = env.controller
-    return nearest_good_grasp(candidates, env.config.expert_grasp_slack, target.target_pos[:2], target.target_yaw)
+    return nearest_good_grasp(candidates, env.config.expert.grasp_slack, target.target_pos[:2], target.target_yaw)
 
 
 def choose_grasp(env: GraspEnv) -> GraspPose | None:
@@ -157,18 +157,18 @@ def soft_saturate(command: np.ndarray) -> np.ndarray:
 def servo_action(env: GraspEnv, xy: np.ndarray, yaw: float) -> np.ndarray:
     """The action moving the TCP toward ``xy`` with the jaw at ``yaw`` (either way round), then down and closed.
 
-    Clipped to [-1, 1], or with ``task.expert_soft_clip`` compressed beyond it (:func:`soft_saturate`).
+    Clipped to [-1, 1], or with ``task.expert.soft_clip`` compressed beyond it (:func:`soft_saturate`).
     """
     config, target = env.config, env.controller
     yaw_error = turn_needed(yaw, target.target_yaw)
-    move = (np.asarray(xy) - target.target_pos[:2]) / config.action_scale
-    turn = yaw_error / config.yaw_scale
-    saturate = soft_saturate if config.expert_soft_clip else (lambda command: np.clip(command, -1.0, 1.0))
+    move = (np.asarray(xy) - target.target_pos[:2]) / config.actions.move_scale
+    turn = yaw_error / config.actions.yaw_scale
+    saturate = soft_saturate if config.expert.soft_clip else (lambda command: np.clip(command, -1.0, 1.0))
     dxy, dyaw = saturate(move), float(saturate(np.asarray(turn)))
-    if config.auto_descend:
+    if config.actions.auto_descend:
         return np.array([dxy[0], dxy[1], dyaw], dtype=np.float32)
-    aligned = np.linalg.norm(move) * config.action_scale < 0.01 and abs(yaw_error) < 0.05
-    floor = env.tray.floor_z + config.grasp_height
+    aligned = np.linalg.norm(move) * config.actions.move_scale < 0.01 and abs(yaw_error) < 0.05
+    floor = env.tray.floor_z + config.actions.grasp_height
     at_bottom = target.target_pos[2] <= floor + 1e-4
     dz = -1.0 if aligned else 0.0
     close = 1.0 if aligned and at_bottom else -1.0

@@ -35,10 +35,10 @@ class GraspOutcome:
 def settle(env: GraspEnv, slots: list[int]) -> float:
     """Let dropped objects come to rest: ``settle_time``, extended (up to 3x) while any still moves."""
     dt = env.model.opt.timestep
-    env.simulate(max(1, round(env.config.settle_time / dt)))
-    elapsed = env.config.settle_time
+    env.simulate(max(1, round(env.config.objects.settle_time / dt)))
+    elapsed = env.config.objects.settle_time
     dofs = np.concatenate([np.arange(env.slots.dof_adr[s], env.slots.dof_adr[s] + 3) for s in slots]) if slots else []
-    while elapsed < 3 * env.config.settle_time and len(dofs):
+    while elapsed < 3 * env.config.objects.settle_time and len(dofs):
         speeds = np.linalg.norm(env.data.qvel[dofs].reshape(-1, 3), axis=1)
         if speeds.max() < _SETTLED_SPEED:
             break
@@ -70,7 +70,7 @@ def _lift_waypoints(env: GraspEnv) -> list[np.ndarray]:
     """Joint positions along a straight vertical line from the closed grasp to ``lift_to``."""
     robot, controller = env.robot, env.controller
     start = env.tcp_pos()
-    top = np.array([start[0], start[1], env.tray.table_top + env.config.lift_to])
+    top = np.array([start[0], start[1], env.tray.table_top + env.config.lift.end_height])
     rotation = top_down_rotation(controller.target_yaw)
     q = env.arm_qpos()
     waypoints = [q]
@@ -85,12 +85,12 @@ def close_and_lift(env: GraspEnv) -> GraspOutcome:
     """Close the jaw, lift on a minimum-jerk profile, hold, and judge the grasp."""
     cfg, dt = env.config, env.model.opt.timestep
     env.set_gripper(closed=True)  # the fingers travel at the robot's gripper speed, then squeeze for close_time
-    env.simulate(max(1, round((env.gripper_travel_time() + cfg.close_time) / dt)))
+    env.simulate(max(1, round((env.gripper_travel_time() + cfg.lift.close_time) / dt)))
     targets = set(env.target_slots)
     grasped = bool(touching_both_fingers(env) & targets)
 
     waypoints = _lift_waypoints(env)
-    steps = max(_CTRL_EVERY, round(cfg.lift_time / dt))
+    steps = max(_CTRL_EVERY, round(cfg.lift.duration / dt))
     for done in range(0, steps, _CTRL_EVERY):
         s = _min_jerk((done + _CTRL_EVERY) / steps) * (len(waypoints) - 1)
         i = min(int(s), len(waypoints) - 2)
@@ -99,7 +99,7 @@ def close_and_lift(env: GraspEnv) -> GraspOutcome:
 
     bodies = env.slots.body_ids[env.target_slots]
     before = env.data.xipos[bodies] - env.tcp_pos()
-    env.simulate(max(1, round(cfg.hold_time / dt)))
+    env.simulate(max(1, round(cfg.lift.hold_time / dt)))
     slip_all = np.linalg.norm(env.data.xipos[bodies] - env.tcp_pos() - before, axis=1)
     heights = env.data.xipos[bodies, 2] - env.tray.table_top
     held = touching_both_fingers(env)
@@ -107,7 +107,7 @@ def close_and_lift(env: GraspEnv) -> GraspOutcome:
     for row, slot in enumerate(env.target_slots):
         if slot in held:
             slip = max(slip, float(slip_all[row]))
-            if heights[row] >= cfg.lift_threshold and slip_all[row] <= cfg.max_slip and not lifted:
+            if heights[row] >= cfg.lift.success_height and slip_all[row] <= cfg.lift.max_slip and not lifted:
                 lifted = env.slots.objects[slot].name
     env.controller.reset(env.arm_qpos())
     return GraspOutcome(success=bool(lifted), grasped=grasped, lifted=lifted, slip=slip,

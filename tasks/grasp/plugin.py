@@ -13,10 +13,16 @@ def make_grasp(config, *, robot, reward=None, reward_name: str = ""):
     return GraspEnv(config, robot, reward, reward_name)
 
 
+def upgrade(section):
+    from skillforge.tasks.grasp.config import upgrade as upgrade_section
+
+    return upgrade_section(section)
+
+
 @hookimpl
 def skillforge_register_tasks(registrar) -> None:
     from skillforge.tasks.grasp.config import GraspConfig
 
     registrar.add("grasp", make_grasp, GraspConfig, "pick an object out of a tray with a top-down grasp and lift it",
                   robot="iiwa14", reward="sparse_lift", gym_id="skillforge/Grasp-v0",
-                  presets=Path(__file__).parent / "presets")
+                  presets=Path(__file__).parent / "presets", upgrade=upgrade)

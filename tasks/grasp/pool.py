@@ -46,15 +46,15 @@ class ObjectSource:
 
         def load(spec: str) -> ObjectCatalog:
             try:
-                return load_object_set(spec, seed=config.object_set_seed, mesh_scale=config.mesh_scale,
-                                       density=config.density, revision=config.random_revision)
+                return load_object_set(spec, seed=config.objects.family_seed, mesh_scale=config.objects.mesh_scale,
+                                       density=config.objects.density, revision=config.objects.random_revision)
             except ConfigError:
                 raise
             except Exception as exc:
                 raise ConfigError(f"task.objects={spec}: the object set does not load: {exc}") from exc
 
-        targets = load(config.objects)
-        return cls(targets, targets if config.objects == "random" else (lambda: load("random")))
+        targets = load(config.objects.set)
+        return cls(targets, targets if config.objects.set == "random" else (lambda: load("random")))
 
     @property
     def distractors(self) -> ObjectCatalog:
@@ -78,13 +78,13 @@ def _requested(config: GraspConfig, options: dict[str, Any]) -> tuple[tuple[str,
         if isinstance(named, str) or not all(isinstance(n, str) for n in named) or not named:
             raise ConfigError(f"reset option objects={named!r} must be a non-empty list of object names")
         named = tuple(named)
-    k = int(options.get("distractors", config.distractors))
+    k = int(options.get("distractors", config.objects.distractors))
     if k < 0:
         raise ConfigError(f"reset option distractors={k} must be >= 0")
-    total = (len(named) if named else config.num_objects) + k
+    total = (len(named) if named else config.objects.count) + k
     if total > config.max_objects:
-        raise ConfigError(f"a reset asks for {total} objects but observations hold task.num_objects + "
-                          f"task.distractors = {config.max_objects}; raise one of them")
+        raise ConfigError(f"a reset asks for {total} objects but observations hold task.objects.count + "
+                          f"task.objects.distractors = {config.max_objects}; raise one of them")
     return named, k
 
 
@@ -109,8 +109,8 @@ class ObjectPool:
                  options: dict[str, Any], *, fresh: bool) -> ObjectPool:
         """This pool if it can serve the reset, else a newly drawn one (``fresh`` forces a new one)."""
         named, k = _requested(config, options)
-        reusable = (not fresh and self.objects and self.episodes < config.pool_episodes and self.named == named
-                    and self.n_distractors >= k and (named is not None or self.n_targets >= config.num_objects))
+        reusable = (not fresh and self.objects and self.episodes < config.objects.pool_episodes and self.named == named
+                    and self.n_distractors >= k and (named is not None or self.n_targets >= config.objects.count))
         if reusable:
             return self
         if named is not None:
@@ -119,11 +119,11 @@ class ObjectPool:
             if unknown:
                 listing = ", ".join(sorted(known)[:12]) + (", ..." if len(known) > 12 else "")
                 raise ConfigError(f"reset option objects: {', '.join(unknown)} not in object set "
-                                  f"'{source.targets.name}' (task.objects={config.objects}; it has {listing})")
+                                  f"'{source.targets.name}' (task.objects={config.objects.set}; it has {listing})")
             targets = [source.targets.get(n) for n in named]
         else:
-            targets = _draw(source.targets, rng, max(config.num_objects, min(config.pool_size, len(source.targets))))
-        distractors = _draw(source.distractors, rng, max(k, config.pool_size)) if k else []
+            targets = _draw(source.targets, rng, max(config.objects.count, min(config.objects.pool_size, len(source.targets))))
+        distractors = _draw(source.distractors, rng, max(k, config.objects.pool_size)) if k else []
         return ObjectPool([*targets, *distractors], len(targets), named)
 
     def draw(self, rng: np.random.Generator, config: GraspConfig,
@@ -134,6 +134,6 @@ class ObjectPool:
         if named is not None:
             targets = list(range(len(named)))
         else:
-            targets = [int(i) for i in rng.choice(self.n_targets, config.num_objects, replace=False)]
+            targets = [int(i) for i in rng.choice(self.n_targets, config.objects.count, replace=False)]
         distractors = [self.n_targets + int(i) for i in rng.choice(self.n_distractors, k, replace=False)]
         return targets, distractors

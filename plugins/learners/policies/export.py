@@ -31,7 +31,7 @@ from skillforge.plugins.learners.policies.provenance import provenance
 
 from skillforge.errors import CheckpointError, SkillforgeError
 
-EVALUATION_KEYS = ("source", "task", "cases", "trials", "seed", "success_rate", "per_object", "per_category",
+EVALUATION_KEYS = ("source", "task", "cases", "case_kind", "group_kind", "trials", "seed", "success_rate", "per_object", "per_category",
                    "per_case", "per_group", "per_view", "random_baseline")
 
 

@@ -48,7 +48,8 @@ class TrainedPolicy:
             "task": (self.config or {}).get("select", {}).get("task"), "view": self.view,
             "provenance": meta.get("provenance") or {"note": f"written before provenance was recorded "
                                                              f"({meta.get('legacy_format', 'format 1')})"},
-            "exported_from": meta.get("exported_from"), "evaluation": meta.get("evaluation"),
+            "exported_from": meta.get("exported_from"), "exported_by": meta.get("export_provenance"),
+            "evaluation": meta.get("evaluation"),
         }
 
     def act(self, obs: dict[str, np.ndarray]) -> np.ndarray:

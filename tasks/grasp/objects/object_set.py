@@ -87,7 +87,7 @@ def load_object_set(spec: str, *, seed: int = 0, mesh_scale: float = 1.0, densit
     if not mesh_scale > 0 or not density > 0:
         raise ConfigError(f"mesh_scale and density must be positive, got mesh_scale={mesh_scale}, density={density}")
     if revision not in random_objects.REVISIONS:
-        raise ConfigError(f"random family revision {revision!r} is unknown (task.random_revision); valid: "
+        raise ConfigError(f"random family revision {revision!r} is unknown (task.objects.random_revision); valid: "
                           f"{', '.join(map(str, random_objects.REVISIONS))}")
     if spec in ("random", "random_heldout"):
         indices = random_objects.TRAIN_INDICES if spec == "random" else random_objects.HELDOUT_INDICES

@@ -3,7 +3,7 @@
 The paper trains on 900 random objects and tests on tools it never saw; indices 0-899 are the training
 set and 900-999 are held out. Objects are built on demand (no files, nothing downloaded): random
 convex hulls, bent bars (L, V, U, Z), branched bars (T, +, F), dumbbells and mallets, blob chains
-and flat plates; revision 2 (``task.random_revision=2``) adds bladed objects, thin blades on compact bodies.
+and flat plates; revision 2 (``task.objects.random_revision=2``) adds bladed objects, thin blades on compact bodies.
 
 Every object stays graspable by an 88 mm jaw: all bars are at most 50 mm thick, all knobs and blobs at
 most 70 mm across, and a hull's middle dimension is at most 70 mm (it rests on its flat side and shows
