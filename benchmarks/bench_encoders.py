@@ -61,6 +61,7 @@ def fit(name: str, overrides: dict, shift: int, data: dict[str, np.ndarray], val
     import gymnasium
     import torch
     from rsl_rl.utils import resolve_class
+
     from skillforge.plugins.learners.dagger.imitation import random_shift
     from skillforge.plugins.learners.policies.observations import ObservationLayout
     from skillforge.plugins.learners.ppo.config import DEFAULT

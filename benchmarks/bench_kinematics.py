@@ -16,9 +16,9 @@ from collections.abc import Callable
 import mink
 import numpy as np
 import pinocchio as pin
-from skillforge.robots.iiwa14 import IIWA14
 
 from skillforge.robot import Robot
+from skillforge.robots.iiwa14 import IIWA14
 
 
 def median_call_time(fn: Callable[[], object], calls: int, repeats: int) -> float:

@@ -21,13 +21,12 @@ import torch
 
 
 def bench_envs(workers: list[int], steps: int, repeats: int) -> list[dict]:
-    from skillforge.plugins.learners.policies.observations import ObservationLayout
-    from skillforge.plugins.learners.policies.vec_env import TrainingEnvs
-    from skillforge.plugins.learners.policies.workers import make_vector_env
-
     from skillforge.config import compose
     from skillforge.env_factory import EnvFactory
     from skillforge.plugin_manager import load_plugins
+    from skillforge.plugins.learners.policies.observations import ObservationLayout
+    from skillforge.plugins.learners.policies.vec_env import TrainingEnvs
+    from skillforge.plugins.learners.policies.workers import make_vector_env
 
     torch.set_num_threads(1)
     registry = load_plugins().registry

@@ -16,6 +16,7 @@ import json
 
 def measure(objects: str, episodes: int, seed: int, per_tray: int, overrides: tuple[str, ...] = ()) -> dict:
     from grasp_bench import expert_env
+
     from skillforge.tasks.grasp.expert import scripted_grasp
 
     env = expert_env(objects, per_tray, overrides)

@@ -24,12 +24,11 @@ import numpy as np
 def measure(source: str, objects: str, trials: int, seed: int, expert_last: int = 0) -> dict[str, dict]:
     """``expert_last=K``: the expert plays each episode's last K steps (those before the close, which comes at
     the bottom of the descent or at the last step)."""
-    from skillforge.tasks.grasp.expert import choose_grasp, turn_needed
-
     from skillforge.config import compose
     from skillforge.env_factory import EnvFactory
     from skillforge.evaluation import load_policy
     from skillforge.plugin_manager import load_plugins
+    from skillforge.tasks.grasp.expert import choose_grasp, turn_needed
 
     plugins = load_plugins()
     policy = load_policy(source, plugins)

@@ -34,6 +34,7 @@ def label(offset: tuple[float, float, float]) -> str:
 
 def measure(objects: str, trials: int, seed: int, overrides: tuple[str, ...] = ()) -> dict[str, dict[str, float]]:
     from grasp_bench import expert_env
+
     from skillforge.tasks.grasp.expert import choose_grasp, scripted_grasp
 
 

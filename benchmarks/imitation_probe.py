@@ -65,16 +65,16 @@ def r_squared(actor, layout, obs: dict, labels: np.ndarray) -> list[float]:
 def probe(config: str, overrides: tuple[str, ...], episodes: int, updates: int, seed: int, noise: float,
           train_overrides: tuple[str, ...] = ()) -> dict:
     import torch
+
+    from skillforge.config import compose
+    from skillforge.env_factory import EnvFactory
+    from skillforge.plugin_manager import load_plugins
     from skillforge.plugins.learners.dagger.imitation import DemonstrationSet, fit_actor
     from skillforge.plugins.learners.policies.observations import ObservationLayout
     from skillforge.plugins.learners.policies.policy import build_actor
     from skillforge.plugins.learners.ppo.config import resolve_hyperparameters
     from skillforge.plugins.learners.ppo.learner import build_train_cfg
     from skillforge.tasks.grasp.objects.tools import TEST_TOOLS
-
-    from skillforge.config import compose
-    from skillforge.env_factory import EnvFactory
-    from skillforge.plugin_manager import load_plugins
 
     torch.manual_seed(seed)
     registry = load_plugins().registry

@@ -18,15 +18,15 @@ from pathlib import Path
 from typing import Any
 
 import torch
+
+from skillforge.config import compose
+from skillforge.errors import SkillforgeError
+from skillforge.plugin_manager import Plugins, load_plugins
 from skillforge.plugins.learners.dagger.config import from_warm_start
 from skillforge.plugins.learners.policies.checkpoint import FORMAT, FORMAT_VERSION, load_file, plain, write_policy_file
 from skillforge.plugins.learners.policies.export import EVALUATION_KEYS
 from skillforge.plugins.learners.policies.networks import comparable
 from skillforge.plugins.learners.policies.provenance import provenance
-
-from skillforge.config import compose
-from skillforge.errors import SkillforgeError
-from skillforge.plugin_manager import Plugins, load_plugins
 
 
 def todays_config(plugins: Plugins, old: dict[str, Any]) -> dict[str, Any]:

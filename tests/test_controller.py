@@ -5,12 +5,12 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 import pytest
-from skillforge.robots.iiwa14 import IIWA14
 
 from skillforge.controller import CartesianController
 from skillforge.errors import ActionError
 from skillforge.geometry import rotation_angle, top_down_rotation, yaw_of
 from skillforge.robot import Robot, RobotConfig
+from skillforge.robots.iiwa14 import IIWA14
 
 BASE_POS = (0.3, -0.2, 0.1)
 SUBSTEPS = 25  # 0.05 s of control per command

@@ -7,13 +7,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from skillforge.plugins.learners.dagger.imitation import Dagger, DemonstrationSet, random_shift
-from skillforge.plugins.learners.policies.config import ActorConfig
-from skillforge.plugins.learners.policies.networks import actor_model
-from skillforge.plugins.learners.policies.observations import ObservationLayout
-from skillforge.plugins.learners.policies.policy import build_actor
-from skillforge.plugins.learners.policies.vec_env import TrainingEnvs
-from skillforge.plugins.learners.policies.workers import EXPERT_KEY, ExpertLabels, make_vector_env
 from torchrun_helpers import run_two_ranks, torchrun
 
 from skillforge.cli import main
@@ -21,6 +14,13 @@ from skillforge.config import compose
 from skillforge.env_factory import EnvFactory
 from skillforge.errors import ConfigError
 from skillforge.plugin_manager import load_plugins
+from skillforge.plugins.learners.dagger.imitation import Dagger, DemonstrationSet, random_shift
+from skillforge.plugins.learners.policies.config import ActorConfig
+from skillforge.plugins.learners.policies.networks import actor_model
+from skillforge.plugins.learners.policies.observations import ObservationLayout
+from skillforge.plugins.learners.policies.policy import build_actor
+from skillforge.plugins.learners.policies.vec_env import TrainingEnvs
+from skillforge.plugins.learners.policies.workers import EXPERT_KEY, ExpertLabels, make_vector_env
 
 REACH = ["task=reach", "learner=dagger", "learner.num_envs=2", "learner.rollout_steps=16", "learner.batch_size=8",
          "learner.eval_episodes=0", "learner.progress=false", "task.max_steps=6", "seed=3"]

@@ -74,10 +74,10 @@ def test_the_grasp_recipe_is_what_trained_the_shipped_checkpoint():
     """examples/grasp_tools.yaml and pretrained:grasp must not drift apart: the shipped policy is seeds 0-5 of the
     recipe (README, docs/RESULTS.md), so every key the recipe sets is the value each member's training run had."""
     import yaml
-    from skillforge.plugins.learners.policies.checkpoint import read_checkpoint, resolve_checkpoint
 
     from skillforge.evaluation import load_policy
     from skillforge.plugin_manager import load_plugins
+    from skillforge.plugins.learners.policies.checkpoint import read_checkpoint, resolve_checkpoint
 
     recipe = yaml.safe_load((ROOT / "examples" / "grasp_tools.yaml").read_text())
     meta = read_checkpoint(resolve_checkpoint("pretrained:grasp"), for_training=False)["skillforge"]
@@ -108,10 +108,9 @@ def test_the_grasp_recipe_is_what_trained_the_shipped_checkpoint():
 
 
 def test_the_ensemble_script_trains_a_member_per_seed_and_exports_them_as_one_policy(tmp_path):
-    from skillforge.plugins.learners.policies.checkpoint import read_checkpoint
-
     from skillforge.evaluation import load_policy
     from skillforge.plugin_manager import load_plugins
+    from skillforge.plugins.learners.policies.checkpoint import read_checkpoint
 
     script, target = ROOT / "examples" / "train_grasp_ensemble.sh", tmp_path / "ensemble.pt"
     tiny = ("learner.max_iterations=1 learner.rollout_steps=8 learner.num_envs=1 learner.updates=2 "

@@ -9,9 +9,6 @@ import mujoco
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
-from skillforge.tasks.grasp.expert import choose_grasp, scripted_grasp
-from skillforge.tasks.grasp.objects import SELECTION_TOOLS
-from skillforge.tasks.grasp.scene import PARKED_GROUP
 
 import skillforge
 from skillforge.cli import main
@@ -19,6 +16,9 @@ from skillforge.config import compose
 from skillforge.env import GRIPPER_TICK_STEPS
 from skillforge.env_factory import build_env
 from skillforge.plugin_manager import load_plugins
+from skillforge.tasks.grasp.expert import choose_grasp, scripted_grasp
+from skillforge.tasks.grasp.objects import SELECTION_TOOLS
+from skillforge.tasks.grasp.scene import PARKED_GROUP
 
 TOOLS = ("hammer", "pipe", "scissors", "clamp", "rebar", "cordless_drill")
 

@@ -2,6 +2,10 @@
 
 import numpy as np
 import pytest
+
+from skillforge.config import compose
+from skillforge.env_factory import build_env
+from skillforge.plugin_manager import load_plugins
 from skillforge.tasks.grasp.expert import (
     GraspPose,
     choose_grasp,
@@ -11,10 +15,6 @@ from skillforge.tasks.grasp.expert import (
     with_wide_cost,
 )
 from skillforge.tasks.grasp.objects.tools import TEST_TOOLS
-
-from skillforge.config import compose
-from skillforge.env_factory import build_env
-from skillforge.plugin_manager import load_plugins
 
 
 def pose(x: float, yaw: float, score: float, blocked: int = 0, width: float = 0.02) -> GraspPose:

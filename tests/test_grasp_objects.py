@@ -9,6 +9,8 @@ import mujoco
 import numpy as np
 import pytest
 import trimesh
+
+from skillforge import ConfigError, SceneError
 from skillforge.tasks.grasp.objects import (
     ALL_TOOLS,
     CATEGORIES,
@@ -21,8 +23,6 @@ from skillforge.tasks.grasp.objects import (
     load_object_set,
 )
 from skillforge.tasks.grasp.objects.mesh_dir import cache_dir
-
-from skillforge import ConfigError, SceneError
 
 JAW_OPENING = 0.088
 PAD_FORCE, PAD_FRICTION = 20.0, 1.0

@@ -8,9 +8,9 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 import pytest
-from skillforge.robots.iiwa14 import IIWA14
 
 from skillforge.robot import Robot
+from skillforge.robots.iiwa14 import IIWA14
 
 DEG = math.pi / 180.0
 LIMITS_DEG = (170, 120, 170, 120, 170, 120, 175)

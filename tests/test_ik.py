@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from skillforge.robots.iiwa14 import IIWA14
 
 from skillforge.errors import IKError
 from skillforge.geometry import rotation_angle, top_down_rotation, yaw_of
 from skillforge.ik import InverseKinematics
 from skillforge.robot import Robot
+from skillforge.robots.iiwa14 import IIWA14
 
 
 @pytest.fixture(scope="module")

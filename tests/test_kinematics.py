@@ -7,10 +7,10 @@ import dataclasses
 import mujoco
 import numpy as np
 import pytest
-from skillforge.robots.iiwa14 import IIWA14
 
 from skillforge.errors import RobotModelError
 from skillforge.kinematics import PinocchioKinematics
+from skillforge.robots.iiwa14 import IIWA14
 
 
 @pytest.fixture(scope="module")

@@ -1,13 +1,13 @@
 """sparse_lift pays only a held lift; shaped_lift's terms each push the way the docstring says."""
 
 import pytest
-from skillforge.plugins.rewards.builtin import SparseSuccess as SparseLift
-from skillforge.plugins.rewards.builtin import SparseSuccessConfig as SparseLiftConfig
-from skillforge.plugins.rewards.lift import ShapedLift, ShapedLiftConfig
 
 import skillforge
 from skillforge.config import compose
 from skillforge.plugin_manager import load_plugins
+from skillforge.plugins.rewards.builtin import SparseSuccess as SparseLift
+from skillforge.plugins.rewards.builtin import SparseSuccessConfig as SparseLiftConfig
+from skillforge.plugins.rewards.lift import ShapedLift, ShapedLiftConfig
 
 IDLE = {"success": False, "grasped": False, "lift_height": 0.0, "distance": 0.3}
 

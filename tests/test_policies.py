@@ -8,6 +8,12 @@ import pytest
 import torch
 import yaml
 from conftest import TINY_PPO, reach_obs
+
+import skillforge
+from skillforge.config import compose
+from skillforge.env_factory import EnvFactory
+from skillforge.errors import CheckpointError, ConfigError
+from skillforge.plugin_manager import load_plugins
 from skillforge.plugins.learners.policies import loader
 from skillforge.plugins.learners.policies.checkpoint import read_checkpoint, resolve_checkpoint, write_checkpoint
 from skillforge.plugins.learners.policies.export import export_ensemble
@@ -18,12 +24,6 @@ from skillforge.plugins.learners.policies.vec_env import SUCCESS_KEY, TrainingEn
 from skillforge.plugins.learners.policies.workers import make_vector_env
 from skillforge.plugins.learners.ppo.learner import build_train_cfg
 from skillforge.plugins.learners.ppo.runner import SkillforgeRunner
-
-import skillforge
-from skillforge.config import compose
-from skillforge.env_factory import EnvFactory
-from skillforge.errors import CheckpointError, ConfigError
-from skillforge.plugin_manager import load_plugins
 
 
 # ---- observations and training envs ---------------------------------------------------------

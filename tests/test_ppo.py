@@ -6,16 +6,16 @@ import pytest
 import torch
 import yaml
 from conftest import TINY_PPO, metric_rows, run_cli
-from skillforge.plugins.learners.policies.checkpoint import read_checkpoint
-from skillforge.plugins.learners.policies.observations import ObservationLayout
-from skillforge.plugins.learners.policies.vec_env import TrainingEnvs
-from skillforge.plugins.learners.ppo.learner import PPOLearner, build_train_cfg
 from torchrun_helpers import run_two_ranks, torchrun
 
 import skillforge
 from skillforge.cli import main
 from skillforge.config import compose
 from skillforge.plugin_manager import load_plugins
+from skillforge.plugins.learners.policies.checkpoint import read_checkpoint
+from skillforge.plugins.learners.policies.observations import ObservationLayout
+from skillforge.plugins.learners.policies.vec_env import TrainingEnvs
+from skillforge.plugins.learners.ppo.learner import PPOLearner, build_train_cfg
 from skillforge.tracing.reader import summarize
 
 TINY = TINY_PPO

@@ -11,11 +11,7 @@ from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 from skillforge.env import TaskConfig
-
-
-def _key(default: Any, help_text: str) -> Any:
-    """A config field with its one-line help (what ``skillforge show`` prints)."""
-    return field(default=default, metadata={"help": help_text})
+from skillforge.fields import setting
 
 
 @dataclass(kw_only=True)
@@ -24,26 +20,26 @@ class ObjectsConfig:
 
     SHORTHAND: ClassVar[str] = "set"  # task.objects=tools means task.objects.set=tools
 
-    set: str = _key("random", "object set: random, random_heldout, tools, tools_all, tools_train, tools_select or "
+    set: str = setting("random", "object set: random, random_heldout, tools, tools_all, tools_train, tools_select or "
                               "dir:PATH")
-    count: int = _key(5, "objects from the set dropped into the tray")
-    distractors: int = _key(0, "extra objects from the 'random' set; lifting one does not count as success")
-    mesh_scale: float = _key(1.0, "dir: sets only: mesh file units to metres")
-    density: float = _key(600.0, "dir: sets only: kg/m^3 for files that give no mass")
-    family_seed: int = _key(0, "which procedural family the random sets are")
-    random_revision: int = _key(1, "the random family's revision: 1 as every result before it, 2 adds bladed objects "
+    count: int = setting(5, "objects from the set dropped into the tray")
+    distractors: int = setting(0, "extra objects from the 'random' set; lifting one does not count as success")
+    mesh_scale: float = setting(1.0, "dir: sets only: mesh file units to metres")
+    density: float = setting(600.0, "dir: sets only: kg/m^3 for files that give no mass")
+    family_seed: int = setting(0, "which procedural family the random sets are")
+    random_revision: int = setting(1, "the random family's revision: 1 as every result before it, 2 adds bladed objects "
                                    "(thin blades on compact bodies)")
-    pool_size: int = _key(10, "objects compiled into the model at once; each episode draws count of them")
-    pool_episodes: int = _key(5, "episodes before a new pool is drawn from the set and compiled (1: every episode)")
-    settle_time: float = _key(0.3, "seconds the dropped objects settle at reset")
+    pool_size: int = setting(10, "objects compiled into the model at once; each episode draws count of them")
+    pool_episodes: int = setting(5, "episodes before a new pool is drawn from the set and compiled (1: every episode)")
+    settle_time: float = setting(0.3, "seconds the dropped objects settle at reset")
 
 
 @dataclass(kw_only=True)
 class TrayConfig:
-    center: tuple[float, float] = _key((0.58, 0.0), "tray centre (m, world xy)")
-    size: tuple[float, float] = _key((0.40, 0.40), "tray inner size (m)")
-    bin: bool = _key(False, "add a bin beside the tray (a place to put what was grasped)")
-    bin_pos: tuple[float, float] = _key((0.25, -0.45), "bin centre on the table (m, world xy); outside the default "
+    center: tuple[float, float] = setting((0.58, 0.0), "tray centre (m, world xy)")
+    size: tuple[float, float] = setting((0.40, 0.40), "tray inner size (m)")
+    bin: bool = setting(False, "add a bin beside the tray (a place to put what was grasped)")
+    bin_pos: tuple[float, float] = setting((0.25, -0.45), "bin centre on the table (m, world xy); outside the default "
                                                       "camera's view")
 
 
@@ -51,21 +47,21 @@ class TrayConfig:
 class StartConfig:
     """Where the jaw is when an episode begins."""
 
-    height: float = _key(0.30, "TCP height above the tray floor at reset (m)")
-    spread: float = _key(0.08, "the TCP starts uniformly within this distance of the tray centre in x and y (m)")
-    yaw_range: float = _key(0.0, "the jaw's yaw at reset is uniform within this of 0 (rad); 0: always 0, as "
+    height: float = setting(0.30, "TCP height above the tray floor at reset (m)")
+    spread: float = setting(0.08, "the TCP starts uniformly within this distance of the tray centre in x and y (m)")
+    yaw_range: float = setting(0.0, "the jaw's yaw at reset is uniform within this of 0 (rad); 0: always 0, as "
                                  "pybullet's Kuka in the paper's env (a student learns the turn far better, "
                                  "docs/lab/start-yaw-probe.md); 1.5708: anywhere")
 
 
 @dataclass(kw_only=True)
 class ActionsConfig:
-    auto_descend: bool = _key(True, "true: action (dx, dy, dyaw), fixed descent per step; false: (dx, dy, dz, dyaw, "
+    auto_descend: bool = setting(True, "true: action (dx, dy, dyaw), fixed descent per step; false: (dx, dy, dz, dyaw, "
                                     "close)")
-    move_scale: float = _key(0.05, "metres of TCP motion per unit action")
-    yaw_scale: float = _key(0.25, "radians of gripper yaw per unit action")
-    descend_step: float = _key(0.03, "automatic descent per step (m)")
-    grasp_height: float = _key(0.018, "TCP height above the tray floor where the descent stops and the gripper "
+    move_scale: float = setting(0.05, "metres of TCP motion per unit action")
+    yaw_scale: float = setting(0.25, "radians of gripper yaw per unit action")
+    descend_step: float = setting(0.03, "automatic descent per step (m)")
+    grasp_height: float = setting(0.018, "TCP height above the tray floor where the descent stops and the gripper "
                                       "closes (m)")
 
 
@@ -73,12 +69,12 @@ class ActionsConfig:
 class ExpertConfig:
     """The scripted top-down expert (expert.py), which the scripted learner runs and DAgger imitates."""
 
-    grasp_slack: float = _key(0.0, "the expert takes the grasp nearest the jaw among those holding within this much "
+    grasp_slack: float = setting(0.0, "the expert takes the grasp nearest the jaw among those holding within this much "
                                    "of the best score (centre-of-mass offset over grip height); 0: always the "
                                    "best-holding grasp")
-    wide_cost: float = _key(0.0, "added to a grasp's score per cm it is wider than 5 cm, so the expert prefers grasps "
+    wide_cost: float = setting(0.0, "added to a grasp's score per cm it is wider than 5 cm, so the expert prefers grasps "
                                  "that leave the jaw room to miss by a little; 0: width does not matter")
-    soft_clip: bool = _key(False, "the expert's actions beyond [-1, 1] are compressed (logarithmically) instead of "
+    soft_clip: bool = setting(False, "the expert's actions beyond [-1, 1] are compressed (logarithmically) instead of "
                                   "clipped: the env clips them, so the expert moves the same, but as DAgger labels "
                                   "they tell the student how far it still has to move and turn")
 
@@ -87,43 +83,43 @@ class ExpertConfig:
 class LiftConfig:
     """The scripted close-lift-hold inside the step that ends the descent, and what counts as success."""
 
-    end_height: float = _key(0.32, "TCP height above the table the lift ends at (m)")
-    success_height: float = _key(0.2, "success: a target object's centre of mass ends this far above the table (m)")
-    close_time: float = _key(0.15, "seconds the gripper squeezes before lifting, after its command has travelled "
+    end_height: float = setting(0.32, "TCP height above the table the lift ends at (m)")
+    success_height: float = setting(0.2, "success: a target object's centre of mass ends this far above the table (m)")
+    close_time: float = setting(0.15, "seconds the gripper squeezes before lifting, after its command has travelled "
                                    "to closed")
-    duration: float = _key(0.35, "seconds the lift takes (minimum-jerk profile)")
-    hold_time: float = _key(0.15, "seconds held at the top before success is judged")
-    max_slip: float = _key(0.02, "an object moving more than this relative to the TCP during the hold slipped (m)")
+    duration: float = setting(0.35, "seconds the lift takes (minimum-jerk profile)")
+    hold_time: float = setting(0.15, "seconds held at the top before success is judged")
+    max_slip: float = setting(0.02, "an object moving more than this relative to the TCP during the hold slipped (m)")
 
 
 @dataclass(kw_only=True)
 class CamerasConfig:
     """Everything that shapes the images a policy sees (``GraspEnv.view_config``)."""
 
-    image_size: int = _key(48, "camera image height and width (px)")
-    render: bool = _key(True, "false: skip rendering, the images stay black")
-    count: int = _key(1, "views around the tray, stacked along the channels")
-    azimuth: float = _key(30.0, "first camera's direction from the tray centre (deg, from world +x); others spread "
+    image_size: int = setting(48, "camera image height and width (px)")
+    render: bool = setting(True, "false: skip rendering, the images stay black")
+    count: int = setting(1, "views around the tray, stacked along the channels")
+    azimuth: float = setting(30.0, "first camera's direction from the tray centre (deg, from world +x); others spread "
                                 "evenly")
-    elevation: float = _key(55.0, "camera elevation above the tray (deg)")
-    distance: float = _key(0.85, "camera distance from the tray centre (m)")
-    fovy: float = _key(42.0, "vertical field of view (deg)")
-    wrist: bool = _key(False, "also observe a view from the hand down between the fingers ('wrist_image', "
+    elevation: float = setting(55.0, "camera elevation above the tray (deg)")
+    distance: float = setting(0.85, "camera distance from the tray centre (m)")
+    fovy: float = setting(42.0, "vertical field of view (deg)")
+    wrist: bool = setting(False, "also observe a view from the hand down between the fingers ('wrist_image', "
                               "image_size square): it turns with the jaw, so an object's angle in it is the turn still "
                               "needed (the paper's observation is the tray camera alone)")
-    wrist_fovy: float = _key(60.0, "the wrist camera's vertical field of view (deg)")
-    wrist_back: float = _key(0.045, "how far behind the tool centre point, along the approach axis, the wrist camera "
+    wrist_fovy: float = setting(60.0, "the wrist camera's vertical field of view (deg)")
+    wrist_back: float = setting(0.045, "how far behind the tool centre point, along the approach axis, the wrist camera "
                                     "sits (m)")
-    first_frame: bool = _key(False, "also observe the episode's first image ('first_image'), taken at reset before the "
+    first_frame: bool = setting(False, "also observe the episode's first image ('first_image'), taken at reset before the "
                                     "arm comes down between the camera and the object: a memory of the tray")
-    randomize: bool = _key(False, "per episode: jitter camera poses, light and the colours of table, tray and objects")
-    jitter: float = _key(0.03, "with randomize: camera position and look-at jitter, uniform per axis (m)")
+    randomize: bool = setting(False, "per episode: jitter camera poses, light and the colours of table, tray and objects")
+    jitter: float = setting(0.03, "with randomize: camera position and look-at jitter, uniform per axis (m)")
 
 
 @dataclass(kw_only=True)
 class GraspConfig(TaskConfig):
-    max_steps: int = _key(20, "steps before the gripper closes wherever it is")
-    control_dt: float = _key(0.1, "seconds of simulation per env step")
+    max_steps: int = setting(20, "steps before the gripper closes wherever it is")
+    control_dt: float = setting(0.1, "seconds of simulation per env step")
     objects: ObjectsConfig = field(default_factory=ObjectsConfig)
     tray: TrayConfig = field(default_factory=TrayConfig)
     start: StartConfig = field(default_factory=StartConfig)

@@ -24,17 +24,17 @@ from typing import Any
 import gymnasium
 import mujoco
 import numpy as np
-from skillforge.tasks.grasp.cameras import WRIST_CAMERA, SceneLook, TrayRenderer, add_wrist_camera, camera_rigs
-from skillforge.tasks.grasp.config import GraspConfig
-from skillforge.tasks.grasp.grasping import GraspOutcome, close_and_lift, settle
-from skillforge.tasks.grasp.pool import ObjectPool, ObjectSource
-from skillforge.tasks.grasp.scene import ObjectSlots, TrayGeometry, add_bin, add_object_slot, add_table_and_tray
 
 from skillforge.capabilities import EvalCase, EvalPlan
 from skillforge.env import RobotTaskEnv
 from skillforge.errors import ConfigError, SkillError
 from skillforge.geometry import top_down_rotation, yaw_of
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, SceneBuilder
+from skillforge.tasks.grasp.cameras import WRIST_CAMERA, SceneLook, TrayRenderer, add_wrist_camera, camera_rigs
+from skillforge.tasks.grasp.config import GraspConfig
+from skillforge.tasks.grasp.grasping import GraspOutcome, close_and_lift, settle
+from skillforge.tasks.grasp.pool import ObjectPool, ObjectSource
+from skillforge.tasks.grasp.scene import ObjectSlots, TrayGeometry, add_bin, add_object_slot, add_table_and_tray
 
 _REACH = 10.0  # m: observation bounds; a position beyond (an object flung away) is clipped to them
 _PROPRIO_LOW = np.array([-_REACH] * 3 + [-1.0, -1.0, -0.1, 0.0], np.float32)

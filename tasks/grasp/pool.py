@@ -13,10 +13,10 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
-from skillforge.tasks.grasp.config import GraspConfig
-from skillforge.tasks.grasp.scene import GraspObject
 
 from skillforge.errors import ConfigError
+from skillforge.tasks.grasp.config import GraspConfig
+from skillforge.tasks.grasp.scene import GraspObject
 
 
 class ObjectCatalog(Protocol):

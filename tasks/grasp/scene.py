@@ -13,6 +13,7 @@ from typing import Protocol
 
 import mujoco
 import numpy as np
+
 from skillforge.tasks.grasp.surface import geom_surface
 
 SLOT_PREFIX = "object"

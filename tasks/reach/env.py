@@ -8,11 +8,11 @@ from typing import Any
 
 import gymnasium
 import numpy as np
-from skillforge.tasks.reach.config import ReachConfig
 
 from skillforge.controller import CartesianController
 from skillforge.env import RobotTaskEnv
 from skillforge.scene import CameraConfig, SceneBuilder
+from skillforge.tasks.reach.config import ReachConfig
 
 
 class ReachEnv(RobotTaskEnv):

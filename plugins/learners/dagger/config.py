@@ -6,9 +6,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from skillforge.plugins.learners.policies.config import ActorConfig, SessionConfig, check_actor, check_session, setting
-
 from skillforge.errors import ConfigError
+from skillforge.fields import setting
+from skillforge.plugins.learners.policies.config import ActorConfig, SessionConfig, check_actor, check_session
 
 
 @dataclass(kw_only=True)

@@ -24,10 +24,10 @@ import numpy as np
 import torch
 from numpy.lib.stride_tricks import sliding_window_view
 from rsl_rl.utils import reduce_gradients_in_buckets
-from skillforge.plugins.learners.policies.observations import ObservationLayout
 from tensordict import TensorDict
 
 from skillforge.errors import ConfigError
+from skillforge.plugins.learners.policies.observations import ObservationLayout
 
 
 def random_shift(images: np.ndarray, pixels: int, rng: np.random.Generator) -> np.ndarray:

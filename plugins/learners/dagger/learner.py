@@ -4,11 +4,10 @@ from __future__ import annotations
 
 from typing import Any
 
-from skillforge.plugins.learners.dagger.config import DaggerConfig, check_config
-
 from skillforge.capabilities import ExpertTask
 from skillforge.errors import ConfigError
 from skillforge.learner import LearnerContext
+from skillforge.plugins.learners.dagger.config import DaggerConfig, check_config
 
 
 class DaggerLearner:

@@ -7,6 +7,10 @@ import time
 from typing import Any
 
 import torch
+
+from skillforge.capabilities import ExpertTask
+from skillforge.errors import ConfigError
+from skillforge.learner import LearnerContext
 from skillforge.plugins.learners.dagger.config import DaggerConfig
 from skillforge.plugins.learners.dagger.imitation import Dagger
 from skillforge.plugins.learners.policies.distributed import broadcast_module, start_process_group
@@ -14,10 +18,6 @@ from skillforge.plugins.learners.policies.networks import actor_model
 from skillforge.plugins.learners.policies.policy import build_actor
 from skillforge.plugins.learners.policies.session import TrainingSession
 from skillforge.plugins.learners.policies.vec_env import TrainingEnvs
-
-from skillforge.capabilities import ExpertTask
-from skillforge.errors import ConfigError
-from skillforge.learner import LearnerContext
 
 
 class DaggerTraining(TrainingSession):

@@ -20,9 +20,9 @@ from typing import Any
 
 import numpy as np
 import torch
-from skillforge.plugins.learners.policies.loader import pretrained_path, shipped_names
 
 from skillforge.errors import CheckpointError
+from skillforge.plugins.learners.policies.loader import pretrained_path, shipped_names
 
 FORMAT = "skillforge-policy"
 FORMAT_VERSION = 2

@@ -6,18 +6,10 @@ needs torch: this module imports nothing heavy.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any
+from dataclasses import dataclass
 
 from skillforge.errors import ConfigError
-
-
-def setting(default: Any, help_text: str) -> Any:
-    """A config field with its one-line help (what ``skillforge show`` prints)."""
-    if isinstance(default, list):
-        return field(default_factory=lambda: list(default), metadata={"help": help_text})
-    return field(default=default, metadata={"help": help_text})
-
+from skillforge.fields import setting
 
 START_METHODS = ("forkserver", "spawn", "fork")
 
@@ -55,13 +47,6 @@ def check_session(config: SessionConfig) -> None:
 
 
 ENCODERS = ("flatten", "keypoints")
-
-
-def setting(default: Any, help_text: str) -> Any:
-    """A config field with its one-line help (what ``skillforge show`` prints)."""
-    if isinstance(default, list):
-        return field(default_factory=lambda: list(default), metadata={"help": help_text})
-    return field(default=default, metadata={"help": help_text})
 
 
 @dataclass(kw_only=True)

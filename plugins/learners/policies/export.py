@@ -20,6 +20,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from skillforge.errors import CheckpointError, SkillforgeError
 from skillforge.plugins.learners.policies.checkpoint import (
     plain,
     read_checkpoint,
@@ -28,8 +29,6 @@ from skillforge.plugins.learners.policies.checkpoint import (
 )
 from skillforge.plugins.learners.policies.policy import ENSEMBLE_RULES
 from skillforge.plugins.learners.policies.provenance import provenance
-
-from skillforge.errors import CheckpointError, SkillforgeError
 
 EVALUATION_KEYS = ("source", "task", "cases", "case_kind", "group_kind", "trials", "seed", "success_rate", "per_object", "per_category",
                    "per_case", "per_group", "per_view", "random_baseline")

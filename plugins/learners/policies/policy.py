@@ -8,12 +8,12 @@ from typing import Any
 import numpy as np
 import torch
 from rsl_rl.utils import resolve_class
-from skillforge.plugins.learners.policies.checkpoint import load_state_or_raise, read_checkpoint
-from skillforge.plugins.learners.policies.networks import comparable
-from skillforge.plugins.learners.policies.observations import ObservationLayout, layout_from_description
 from tensordict import TensorDict
 
 from skillforge.errors import CheckpointError, ConfigError
+from skillforge.plugins.learners.policies.checkpoint import load_state_or_raise, read_checkpoint
+from skillforge.plugins.learners.policies.networks import comparable
+from skillforge.plugins.learners.policies.observations import ObservationLayout, layout_from_description
 
 ENSEMBLE_RULES = ("mean", "medoid")  # how an ensemble's members act as one (EnsembleActor)
 

@@ -21,6 +21,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 import torch
+from tqdm import tqdm
+
+from skillforge.env import RobotTaskEnv
+from skillforge.errors import CheckpointError, ConfigError
+from skillforge.learner import LearnerContext
 from skillforge.plugins.learners.policies import curves
 from skillforge.plugins.learners.policies.checkpoint import read_checkpoint, resolve_checkpoint, write_checkpoint
 from skillforge.plugins.learners.policies.config import SessionConfig
@@ -34,11 +39,6 @@ from skillforge.plugins.learners.policies.observations import ObservationLayout,
 from skillforge.plugins.learners.policies.provenance import provenance
 from skillforge.plugins.learners.policies.vec_env import TrainingEnvs, summarize
 from skillforge.plugins.learners.policies.workers import make_vector_env
-from tqdm import tqdm
-
-from skillforge.env import RobotTaskEnv
-from skillforge.errors import CheckpointError, ConfigError
-from skillforge.learner import LearnerContext
 
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes use seeds no training env starts from
 

@@ -14,9 +14,10 @@ import gymnasium
 import numpy as np
 import torch
 from rsl_rl.env import VecEnv
+from tensordict import TensorDict
+
 from skillforge.plugins.learners.policies.observations import ObservationLayout
 from skillforge.plugins.learners.policies.workers import EXPERT_KEY
-from tensordict import TensorDict
 
 SUCCESS_KEY = "/episode/success_rate"  # extras["log"] key: rsl-rl writes "/"-keys to TensorBoard as they are
 

@@ -14,15 +14,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from skillforge.errors import ConfigError
+from skillforge.fields import setting
 from skillforge.plugins.learners.policies.config import (
     ActorConfig,
     SessionConfig,
     check_actor,
     check_session,
-    setting,
 )
-
-from skillforge.errors import ConfigError
 
 SCHEDULES = ("fixed", "adaptive")
 

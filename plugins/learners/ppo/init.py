@@ -11,12 +11,12 @@ from __future__ import annotations
 from typing import Any
 
 import torch
+
+from skillforge.errors import CheckpointError
 from skillforge.plugins.learners.policies.checkpoint import read_checkpoint, resolve_checkpoint
 from skillforge.plugins.learners.policies.networks import actor_model, comparable
 from skillforge.plugins.learners.policies.observations import ObservationLayout
 from skillforge.plugins.learners.ppo.config import PPOConfig
-
-from skillforge.errors import CheckpointError
 
 
 def read_init(config: PPOConfig, layout: ObservationLayout, num_actions: int) -> dict[str, torch.Tensor]:

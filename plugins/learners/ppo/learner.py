@@ -10,11 +10,10 @@ from __future__ import annotations
 import copy
 from typing import Any
 
+from skillforge.learner import LearnerContext
 from skillforge.plugins.learners.policies.networks import model_cfg
 from skillforge.plugins.learners.policies.observations import ObservationLayout
 from skillforge.plugins.learners.ppo.config import PPOConfig, check_config, num_mini_batches
-
-from skillforge.learner import LearnerContext
 
 
 class PPOLearner:

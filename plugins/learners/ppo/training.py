@@ -11,14 +11,14 @@ import sys
 from typing import Any
 
 import torch
+
+from skillforge.learner import LearnerContext
 from skillforge.plugins.learners.policies.networks import comparable
 from skillforge.plugins.learners.policies.session import TrainingSession
 from skillforge.plugins.learners.policies.vec_env import TrainingEnvs
 from skillforge.plugins.learners.ppo.config import PPOConfig
 from skillforge.plugins.learners.ppo.learner import build_train_cfg
 from skillforge.plugins.learners.ppo.runner import IterationReport, SkillforgeRunner
-
-from skillforge.learner import LearnerContext
 
 
 class PPOTraining(TrainingSession):

@@ -20,9 +20,9 @@ import os
 from pathlib import Path
 
 import numpy as np
-from skillforge.tasks.grasp.objects.model import GeomPart, ObjectModel, centered, hull_volume, parts_bounds
 
 from skillforge.errors import SceneError
+from skillforge.tasks.grasp.objects.model import GeomPart, ObjectModel, centered, hull_volume, parts_bounds
 
 MESH_SUFFIXES = (".obj", ".stl")
 MJCF_SUFFIXES = (".xml",)

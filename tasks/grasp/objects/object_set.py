@@ -11,10 +11,10 @@ from collections.abc import Callable, Iterator, Sequence
 from typing import overload
 
 import numpy as np
-from skillforge.tasks.grasp.objects import random_objects, tools
-from skillforge.tasks.grasp.objects.model import ObjectModel
 
 from skillforge.errors import ConfigError
+from skillforge.tasks.grasp.objects import random_objects, tools
+from skillforge.tasks.grasp.objects.model import ObjectModel
 
 SPECS = ("random", "random_heldout", "tools", "tools_all", "tools_train", "tools_select", "dir:PATH")
 

@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+
 from skillforge.tasks.grasp.objects.model import GeomPart
 
 Vec = Sequence[float] | np.ndarray

@@ -20,6 +20,7 @@ import colorsys
 from collections.abc import Callable
 
 import numpy as np
+
 from skillforge.tasks.grasp.objects.model import GeomPart, ObjectModel, centered, parts_bounds
 from skillforge.tasks.grasp.objects.parts import ball, block, plate, rod, yaw_quat
 
