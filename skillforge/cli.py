@@ -184,6 +184,18 @@ def cmd_inspect(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_new(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from skillforge.scaffold import new_task
+
+    root = new_task(args.name, Path(args.dir), args.description)
+    print(f"wrote the task plugin package {root}; next: pip install -e '{root}[dev]' && pytest {root}/tests "
+          f"(then edit {root}/{args.name}/env.py into your task; docs/tasks.md explains each part)", file=sys.stderr)
+    print(root)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="skillforge", description="Plugin-based robot skills for construction.")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -210,6 +222,12 @@ def build_parser() -> argparse.ArgumentParser:
     view = sub.add_parser("view", help="open a run's trace.rrd in the Rerun viewer")
     view.add_argument("run")
     view.set_defaults(func=cmd_view)
+    new = sub.add_parser("new", help="scaffold a plugin package: skillforge new task NAME [--dir DIR]")
+    new.add_argument("kind", choices=["task"], help="what to scaffold")
+    new.add_argument("name", help="the task's name, a lower-case identifier (also the Python package's)")
+    new.add_argument("--dir", default=".", help="folder to write skillforge-NAME/ into (default: here)")
+    new.add_argument("--description", default="", help="one line saying what the task is")
+    new.set_defaults(func=cmd_new)
     inspect = sub.add_parser("inspect", help="summarize a run from its trace.rrd")
     inspect.add_argument("run")
     inspect.add_argument("--json", action="store_true")

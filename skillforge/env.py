@@ -10,8 +10,8 @@ The order of calls, which a subclass relies on:
 - ``__init__``: the subclass sets what its scene needs, then calls ``super().__init__``, which calls
   ``world_file()``, ``build_scene(builder)`` and ``camera_configs()`` and compiles the model; after it
   returns, ``self.model`` and ``self.data`` exist and the subclass sets its spaces.
-- ``reset``: MuJoCo's reset, the robot at home with the gripper open, ``reset_task(rng)``, then
-  ``observe()``.
+- ``reset``: MuJoCo's reset, the robot at home with the gripper open, ``reset_task(rng)`` (the reset's
+  ``options``, e.g. an evaluation case's, are in ``self.reset_options``), then ``observe()``.
 - ``step``: ``apply_action(action)`` (already clipped to the action space), then ``quantities()``
   exactly once (kept as ``last_quantities`` for anyone who wants them again), the reward from them,
   then ``observe()``.
@@ -74,6 +74,7 @@ class RobotTaskEnv(gymnasium.Env):
         self.step_count = 0
         self.last_images: dict[str, np.ndarray] = {}  # what observe() rendered last; tracers reuse it
         self.last_quantities: dict[str, Any] = {}  # what quantities() returned at the last step or control period
+        self.reset_options: dict[str, Any] = {}  # the options of the last reset (an evaluation case's, say)
         self._skill_controller: CartesianController | None = None
 
     # ---- what a task provides -------------------------------------------------------------
@@ -204,6 +205,8 @@ class RobotTaskEnv(gymnasium.Env):
         self.set_arm_qpos(self.robot.home_qpos)
         self.start_gripper_open()
         self._skill_controller = None
+        self.last_quantities = {}
+        self.reset_options = dict(options or {})
         self.reset_task(self.np_random)
         mujoco.mj_forward(self.model, self.data)
         self.step_count = 0

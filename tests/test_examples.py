@@ -2,6 +2,7 @@
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -18,9 +19,10 @@ PICK_AND_LAY = ("move_to(above=brick, height=0.12) > move_to(above=brick, height
 def plugin_site(tmp_path_factory) -> Path:
     """pip-install examples/brick_course (no deps, no network) into a folder put on PYTHONPATH."""
     site = tmp_path_factory.mktemp("site")
+    source = tmp_path_factory.mktemp("source") / "brick_course"  # a copy: pip's build/ stays out of the repo
+    shutil.copytree(ROOT / "examples" / "brick_course", source, ignore=shutil.ignore_patterns("build", "*.egg-info"))
     subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation",
-                    "--target", str(site), str(ROOT / "examples" / "brick_course")], check=True, timeout=300,
-                   cwd=tmp_path_factory.mktemp("build"))
+                    "--target", str(site), str(source)], check=True, timeout=300, cwd=source.parent)
     return site
 
 
@@ -53,6 +55,18 @@ def test_composed_skills_lay_the_brick_and_the_recording_shows_the_spans(plugin_
     subprocess.run([sys.executable, str(ROOT / "examples" / "plot_trace.py"), str(run_dir), "--out", str(png)],
                    check=True, timeout=120)
     assert png.stat().st_size > 10_000
+
+
+def test_a_task_outside_the_core_gets_scripted_eval_and_its_capabilities_through_the_protocols(plugin_site, tmp_path):
+    proc = skillforge(plugin_site, "run", "task=brick_course", "learner=scripted", "episodes=2", f"run.root={tmp_path}",
+                      "learner.progress=false", "trace=false")
+    summary = json.loads((Path(proc.stdout.strip().splitlines()[-1]) / "summary.json").read_text())
+    assert summary["success_rate"] == 1.0  # the example's expert lays the brick
+    result = json.loads(skillforge(plugin_site, "eval", "random", "task=brick_course", "trials=2", "workers=0",
+                                   f"root={tmp_path}", "--json").stdout)
+    assert result["per_case"]["all"]["trials"] == 2  # no EvaluationCases: one case
+    shown = skillforge(plugin_site, "show", "task=brick_course", "learner=scripted").stdout
+    assert "expert: yes" in shown and "approach_yaws: yes" in shown and "evaluation_cases: no" in shown
 
 
 def test_the_custom_reward_is_the_default_and_checked_against_the_task(plugin_site, tmp_path):

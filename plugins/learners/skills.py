@@ -52,7 +52,8 @@ class SkillsLearner:
             env.reset(seed=ctx.seed + episode)
             executor = SkillExecutor(env, ctx.run)
             result = executor.run(self.tree, path=f"ep{episode}")
-            success = self._judge(executor.task.quantities(), result.result.ok)  # the state the composition left
+            task = executor.task  # the state the composition left, as its last step or control period saw it
+            success = self._judge(task.last_quantities or task.quantities(), result.result.ok)
             outcomes.append(result.result.outcome.value)
             env.end_episode(success=success)
         return {"skills": self.tree.describe(), "composition_outcomes": outcomes}

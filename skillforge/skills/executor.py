@@ -34,8 +34,8 @@ class SkillExecutor:
         """One control period toward a TCP target; traced as a step whose action is (x, y, z, yaw, gripper)."""
         self.task.control_step(target_pos, yaw, gripper_closed)
         self.last_obs = self.task.observe()
-        quantities = self.task.quantities()
-        reward = self.task.reward_fn(quantities) if self.task.reward_fn else self.task.default_reward(quantities)
+        quantities = self.task.last_quantities = self.task.quantities()  # once per control period, as in a step
+        reward = self.task.reward(quantities)
         self.last_info = {"success": bool(quantities["success"]), "quantities": quantities}
         grip = np.nan if gripper_closed is None else float(gripper_closed)
         action = np.array([*np.asarray(target_pos, float), np.nan if yaw is None else yaw, grip])

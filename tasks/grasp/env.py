@@ -131,7 +131,8 @@ class GraspEnv(RobotTaskEnv):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         gymnasium.Env.reset(self, seed=seed)
         rng = self.np_random
-        options = dict(options or {})
+        options = self.reset_options = dict(options or {})
+        self.last_quantities = {}
         pool = self.pool.next_for(self.source, self.config, rng, options, fresh=seed is not None)
         if pool is not self.pool:
             self._compile_pool(pool)

@@ -24,6 +24,7 @@ class BrickCourseEnv(RobotTaskEnv):
 
     task_name = "brick_course"
     provides = ("success", "distance", "yaw_error", "brick_height")
+    expert_skill = "pick_and_lay"  # skillforge.capabilities.ExpertTask: the scripted learner and dagger use it
 
     def __init__(self, config: BrickCourseConfig, robot, reward=None, reward_name: str = "") -> None:
         super().__init__(config, robot, reward, reward_name)
@@ -77,6 +78,7 @@ class BrickCourseEnv(RobotTaskEnv):
         self.data.qpos[adr:adr + 3] = [*xy, PALLET_HEIGHT + c.brick_size[2] / 2]
         self.data.qpos[adr + 3:adr + 7] = [np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)]
         self.skill_controller.reset(self.arm_qpos())
+        self.expert_phase, self.expert_wait = "approach", 0
 
     def brick_pose(self) -> tuple[np.ndarray, float]:
         return self.data.xpos[self.brick_body].copy(), yaw_of_quaternion(self.data.xquat[self.brick_body])
@@ -98,6 +100,37 @@ class BrickCourseEnv(RobotTaskEnv):
         released = self.gripper_opening() > 0.8 * self.robot.description.gripper_open
         success = distance < self.config.tolerance and yaw_error < self.config.yaw_tolerance and released
         return {"distance": distance, "yaw_error": yaw_error, "brick_height": float(pos[2]), "success": success}
+
+    # ---- the scripted expert: the same moves as the pick-and-lay composition, as actions -------
+    EXPERT_PHASES = ("approach", "descend", "close", "lift", "carry", "lower", "release", "retreat")
+
+    def expert_action(self) -> np.ndarray:
+        """ExpertTask: above the brick, down, close, up, over the slot, down, open, up; a phase ends on arrival."""
+        c, ctrl = self.config, self.skill_controller
+        brick, slot = self.brick_pose()[0], self.slot
+        targets = {  # phase -> (TCP target, jaw yaw, gripper closed)
+            "approach": (brick + [0, 0, 0.12], self.grasp_yaw("brick"), False),
+            "descend": (brick + [0, 0, 0.03], self.grasp_yaw("brick"), False),
+            "close": (ctrl.target_pos, ctrl.target_yaw, True),
+            "lift": (np.array([*ctrl.target_pos[:2], slot[2] + 0.20]), ctrl.target_yaw, True),
+            "carry": (slot + [0, 0, 0.20], self.place_yaw("slot"), True),
+            "lower": (slot + [0, 0, 0.035], self.place_yaw("slot"), True),
+            "release": (ctrl.target_pos, ctrl.target_yaw, False),
+            "retreat": (slot + [0, 0, 0.15], ctrl.target_yaw, False),
+        }
+        target, yaw, closed = targets[self.expert_phase]
+        delta = np.asarray(target, float) - ctrl.target_pos
+        turn = wrap_angle(float(yaw) - ctrl.target_yaw)
+        if self.expert_phase in ("close", "release"):
+            self.expert_wait += 1
+            arrived = self.expert_wait > 4  # the fingers need a few control periods to travel
+        else:
+            arrived = np.linalg.norm(self.tcp_pos() - target) < 0.01 and abs(turn) < 0.05
+        if arrived and self.expert_phase != "retreat":
+            self.expert_phase = self.EXPERT_PHASES[self.EXPERT_PHASES.index(self.expert_phase) + 1]
+            self.expert_wait = 0
+        move = np.clip(delta / c.action_scale, -1.0, 1.0)
+        return np.array([*move, np.clip(turn / 0.2, -1.0, 1.0), 1.0 if closed else -1.0], np.float32)
 
     # ---- what skills may refer to: above=brick, at=slot (skillforge.capabilities) ------------
     def locations(self) -> dict[str, Callable[[], np.ndarray]]:
