@@ -14,7 +14,6 @@ pick the camera, e.g. the recipe's ``task.cameras.distance=0.66 task.cameras.ele
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import multiprocessing as mp
 import time
@@ -22,8 +21,8 @@ import time
 import numpy as np
 
 KEYPOINTS = {"image_encoder": "keypoints", "cnn_kernels": (8, 3, 3), "cnn_strides": (4, 1, 1)}
-VARIANTS = {  # name: (learner overrides of the default preset, random image shift in px of each minibatch)
-    "flatten 8-4-3 / 4-2-1 (default preset)": ({}, 0),
+VARIANTS = {  # name: (learner.actor overrides of the default actor, random image shift in px of each minibatch)
+    "flatten 8-4-3 / 4-2-1 (default actor)": ({}, 0),
     "keypoints 8-3-3 / 4-1-1": (KEYPOINTS, 0),
     "keypoints 8-3-3 / 4-1-1, shift 4 px": (KEYPOINTS, 4),
 }
@@ -63,17 +62,17 @@ def fit(name: str, overrides: dict, shift: int, data: dict[str, np.ndarray], val
     from rsl_rl.utils import resolve_class
 
     from skillforge.plugins.learners.dagger.imitation import random_shift
+    from skillforge.plugins.learners.policies.config import ActorConfig
+    from skillforge.plugins.learners.policies.networks import actor_model
     from skillforge.plugins.learners.policies.observations import ObservationLayout
-    from skillforge.plugins.learners.ppo.config import DEFAULT
-    from skillforge.plugins.learners.ppo.learner import build_train_cfg
 
     torch.manual_seed(seed)
     space = gymnasium.spaces.Dict({k: gymnasium.spaces.Box(-np.inf, np.inf, data[k].shape[1:], data[k].dtype)
                                    if k != "image" else gymnasium.spaces.Box(0, 255, data[k].shape[1:], np.uint8)
                                    for k in ("image", "proprio", "privileged")})
     layout = ObservationLayout.from_space(space)
-    hp = dataclasses.replace(DEFAULT, **overrides)
-    cfg = build_train_cfg(hp, layout, 1, data["label"].shape[1], True)
+    actor_cfg = ActorConfig(**{k: list(v) if isinstance(v, tuple) else v for k, v in overrides.items()})
+    cfg = actor_model(actor_cfg, layout, data["label"].shape[1])
     actor_class, kwargs = resolve_class(cfg["actor"])
     n = len(data["label"])
     train, valid = np.arange(n - validation), np.arange(n - validation, n)

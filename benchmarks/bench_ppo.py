@@ -87,7 +87,7 @@ def main() -> None:
     ppo = sub.add_parser("ppo")
     ppo.add_argument("--threads", default="1,2")
     ppo.add_argument("--iterations", type=int, default=6)
-    ppo.add_argument("overrides", nargs="*", help="extra key=value overrides (e.g. learner.preset=paper)")
+    ppo.add_argument("overrides", nargs="*", help="extra key=value overrides (e.g. learner.algorithm.gamma=0.993)")
     args = parser.parse_args()
     if args.what == "envs":
         bench_envs([int(x) for x in args.workers.split(",")], args.steps, args.repeats)

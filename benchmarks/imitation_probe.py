@@ -4,7 +4,7 @@ A look, in minutes, at whether a change to the task or the model makes the exper
 hour-long run. It collects expert-labelled steps under a run config (each episode executes the expert's
 action with a probability drawn per episode and the expert's action plus Gaussian noise otherwise, so
 the states spread like DAgger's), fits a freshly built actor of that config by mean squared error
-(the learner's own actor class and the warm start's fit: its image shift, learning rate, minibatch
+(the learner's own actor class and dagger's fit: its image shift, learning rate, minibatch
 size and gradient clip), and prints per action dimension the held-out R^2 (1 - MSE / label variance) on new
 random objects, on the six test tools and on each of them. R^2 near 0: the student learns nothing of that dimension.
 Run:
@@ -70,10 +70,9 @@ def probe(config: str, overrides: tuple[str, ...], episodes: int, updates: int, 
     from skillforge.env_factory import EnvFactory
     from skillforge.plugin_manager import load_plugins
     from skillforge.plugins.learners.dagger.imitation import DemonstrationSet, fit_actor
+    from skillforge.plugins.learners.policies.networks import actor_model
     from skillforge.plugins.learners.policies.observations import ObservationLayout
     from skillforge.plugins.learners.policies.policy import build_actor
-    from skillforge.plugins.learners.ppo.config import resolve_hyperparameters
-    from skillforge.plugins.learners.ppo.learner import build_train_cfg
     from skillforge.tasks.grasp.objects.tools import TEST_TOOLS
 
     torch.manual_seed(seed)
@@ -88,17 +87,14 @@ def probe(config: str, overrides: tuple[str, ...], episodes: int, updates: int, 
     tool_obs, tool_labels, tool_names = collect(env, 20 * len(TEST_TOOLS), seed + 200_000, noise, list(TEST_TOOLS))
     env.close()
 
-    learner, num_actions = resolved.learner, train_labels.shape[1]
-    hp = resolve_hyperparameters(learner)
-    train_cfg = build_train_cfg(hp, layout, 1, num_actions, learner.asymmetric_critic, learner.actor_obs)
-    actor = build_actor({"actor": train_cfg["actor"], "obs_groups": train_cfg["obs_groups"],
-                         "num_actions": num_actions}, layout, "cpu")
-    data = DemonstrationSet(layout, num_actions, len(train_labels), learner.warm_start_shift)
+    learner, num_actions = resolved.learner, train_labels.shape[1]  # a learner=dagger config
+    actor = build_actor(actor_model(learner.actor, layout, num_actions), layout, "cpu")
+    data = DemonstrationSet(layout, num_actions, len(train_labels), learner.shift)
     data.add(train_obs, train_labels)
     with torch.no_grad():
         actor.update_normalization(layout.to_tensordict(train_obs, "cpu"))
-    optimizer = torch.optim.Adam([p for p in actor.parameters() if p.requires_grad], lr=learner.warm_start_lr)
-    fit_actor(actor, optimizer, data, updates, hp.minibatch_size, np.random.default_rng(seed), "cpu")
+    optimizer = torch.optim.Adam([p for p in actor.parameters() if p.requires_grad], lr=learner.learning_rate)
+    fit_actor(actor, optimizer, data, updates, learner.batch_size, np.random.default_rng(seed), "cpu")
     return {"config": config, "overrides": list(overrides), "train_overrides": list(train_overrides),
             "train_steps": len(train_labels), "updates": updates,
             "actions": list(ACTION_NAMES.get(num_actions, range(num_actions))),

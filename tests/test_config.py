@@ -70,3 +70,44 @@ def test_show_prints_every_field_with_its_help(registry):
     text = describe(compose(registry, ["task=reach", "learner=scripted", "task.max_steps=9"]))
     assert "max_steps: 9  # int: steps before an episode is truncated (default 50)" in text
     assert "task:  # task 'reach'" in text and "trace:" in text and "robot:" in text
+
+
+def test_a_group_takes_a_bare_value_for_the_field_it_declares(registry):
+    cfg = compose(registry, ["task=grasp", "learner=scripted", "task.objects=tools", "task.objects.count=2"])
+    assert (cfg.task.objects.set, cfg.task.objects.count) == ("tools", 2)
+
+
+def test_a_grasp_config_written_before_the_groups_reads_in_todays_layout(registry, tmp_path):
+    old = {"select": {"task": "grasp", "learner": "scripted"}, "seed": 4,
+           "task": {"num_objects": 1, "camera_distance": 0.66, "cameras": 2, "bin": True, "lift_to": 0.4}}
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(old))
+    cfg = compose(registry, [f"config={tmp_path}"])
+    task = cfg.task
+    assert (task.objects.count, task.cameras.distance, task.cameras.count, task.tray.bin) == (1, 0.66, 2, True)
+    assert task.lift.end_height == 0.4 and cfg.seed == 4
+
+
+def test_learners_declare_their_own_top_level_shorthands(registry):
+    assert compose(registry, ["task=reach", "learner=skills", "skills=open_gripper"]).learner.skills == "open_gripper"
+    assert compose(registry, ["task=reach", "learner=ppo", "resume=somewhere"]).learner.resume == "somewhere"
+    with pytest.raises(ConfigError, match="unknown config key 'skills'"):
+        compose(registry, ["task=reach", "learner=ppo", "skills=open_gripper"])  # the shorthand is the skills learner's
+
+
+def test_show_lists_the_capabilities_a_task_implements(capsys):
+    from skillforge.cli import main
+
+    assert main(["show", "task=reach", "learner=scripted"]) == 0
+    out = capsys.readouterr().out
+    assert "expert: yes  # ExpertTask" in out and "evaluation_cases: no" in out and "skill_control: yes" in out
+    assert main(["show", "task=grasp", "learner=scripted"]) == 0
+    assert "evaluation_cases: yes" in capsys.readouterr().out
+
+
+def test_show_prints_a_shipped_policys_card_with_its_learner_provenance_and_table(capsys):
+    from skillforge.cli import main
+
+    assert main(["show", "pretrained:grasp"]) == 0
+    out = capsys.readouterr().out
+    assert "learner: dagger" in out and "members: 6" in out and "commit:" in out
+    assert "| cordless_drill | drill | 100 | 77.0% |" in out and "trained with:" in out

@@ -2,7 +2,7 @@
 
 Objects live in slots compiled into the model once per pool. A slot not used this episode is parked
 under the table with its contacts off, hidden and gravity-compensated, so changing the episode's
-objects costs no recompile (a compile with 5 new meshes costs 10-14 ms, NOTES); only a new pool does.
+objects costs no recompile (a compile with 5 new meshes costs 10-14 ms, measured); only a new pool does.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Data-parallel training under torchrun: ranks, devices, and the few collectives the sessions need.
 
-rsl-rl's runner brings its own NCCL path for GPUs; on CPU the process group is gloo (NOTES.md in the
-project's shared notes: rsl-rl hard-codes NCCL). Every function here is a no-op in a single process.
+rsl-rl's runner brings its own NCCL path for GPUs; on CPU the process group is gloo (rsl-rl 5.5 hard-codes
+NCCL, see ppo/runner.py). Every function here is a no-op in a single process.
 """
 
 from __future__ import annotations

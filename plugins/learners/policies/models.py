@@ -4,7 +4,7 @@ Grasping from a fixed camera is mostly *where*: where the object lies relative t
 flattened conv map makes the MLP learn that geometry from scratch; a spatial soft-argmax (Levine et
 al. 2016, "End-to-End Training of Deep Visuomotor Policies") gives each feature channel's expected
 image position directly, and the MLP subtracts the gripper's position from the proprio group.
-docs/RESULTS.md has the offline comparison with the flattened CNN that chose it.
+docs/lab/image-encoders.md has the offline comparison with the flattened CNN that chose it.
 
 ``KeypointCNNModel`` is rsl-rl's ``CNNModel`` with this encoder in place of its ``CNN``: the MLP head,
 distribution, normalization, export and state-dict layout are rsl-rl's own.

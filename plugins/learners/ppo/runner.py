@@ -1,7 +1,7 @@
 """rsl-rl's ``OnPolicyRunner`` with what skillforge needs changed, and nothing else.
 
 - Multi-process training on CPU: rsl-rl's ``_configure_multi_gpu`` hard-codes NCCL and
-  ``cuda:LOCAL_RANK`` (NOTES); on CPU we start the same data-parallel path with ``gloo``.
+  ``cuda:LOCAL_RANK`` (rsl-rl 5.5's ``_configure_multi_gpu``); on CPU we start the same data-parallel path with ``gloo``.
 - Checkpoints are ours (atomic, with metadata, loaded with ``weights_only=True``): the runner's
   own ``save`` calls inside ``learn()`` are turned off.
 - Each iteration ends in a callback (metrics, progress, checkpoints, budget); rsl-rl's console
