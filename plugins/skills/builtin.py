@@ -209,6 +209,11 @@ def _lookup(data: dict, dotted: str) -> object:
     return data
 
 
+def _cli(value: object) -> str:
+    """A value as an override would write it (true, not True)."""
+    return str(value).lower() if isinstance(value, bool) else str(value)
+
+
 def view_mismatch(trained_task: dict, view: dict) -> dict[str, tuple]:
     """Keys of the task's view (``ImageView.view_config``, dotted) whose value differs in the training run's task
     section; a key the training run's config does not have is not compared."""
@@ -250,8 +255,8 @@ class PolicySkill(Skill):
     def _check_view(self, view: dict) -> None:
         differ = view_mismatch(self.trained_task, view)
         if differ:
-            fix = " ".join(f"task.{key}={trained_value}" for key, (trained_value, _) in differ.items())
-            now = ", ".join(f"task.{key}={value}" for key, (_, value) in differ.items())
+            fix = " ".join(f"task.{key}={_cli(trained_value)}" for key, (trained_value, _) in differ.items())
+            now = ", ".join(f"task.{key}={_cli(value)}" for key, (_, value) in differ.items())
             raise SkillError(f"policy(checkpoint={self.config.checkpoint}) was trained with another view than this "
                              f"task's ({now}); pass {fix}, or policy(..., check_view=false) to run it anyway")
 
