@@ -1,7 +1,7 @@
 # One member of the shipped pretrained:grasp (docs/RESULTS.md): 40 iterations of DAgger from the grasp task's
 # scripted expert on random objects only (imitation of its actions from pixels, tray images shifted at random);
 # the keypoint image encoder; one object in the tray, a closer camera, the jaw starting at yaw 0, a second 48x48
-# view from the hand (task.camera_wrist: it turns with the jaw; the paper has the tray view only), and half the
+# view from the hand (task.cameras.wrist: it turns with the jaw; the paper has the tray view only), and half the
 # task's default descent per step, so the jaw takes 19 steps down instead of 10.
 #   .venv/bin/skillforge run config=examples/grasp_tools.yaml seed=0   (~21-25 min on 2 CPU cores)
 #   .venv/bin/skillforge eval runs/grasp-dagger/<stamp> task.objects=tools trials=100

@@ -256,6 +256,9 @@ def test_resuming_dagger_says_its_demonstrations_start_empty(tmp_path, capsys):
     assert main(["run", *args, "learner.max_iterations=2", f"resume={first / 'checkpoints' / 'model_1.pt'}"]) == 0
     err = capsys.readouterr().err
     assert "resuming DAgger at iteration 1" in err and "iterations 2-2" in err
+    assert main(["run", *args, "learner.max_iterations=2", f"resume={first / 'checkpoints' / 'model_1.pt'}",
+                 "learner.actor.hidden_dims=[32]"]) == 2
+    assert "was trained with another actor network" in capsys.readouterr().err
 
 
 def test_dagger_on_a_task_without_an_expert_names_the_task_and_fails_before_a_run_directory(tmp_path, capsys,

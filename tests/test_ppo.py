@@ -187,3 +187,12 @@ def test_two_processes_train_data_parallel_on_cpu_with_gloo_and_end_identical(tm
     rows = metric_rows(written[0])
     assert [r["steps"] for r in rows] == [32, 64]  # both ranks' rollouts count
 
+
+
+def test_resume_says_which_learner_keys_changed(ppo_run, capsys):
+    run_cli(capsys, *TINY, "learner.max_iterations=4", f"resume={ppo_run}", "learner.algorithm.learning_rate=1e-4",
+            "trace=false", f"run.root={ppo_run.parents[1]}")
+    assert main(["run", *TINY, "learner.max_iterations=4", f"resume={ppo_run}", "learner.algorithm.learning_rate=1e-4",
+                 "trace=false", f"run.root={ppo_run.parents[1]}"]) == 0
+    err = capsys.readouterr().err
+    assert "resuming with changed learner keys: learner.algorithm.learning_rate 0.0003 -> 0.0001" in err

@@ -53,7 +53,7 @@ class EpisodeEnd:
 @dataclass(kw_only=True)
 class SkillStart:
     skill: str  # registered name, e.g. "move_to"
-    path: str  # position in the composition tree, e.g. "0/seq/2"
+    path: str  # position in the composition tree, e.g. "ep0/sequence/2/close_gripper"
     global_step: int
     params: dict[str, Any] = field(default_factory=dict)
 

@@ -37,7 +37,8 @@ def checkpoint_name(iteration: int) -> str:
 
 def write_checkpoint(checkpoint_dir: Path, state: dict[str, Any], iteration: int, meta: dict[str, Any]) -> Path:
     """Write ``model_<iteration>.pt`` and ``latest.pt`` (same bytes), each via a temp file and a rename."""
-    info = {"format": FORMAT, "format_version": FORMAT_VERSION, "iteration": iteration, **meta}
+    info = {"format": FORMAT, "format_version": FORMAT_VERSION, "iteration": iteration,
+            "training_state": sorted(state), **meta}
     payload = {**state, "iter": iteration, "infos": None, "skillforge": plain(info)}
     buffer = io.BytesIO()
     torch.save(payload, buffer)
@@ -154,6 +155,11 @@ def read_checkpoint(path: Path, device: str = "cpu", for_training: bool = True, 
     return payload
 
 
+# format 1 was written for the grasp task's flat config: its view keys, as the grouped config names them now
+_LEGACY_VIEW = {"image_size": "cameras.image_size", "cameras": "cameras.count", "randomize": "cameras.randomize",
+                "camera_jitter": "cameras.jitter"}
+
+
 def upgrade_legacy_meta(meta: dict[str, Any]) -> dict[str, Any]:
     """Format 1's metadata in format 2's terms: its learner (dagger when every iteration was the DAgger warm
     start), its view (the grasp task's camera keys, which format 1 did not record), its training state."""
@@ -163,8 +169,8 @@ def upgrade_legacy_meta(meta: dict[str, Any]) -> dict[str, Any]:
     warm = int(learner_config.get("warm_start_iterations", 0) or 0)
     learner = "dagger" if warm and iterations <= warm else "ppo"
     task = config.get("task") or {}
-    view = {key: value for key, value in task.items()
-            if key in ("image_size", "cameras", "randomize") or key.startswith("camera_")}
+    view = {_LEGACY_VIEW.get(key, key.replace("camera_", "cameras.", 1)): value for key, value in task.items()
+            if key in _LEGACY_VIEW or key.startswith("camera_")}
     return {**meta, "learner": learner, "learner_config": learner_config, "view": view,
             "training_state": ["actor_state_dict", "critic_state_dict", "optimizer_state_dict"],
             "legacy_format": f"format {meta.get('format_version')}, {meta.get('format')}"}

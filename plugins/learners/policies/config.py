@@ -60,7 +60,7 @@ class ActorConfig:
     cnn_strides: list[int] = setting([4, 2, 1], "stride of each conv layer")
     hidden_dims: list[int] = setting([256, 128], "MLP layers after the encoder")
     obs_normalization: bool = setting(True, "running mean/std normalization of the vector groups")
-    init_std: float = setting(0.6, "initial std of the Gaussian policy (PPO explores with it)")
+    init_std: float = setting(0.6, "initial std of the Gaussian policy (PPO explores with it; DAgger fits the mean only)")
     observations: list[str] | None = setting(None, "observation groups the actor sees (null: all but 'privileged'), "
                                                 "e.g. [proprio,privileged] for a state-based diagnostic")
 

@@ -27,6 +27,7 @@ from skillforge.plugins.learners.policies.checkpoint import (
     resolve_checkpoint,
     write_policy_file,
 )
+from skillforge.plugins.learners.policies.networks import comparable
 from skillforge.plugins.learners.policies.policy import ENSEMBLE_RULES
 from skillforge.plugins.learners.policies.provenance import provenance
 
@@ -77,7 +78,7 @@ def export_ensemble(sources: list[Path], target: Path, rule: str = "mean",
 
 def _check_member(path: Path, meta: dict[str, Any], first_path: Path, first: dict[str, Any]) -> None:
     for key in ("spaces", "model"):
-        if meta.get(key) != first.get(key):
+        if comparable(meta.get(key)) != comparable(first.get(key)):
             raise CheckpointError(f"ensemble member {path} has other {key} than {first_path}; members must be "
                                   "runs of one task view and one network (differing only in seed, say)")
     view, first_view = meta.get("view") or {}, first.get("view") or {}

@@ -35,6 +35,7 @@ from skillforge.plugins.learners.policies.distributed import (
     process_ranks,
     resolve_device,
 )
+from skillforge.plugins.learners.policies.networks import comparable
 from skillforge.plugins.learners.policies.observations import ObservationLayout, describe_spaces, space_mismatch
 from skillforge.plugins.learners.policies.provenance import provenance
 from skillforge.plugins.learners.policies.vec_env import TrainingEnvs, summarize
@@ -113,6 +114,17 @@ class TrainingSession:
         if meta["iteration"] >= self.config.max_iterations:
             raise ConfigError(f"checkpoint {path} has done {meta['iteration']} iterations; set "
                               f"learner.max_iterations above {meta['iteration']} to continue it")
+        saved, wanted = meta.get("model") or {}, self.model_meta()
+        changed = [part for part in ("actor", "critic", "obs_groups")
+                   if (part in saved or part in wanted) and comparable(saved.get(part)) != comparable(wanted.get(part))]
+        if changed:
+            raise CheckpointError(f"resume={self.config.resume} was trained with another {' and '.join(changed)} "
+                                  "network; resume it with its own config (config=<run>/config.yaml)")
+        if self.main:
+            differ = _differences(meta.get("learner_config") or {}, self.ctx.config.to_dict()["learner"])
+            if differ:
+                print("resuming with changed learner keys: " + ", ".join(
+                    f"learner.{key} {old} -> {new}" for key, (old, new) in differ.items()), file=sys.stderr)
         self.start_iteration, self.env_steps = int(meta["iteration"]), int(meta["env_steps"])
         self.history = {k: list(v) for k, v in meta["history"].items()}
         payload["skillforge"]["path"] = str(path)
@@ -266,6 +278,18 @@ class TrainingSession:
             return
         digest = parameter_digest(modules)
         print(f"[rank {self.rank}/{self.world}] parameter digest {digest}", file=sys.stderr, flush=True)
+
+
+def _differences(old: dict[str, Any], new: dict[str, Any], prefix: str = "") -> dict[str, tuple[Any, Any]]:
+    """Dotted keys whose value differs between two nested config dicts (resume's own key excluded)."""
+    found: dict[str, tuple[Any, Any]] = {}
+    for key in sorted(set(old) | set(new)):
+        a, b = old.get(key), new.get(key)
+        if isinstance(a, dict) and isinstance(b, dict):
+            found.update(_differences(a, b, f"{prefix}{key}."))
+        elif a != b and f"{prefix}{key}" != "resume":
+            found[f"{prefix}{key}"] = (a, b)
+    return found
 
 
 def parameter_digest(modules: dict[str, torch.nn.Module]) -> str:

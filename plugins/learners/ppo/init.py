@@ -15,7 +15,7 @@ import torch
 from skillforge.errors import CheckpointError
 from skillforge.plugins.learners.policies.checkpoint import read_checkpoint, resolve_checkpoint
 from skillforge.plugins.learners.policies.networks import actor_model, comparable
-from skillforge.plugins.learners.policies.observations import ObservationLayout
+from skillforge.plugins.learners.policies.observations import ObservationLayout, layout_from_description
 from skillforge.plugins.learners.ppo.config import PPOConfig
 
 
@@ -35,8 +35,11 @@ def read_init(config: PPOConfig, layout: ObservationLayout, num_actions: int) ->
         state = payload["actor_state_dict"]
     wanted = actor_model(config.actor, layout, num_actions)
     have = meta["model"]
-    differ = _differences(have["actor"], wanted["actor"]) + (
-        ["observation groups"] if have["obs_groups"]["actor"] != wanted["obs_groups"]["actor"] else [])
+    if have["obs_groups"]["actor"] != wanted["obs_groups"]["actor"] or layout_from_description(meta["spaces"]) != layout:
+        raise CheckpointError(f"learner.init={config.init} observes {', '.join(have['obs_groups']['actor'])} and this "
+                              f"task {', '.join(wanted['obs_groups']['actor'])} (or their shapes differ); use the task "
+                              f"keys it was trained with (skillforge show {config.init} prints them)")
+    differ = _differences(have["actor"], wanted["actor"])
     if differ:
         fix = _overrides(meta)
         raise CheckpointError(f"learner.init={config.init} has another actor network ({', '.join(differ)}); "

@@ -13,7 +13,6 @@ from typing import Any
 import torch
 
 from skillforge.learner import LearnerContext
-from skillforge.plugins.learners.policies.networks import comparable
 from skillforge.plugins.learners.policies.session import TrainingSession
 from skillforge.plugins.learners.policies.vec_env import TrainingEnvs
 from skillforge.plugins.learners.ppo.config import PPOConfig
@@ -30,23 +29,10 @@ class PPOTraining(TrainingSession):
         self.train_cfg = build_train_cfg(config, self.layout, self.num_actions)
         self.runner: SkillforgeRunner | None = None
         self.init_state = None
-        resumed = self.read_resume()
-        if resumed is not None:
-            self._check_resume_model(resumed["skillforge"])
-        elif config.init:
+        if self.read_resume() is None and config.init:
             from skillforge.plugins.learners.ppo.init import read_init
 
             self.init_state = read_init(config, self.layout, self.num_actions)
-
-    def _check_resume_model(self, meta: dict[str, Any]) -> None:
-        from skillforge.errors import CheckpointError
-
-        saved = meta.get("model") or {}
-        changed = [part for part in ("actor", "critic", "obs_groups") if comparable(saved.get(part)) != comparable(
-            self.train_cfg[part])]
-        if changed:
-            raise CheckpointError(f"resume={self.config.resume} was trained with another {' and '.join(changed)} "
-                                  "network; resume it with its own config (config=<run>/config.yaml)")
 
     @property
     def actor(self) -> torch.nn.Module:
