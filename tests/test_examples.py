@@ -142,3 +142,21 @@ def test_the_ensemble_script_trains_a_member_per_seed_and_exports_them_as_one_po
     twice = subprocess.run(["bash", str(script), str(tmp_path / "x.pt"), "3", "3"], capture_output=True, text=True,
                            check=False)
     assert twice.returncode == 2 and "each seed once" in twice.stderr
+
+
+def test_the_second_stage_recipe_starts_ppo_from_the_shipped_dagger_policy():
+    """examples/grasp_tools_ppo.yaml has the recipe's task and actor keys, so learner.init accepts its policy."""
+    from skillforge.config import compose
+    from skillforge.env_factory import build_env
+    from skillforge.plugin_manager import load_plugins
+    from skillforge.plugins.learners.policies.observations import ObservationLayout
+    from skillforge.plugins.learners.ppo.init import read_init
+
+    cfg = compose(load_plugins().registry, [f"config={ROOT / 'examples' / 'grasp_tools_ppo.yaml'}",
+                                            "init=pretrained:grasp", "learner.init_member=0"])
+    env = build_env(cfg)
+    try:
+        state = read_init(cfg.learner, ObservationLayout.from_space(env.observation_space), 3)
+    finally:
+        env.close()
+    assert "distribution.std_param" in state or any("std" in key for key in state)
