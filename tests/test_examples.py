@@ -149,14 +149,19 @@ def test_the_second_stage_recipe_starts_ppo_from_the_shipped_dagger_policy():
     from skillforge.config import compose
     from skillforge.env_factory import build_env
     from skillforge.plugin_manager import load_plugins
+    from skillforge.plugins.learners.policies.networks import actor_model
     from skillforge.plugins.learners.policies.observations import ObservationLayout
-    from skillforge.plugins.learners.ppo.init import read_init
+    from skillforge.plugins.learners.policies.policy import build_actor
+    from skillforge.plugins.learners.ppo.init import load_init, read_init
 
     cfg = compose(load_plugins().registry, [f"config={ROOT / 'examples' / 'grasp_tools_ppo.yaml'}",
                                             "init=pretrained:grasp", "learner.init_member=0"])
     env = build_env(cfg)
     try:
-        state = read_init(cfg.learner, ObservationLayout.from_space(env.observation_space), 3)
+        layout = ObservationLayout.from_space(env.observation_space)
+        state = read_init(cfg.learner, layout, 3)
     finally:
         env.close()
-    assert "distribution.std_param" in state or any("std" in key for key in state)
+    actor = build_actor(actor_model(cfg.learner.actor, layout, 3), layout, "cpu")
+    load_init(actor, state, cfg.learner.actor.init_std)  # strict: every tensor fits
+    assert float(actor.distribution.std_param.mean()) == 0.15
