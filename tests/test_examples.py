@@ -164,4 +164,4 @@ def test_the_second_stage_recipe_starts_ppo_from_the_shipped_dagger_policy():
         env.close()
     actor = build_actor(actor_model(cfg.learner.actor, layout, 3), layout, "cpu")
     load_init(actor, state, cfg.learner.actor.init_std)  # strict: every tensor fits
-    assert float(actor.distribution.std_param.mean()) == 0.15
+    assert abs(float(actor.distribution.std_param.mean()) - 0.15) < 1e-6
