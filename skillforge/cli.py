@@ -1,4 +1,4 @@
-"""The ``skillforge`` command: run, show, list, plugins, view, inspect."""
+"""The ``skillforge`` command: run, eval, show, list, plugins, new, view, inspect."""
 
 from __future__ import annotations
 

@@ -27,11 +27,12 @@ class EnvFactory:
     def __call__(self, index: int = 0) -> gymnasium.Env:
         from skillforge.config import compose
 
-        resolved = compose(self._plugins().registry, list(self.overrides), base_config=self.config,
+        resolved = compose(self.loaded_plugins().registry, list(self.overrides), base_config=self.config,
                            need_learner=False)
         return build_env(resolved)
 
-    def _plugins(self) -> Plugins:
+    def loaded_plugins(self) -> Plugins:
+        """The plugins this factory builds with: the ones it was given, or this process's own, loaded once."""
         if self.plugins is None:
             from skillforge.plugin_manager import load_plugins
 

@@ -105,7 +105,7 @@ def _init_worker(factory: EnvFactory, sources: list[str], device: str) -> None:
 
     torch.set_num_threads(1)  # the software renderer needs the core more than a batch-1 forward pass
     env = factory(0)
-    plugins = factory._plugins()
+    plugins = factory.loaded_plugins()
     _worker.update(env=env, cases=evaluation_plan(env).cases,
                    policies={s: load_policy(s, plugins, env, device) for s in sources})
 
