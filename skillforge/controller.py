@@ -87,3 +87,49 @@ class CartesianController:
         if self.low is None or self.high is None:
             return pos
         return np.clip(pos, self.low, self.high)
+
+
+class PoseController:
+    """Turns tool pose deltas (position and rotation vector, world frame) into arm joint targets through IK.
+
+    The full-orientation sibling of :class:`CartesianController`, for tasks that tilt the tool (a tile
+    passed up through a ceiling grid): the target pose moves by each command, IK is warm-started from
+    the measured joints, and an unreachable target is pulled back to the pose IK reached.
+    """
+
+    def __init__(self, robot: Robot, *, max_iterations: int = 20, posture: npt.ArrayLike | None = None) -> None:
+        """``posture`` (arm joints): the IK's weak pull, when the task works far from the robot's home pose."""
+        self.robot = robot
+        self.max_iterations = max_iterations
+        self.posture = None if posture is None else np.asarray(posture, dtype=float)
+        self.target_pos = np.zeros(3)  # world frame
+        self.target_rot = np.eye(3)  # world frame, columns: tool x, y, z (approach axis)
+        self.last_result: IKResult | None = None
+        self.reset(robot.home_qpos)
+
+    def tool_pose(self, q_arm: npt.ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+        """Tool position (world frame) and rotation matrix at ``q_arm``."""
+        pos, rot = self.robot.kinematics.tool_pose(q_arm)
+        return pos + self.robot.base_pos, np.asarray(rot)
+
+    def reset(self, q_arm: npt.ArrayLike) -> None:
+        """Make the current tool pose the target."""
+        self.target_pos, self.target_rot = self.tool_pose(q_arm)
+        self.last_result = None
+
+    def command(self, q_arm: npt.ArrayLike, dpos: npt.ArrayLike, drot: npt.ArrayLike) -> np.ndarray:
+        """Move the target by ``dpos`` (m) and rotate it by the rotation vector ``drot`` (rad), both world frame;
+        return joint targets (n_arm,)."""
+        dpos, drot = np.asarray(dpos, dtype=float), np.asarray(drot, dtype=float)
+        if dpos.shape != (3,) or drot.shape != (3,) or not (np.all(np.isfinite(dpos)) and np.all(np.isfinite(drot))):
+            raise ActionError(f"pose command {dpos.tolist()}, {drot.tolist()} is not two finite 3-vectors")
+        from scipy.spatial.transform import Rotation
+
+        self.target_pos = self.target_pos + dpos
+        self.target_rot = Rotation.from_rotvec(drot).as_matrix() @ self.target_rot
+        result = self.robot.ik.solve(q_arm, self.target_pos - self.robot.base_pos, self.target_rot,
+                                     max_iterations=self.max_iterations, restarts=0, posture=self.posture)
+        if not result.converged:  # anti-windup: hold the target where the arm got to
+            self.target_pos, self.target_rot = self.tool_pose(result.q_arm)
+        self.last_result = result
+        return result.q_arm

@@ -105,13 +105,15 @@ class InverseKinematics:
         *,
         max_iterations: int | None = None,
         restarts: int | None = None,
+        posture: npt.ArrayLike | None = None,
     ) -> IKResult:
         """Joint positions putting the tool at ``target_pos`` (3,) / ``target_rot`` (3, 3), base frame.
 
         Starts from ``q_arm_start`` (clipped into the limits); when that does not converge within
         ``max_iterations`` (default: the config's), retries from up to ``restarts`` (default: the
         constructor's) perturbed seeds and keeps the best. Pass ``restarts=0`` to stay on the start's
-        branch, as a controller must to avoid jumps.
+        branch, as a controller must to avoid jumps. ``posture`` (arm joints) is what the weak posture task
+        pulls toward instead of the home pose, for tasks whose tool works far from home (pointing up, say).
         """
         target_pos, target_rot = self._check_target(target_pos, target_rot)
         q_start = np.asarray(q_arm_start, dtype=float)
@@ -120,6 +122,8 @@ class InverseKinematics:
         iterations = self.config.ik_max_iterations if max_iterations is None else max_iterations
         in_base = mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(target_rot), target_pos)
         self.frame_task.set_target(self._world_from_base @ in_base)
+        home = np.asarray(self.description.home_qpos, dtype=float)
+        self.posture_task.set_target(self.full_q(home if posture is None else np.asarray(posture, dtype=float)))
 
         seed = np.clip(q_start, self.lower, self.upper)
         best: tuple[float, np.ndarray, float, float] | None = None  # (score, q, position, orientation error)

@@ -1,0 +1,105 @@
+"""The tile task's config, in groups: grid, tile, stand, context, views, suction, success, actions.
+
+Heights are in the world frame, whose origin is the robot's base on the lift platform's deck: the
+platform has lifted the arm to the ceiling, the floor is far below.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from skillforge.env import TaskConfig
+from skillforge.fields import setting
+
+
+@dataclass(kw_only=True)
+class GridConfig:
+    """A suspended ceiling: T-bars (main runners along x, cross tees along y) and the tiles already in."""
+
+    pitch: float = setting(0.61, "distance between T-bar centre lines (m): a 0.61 m cell")
+    flange_width: float = setting(0.024, "width of a T-bar's flange, the ledge tiles rest on (m)")
+    flange_thickness: float = setting(0.004, "flange thickness (m)")
+    web_height: float = setting(0.038, "height of the T-bar's upright web above the flange (m)")
+    web_thickness: float = setting(0.006, "web thickness (m)")
+    height: float = setting(1.05, "height of the flanges' top above the robot's base (m): the lift has raised the arm "
+                                  "to where it holds a tile up comfortably")
+    cells: tuple[int, int] = setting((4, 4), "cells along x and y")
+    plenum: float = setting(0.50, "height of the dark structural slab above the flanges (m)")
+
+
+@dataclass(kw_only=True)
+class TileConfig:
+    size: float = setting(0.60, "tile side (m): wider than the opening between the flanges, so it goes in tilted")
+    thickness: float = setting(0.016, "tile thickness (m)")
+    mass: float = setting(1.2, "tile mass (kg)")
+
+
+@dataclass(kw_only=True)
+class StandConfig:
+    """The tile's start: flat on a cart whose top is an open frame, so the tool comes from underneath."""
+
+    center: tuple[float, float] = setting((0.35, -0.65), "cart centre (m, world xy)")
+    height: float = setting(0.85, "height of the frame's top above the base (m)")
+    rail_gap: float = setting(0.54, "the frame's inner width (m): the tile's edges rest on its bars")
+
+
+@dataclass(kw_only=True)
+class ContextConfig:
+    """What changes from episode to episode, besides the view: what a demonstration is in a context of."""
+
+    target_x: tuple[float, float] = setting((0.45, 0.58), "range of the target cell centre's x (m, world)")
+    target_y: tuple[float, float] = setting((-0.22, 0.22), "range of the target cell centre's y (m, world)")
+    tile_jitter: float = setting(0.03, "the tile's start on the stand: uniform offset in x and y (m)")
+    tile_yaw: float = setting(0.15, "the tile's start yaw: uniform within this (rad)")
+    look: bool = setting(True, "randomize lighting and the colours of grid, tiles, slab, stand and deck")
+    distractors: int = setting(2, "the largest number of random boxes and cylinders on the deck")
+
+
+@dataclass(kw_only=True)
+class ViewsConfig:
+    """The cameras, placed from the target cell each episode (a site camera a worker would set up)."""
+
+    names: tuple[str, ...] = setting(("iso", "bottom"), "views rendered: iso (from below and aside), bottom "
+                                                       "(from underneath)")
+    image_size: int = setting(48, "image height and width (px) of the observation and the demonstrations")
+    jitter: float = setting(0.03, "camera position and look-at jitter per episode, uniform per axis (m)")
+    render: bool = setting(True, "false: skip rendering, the images stay black")
+
+
+@dataclass(kw_only=True)
+class SuctionConfig:
+    """A vacuum cup between the finger pads: a weld that engages on contact and lets go above its force."""
+
+    reach: float = setting(0.01, "the cup engages when the pads are within this of the tile's underside (m)")
+    max_force: float = setting(80.0, "the cup lets go when the weld carries more than this (N)")
+
+
+@dataclass(kw_only=True)
+class SuccessConfig:
+    """Installed, judged by physics: resting on the four flanges of the target cell, level, centred, still."""
+
+    max_tilt_deg: float = setting(2.0, "the tile's tilt from level (deg)")
+    max_offset: float = setting(0.015, "the tile centre's horizontal distance from the cell centre (m)")
+    max_height_error: float = setting(0.004, "the tile's underside within this of the flanges' top (m)")
+    still_time: float = setting(1.0, "seconds it must stay so after the cup let go")
+    still_speed: float = setting(0.005, "what counts as still (m/s)")
+
+
+@dataclass(kw_only=True)
+class ActionsConfig:
+    move_scale: float = setting(0.02, "metres of tool motion per unit action (world frame)")
+    turn_scale: float = setting(0.06, "radians of tool rotation per unit action (rotation vector, world frame)")
+
+
+@dataclass(kw_only=True)
+class TileTaskConfig(TaskConfig):
+    max_steps: int = setting(400, "steps before an episode is truncated")
+    control_dt: float = setting(0.05, "seconds of simulation per env step")
+    grid: GridConfig = field(default_factory=GridConfig)
+    tile: TileConfig = field(default_factory=TileConfig)
+    stand: StandConfig = field(default_factory=StandConfig)
+    context: ContextConfig = field(default_factory=ContextConfig)
+    views: ViewsConfig = field(default_factory=ViewsConfig)
+    suction: SuctionConfig = field(default_factory=SuctionConfig)
+    success: SuccessConfig = field(default_factory=SuccessConfig)
+    actions: ActionsConfig = field(default_factory=ActionsConfig)

@@ -1,0 +1,288 @@
+"""The tile env: install a ceiling tile in a suspended grid, from a stand on the lift's deck.
+
+The tile (0.60 m) is wider than the opening between the flanges (0.586 m): it has to be tilted, passed up
+through the cell, levelled above the grid and lowered onto the four flanges. The arm holds it from below
+with a vacuum cup between the finger pads (``suction``). Success is judged by physics, never by pixels:
+the tile rests on the target cell's flanges, level within 2 degrees, centred within 15 mm, and stays so
+for a second after the cup let go.
+
+Action (7,): tool motion (dx, dy, dz) and rotation vector (world frame), scaled, and the cup (> 0: on).
+Observation (Dict): ``image`` (one view, uint8 SxSx3; the episode's view, see ``evaluation_cases``),
+``proprio`` (11: tool position - cell centre, the tool's x and z axes, cup engaged, step fraction) and
+``privileged`` (9: tile position - cell centre, its x and z axes), for an asymmetric critic.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium
+import mujoco
+import numpy as np
+
+from skillforge.capabilities import EvalCase, EvalPlan
+from skillforge.controller import PoseController
+from skillforge.env import RobotTaskEnv
+from skillforge.errors import ConfigError
+from skillforge.scene import ROBOT_PREFIX, CameraConfig, SceneBuilder
+from skillforge.tasks.tile.config import TileTaskConfig
+from skillforge.tasks.tile.expert import GRIP, reach_yaw, tool_rotation
+from skillforge.tasks.tile.look import Look, view_cameras
+from skillforge.tasks.tile.scene import TILE, Layout, World, build_world, sample_layout
+
+_PROPRIO = 11
+_PRIVILEGED = 9
+
+
+class TileEnv(RobotTaskEnv):
+    task_name = "tile"
+    provides = ("success", "installed", "released", "still_s", "tile_offset", "tile_tilt_deg", "tile_height_error",
+                "tile_above_grid", "held", "progress")
+    expert_skill = "install_tile"
+
+    def __init__(self, config: TileTaskConfig, robot, reward=None, reward_name: str = "") -> None:
+        check_config(config)
+        self.config: TileTaskConfig = config
+        self.layout: Layout | None = None
+        self.view = config.views.names[0]
+        super().__init__(config, robot, reward, reward_name)
+        self.world = World(self.model, config)
+        self.look = Look(self.model, config)
+        self.controller = PoseController(robot)
+        self.suction_eq = self.model.equality("suction").id
+        self.hand_body = self.model.body(ROBOT_PREFIX + self._hand_name()).id
+        robot_bodies = [b for b in range(self.model.nbody) if self.model.body(b).name.startswith(ROBOT_PREFIX)]
+        self._robot_geoms = set(np.flatnonzero(np.isin(self.model.geom_bodyid, robot_bodies)).tolist())
+        self.suction_on = False
+        self.released_at: float | None = None
+        self.still_s = 0.0
+        size = config.views.image_size
+        self.observation_space = gymnasium.spaces.Dict({
+            "image": gymnasium.spaces.Box(0, 255, (size, size, 3), np.uint8),
+            "proprio": gymnasium.spaces.Box(-10.0, 10.0, (_PROPRIO,), np.float32),
+            "privileged": gymnasium.spaces.Box(-10.0, 10.0, (_PRIVILEGED,), np.float32),
+        })
+        self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (7,), np.float32)
+        self._expert = None
+
+    def _hand_name(self) -> str:
+        spec = self.robot.load_spec()
+        return spec.site(self.robot.description.tool_site).parent.name
+
+    # ---- the scene ---------------------------------------------------------------------------
+    def camera_configs(self) -> list[CameraConfig]:
+        size = self.config.views.image_size
+        return [CameraConfig(name=name, width=size, height=size) for name in self.config.views.names]
+
+    def build_scene(self, builder: SceneBuilder) -> None:
+        build_world(builder.spec, self.config)
+        builder.attach_robot(self.robot)
+        for camera in self.camera_configs():
+            builder.add_camera(camera)
+        spec = builder.spec
+        spec.add_equality(name="suction", type=mujoco.mjtEq.mjEQ_WELD, name1=ROBOT_PREFIX + self._hand_name(),
+                          name2=TILE, active=False, objtype=mujoco.mjtObj.mjOBJ_BODY)
+
+    # ---- an episode --------------------------------------------------------------------------
+    def reset_task(self, rng: np.random.Generator) -> None:
+        options = self.reset_options
+        self.view = options.get("view", self.config.views.names[0])
+        if self.view not in self.config.views.names:
+            raise ConfigError(f"view {self.view!r} is not one of task.views.names ({', '.join(self.config.views.names)})")
+        self.layout = sample_layout(self.config, rng, options.get("target"))
+        self.world.place(self.model, self.data, self.layout, rng)
+        cell = self.layout.cell_center(self.config)
+        view_cameras(self.model, self.config, cell, rng)
+        if self.config.context.look:
+            self.look.randomize(self.model, rng)
+        self._release(at_once=True)
+        self.released_at, self.still_s = None, 0.0
+        self._start_arm()
+        mujoco.mj_forward(self.model, self.data)
+        self.simulate(max(1, round(0.2 / self.model.opt.timestep)))  # the tile settles on the rails
+        self.controller.reset(self.arm_qpos())
+        self._expert = None
+
+    def _start_arm(self) -> None:
+        """The arm ready under the tile on the cart, the tool pointing up (a teleport: resets only). IK is seeded
+        from a few postures and the first that touches nothing but the tile is taken."""
+        layout, tool = self.layout, self.robot.description.tool
+        quarter = np.pi / 2
+        reach = reach_yaw(layout.tile_start, far=False)
+        rot = tool_rotation(layout.tile_yaw + quarter * np.round((reach - layout.tile_yaw) / quarter))
+        ready = layout.tile_start - (tool.pad_reach + self.config.tile.thickness / 2 + 0.10) * rot[:, 2] - GRIP * rot[:, 1]
+        toward = float(np.arctan2(ready[1], ready[0]))
+        for q2, q4, q6 in ((0.6, -2.0, 1.2), (0.0, -1.2, -1.2), (0.6, -1.2, 1.2), (0.0, -2.0, -1.2)):
+            seed = np.array([toward, q2, 0.0, q4, 0.0, q6, 0.0])
+            result = self.robot.ik.solve(seed, ready - self.robot.base_pos, rot)
+            if result.converged and not self._arm_collides(result.q_arm):
+                self.set_arm_qpos(result.q_arm)
+                return
+        raise ConfigError(f"the arm cannot reach under the tile on the cart at {ready.round(3).tolist()} without "
+                          "touching the scene; move task.stand.center or task.stand.height")
+
+    def _arm_collides(self, q: np.ndarray) -> bool:
+        saved = self.data.qpos.copy()
+        self.data.qpos[self.arm_qpos_adr] = q
+        mujoco.mj_forward(self.model, self.data)
+        contacts = self.data.contact[:self.data.ncon]
+        hit = any((c.geom1 in self._robot_geoms) != (c.geom2 in self._robot_geoms) for c in contacts)
+        self.data.qpos[:] = saved
+        return hit
+
+    def apply_action(self, action: np.ndarray) -> None:
+        a = self.config.actions
+        q = self.controller.command(self.arm_qpos(), action[:3] * a.move_scale, action[3:6] * a.turn_scale)
+        self.set_arm_targets(q)
+        want = bool(action[6] > 0.0)
+        if want and not self.suction_on:
+            self._engage()
+        elif not want and self.suction_on:
+            self._release()
+        self.simulate()
+        if self.suction_on and self._suction_force() > self.config.suction.max_force:
+            self._release()  # the cup tore off: the tile falls
+        self._track_stillness()
+
+    # ---- the vacuum cup ------------------------------------------------------------------------
+    def _engage(self) -> bool:
+        """Weld the tile to the hand where it is now, if the pads touch its underside."""
+        if not self._cup_touches_tile():
+            return False
+        hand_pos, hand_rot = self.data.xpos[self.hand_body], self.data.xmat[self.hand_body].reshape(3, 3)
+        tile_pos, tile_rot = self.world.tile_pose(self.data)
+        rel_pos = hand_rot.T @ (tile_pos - hand_pos)
+        rel_quat = np.empty(4)
+        mujoco.mju_mat2Quat(rel_quat, (hand_rot.T @ tile_rot).ravel())
+        eq = self.model.eq_data[self.suction_eq]
+        eq[0:3] = 0.0  # the weld point: the tile's centre
+        eq[3:6], eq[6:10] = rel_pos, rel_quat
+        eq[10] = 1.0  # torque scale
+        self.data.eq_active[self.suction_eq] = 1
+        self.model.body_gravcomp[self.world.tile_body] = 1.0  # the controller knows its payload, as a cobot's does
+        self.suction_on = True
+        self.released_at = None
+        return True
+
+    def _release(self, at_once: bool = False) -> None:
+        was_on = self.suction_on
+        self.data.eq_active[self.suction_eq] = 0
+        self.model.body_gravcomp[self.world.tile_body] = 0.0
+        self.suction_on = False
+        if was_on and not at_once:
+            self.released_at = float(self.data.time)
+            self.still_s = 0.0
+
+    def _cup_touches_tile(self) -> bool:
+        tcp = self.tcp_pos()
+        tile_pos, tile_rot = self.world.tile_pose(self.data)
+        local = tile_rot.T @ (tcp - tile_pos)  # the TCP in the tile's frame
+        pad_tips = local[2] + self.robot.description.tool.pad_reach  # the pads reach past the TCP along its z
+        underside = -self.config.tile.thickness / 2
+        half = self.config.tile.size / 2 - 0.05
+        facing = float(self.data.site_xmat[self.tcp_site_id].reshape(3, 3)[:, 2] @ tile_rot[:, 2]) > 0.9
+        return facing and abs(local[0]) < half and abs(local[1]) < half and \
+            abs(pad_tips - underside) < self.config.suction.reach
+
+    def _suction_force(self) -> float:
+        d = self.data
+        rows = np.flatnonzero((d.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY) & (d.efc_id == self.suction_eq))
+        return float(np.linalg.norm(d.efc_force[rows[:3]])) if len(rows) else 0.0
+
+    # ---- what happened -----------------------------------------------------------------------
+    def _track_stillness(self) -> None:
+        if self.released_at is None or self.suction_on:
+            self.still_s = 0.0
+            return
+        installed, _ = self._installed()
+        speed = float(np.linalg.norm(self.data.qvel[self.world.tile_joint.dofadr[0]:][:3]))
+        self.still_s = self.still_s + self.control_dt if installed and speed < self.config.success.still_speed else 0.0
+
+    def _installed(self) -> tuple[bool, dict[str, float]]:
+        cfg, s = self.config, self.config.success
+        tile_pos, tile_rot = self.world.tile_pose(self.data)
+        cell = self.layout.cell_center(cfg)
+        tilt = math.degrees(math.acos(float(np.clip(tile_rot[2, 2], -1.0, 1.0))))
+        offset = float(np.linalg.norm(tile_pos[:2] - cell[:2]))
+        height_error = float(tile_pos[2] - cfg.tile.thickness / 2 - cell[2])
+        ok = tilt < s.max_tilt_deg and offset < s.max_offset and abs(height_error) < s.max_height_error
+        return ok, {"tile_tilt_deg": tilt, "tile_offset": offset, "tile_height_error": height_error}
+
+    def quantities(self) -> dict[str, Any]:
+        installed, measures = self._installed()
+        tile_pos, _ = self.world.tile_pose(self.data)
+        above = bool(tile_pos[2] - self.config.tile.thickness / 2 > self.layout.cell_center(self.config)[2])
+        released = self.released_at is not None and not self.suction_on
+        success = installed and released and self.still_s >= self.config.success.still_time - 1e-9
+        return {"success": bool(success), "installed": bool(installed), "released": bool(released),
+                "still_s": self.still_s, "held": bool(self.suction_on), "tile_above_grid": above,
+                "progress": self._progress(measures, above), **measures}
+
+    def _progress(self, measures: dict[str, float], above: bool) -> float:
+        """A dense oracle in [0, 1] for comparison rewards: nearness to resting level and centred on the flanges."""
+        near = math.exp(-measures["tile_offset"] / 0.1) * math.exp(-abs(measures["tile_height_error"]) / 0.1)
+        level = math.exp(-measures["tile_tilt_deg"] / 10.0)
+        return float(0.5 * near + 0.3 * near * level + 0.2 * float(above))
+
+    # ---- observations ------------------------------------------------------------------------
+    def observe(self) -> dict[str, np.ndarray]:
+        size = self.config.views.image_size
+        if self.config.views.render:
+            images = self.render_cameras()
+            image = images[self.view]
+        else:
+            image = np.zeros((size, size, 3), np.uint8)
+        cell = self.layout.cell_center(self.config) if self.layout else np.zeros(3)
+        tool_rot = self.data.site_xmat[self.tcp_site_id].reshape(3, 3)
+        tile_pos, tile_rot = self.world.tile_pose(self.data)
+        proprio = np.concatenate([self.tcp_pos() - cell, tool_rot[:, 0], tool_rot[:, 2],
+                                  [float(self.suction_on), self.step_count / self.config.max_steps]])
+        privileged = np.concatenate([tile_pos - cell, tile_rot[:, 0], tile_rot[:, 2]])
+        return {"image": image, "proprio": np.clip(proprio, -10, 10).astype(np.float32),
+                "privileged": np.clip(privileged, -10, 10).astype(np.float32)}
+
+    # ---- capabilities (skillforge.capabilities) ----------------------------------------------
+    def expert_action(self) -> np.ndarray:
+        """ExpertTask: pick from below, tilt, thread up through the cell, level, turn back, lower, let go."""
+        from skillforge.tasks.tile.expert import TileExpert
+
+        if self._expert is None:
+            self._expert = TileExpert(self)
+        return self._expert.action()
+
+    def evaluation_cases(self) -> EvalPlan:
+        """One case per view: the policy sees the episode through that camera."""
+        cases = tuple(EvalCase(name=view, group=view, options={"view": view}) for view in self.config.views.names)
+        return EvalPlan(cases=cases, case_kind="view", group_kind="camera", description="views")
+
+    def locations(self) -> dict[str, Callable[[], np.ndarray]]:
+        """``tile``: the tile's centre; ``cell``: the target cell's centre on the flanges' plane; ``stand``."""
+        return {"tile": lambda: self.world.tile_pose(self.data)[0],
+                "cell": lambda: self.layout.cell_center(self.config),
+                "stand": lambda: np.array([*self.config.stand.center, self.config.stand.height])}
+
+    def view_config(self) -> dict[str, Any]:
+        v = self.config.views
+        return {"views.names": list(v.names), "views.image_size": v.image_size, "views.jitter": v.jitter,
+                "context.look": self.config.context.look}
+
+
+def check_config(config: TileTaskConfig) -> None:
+    problems = []
+    if config.tile.size <= config.grid.pitch - config.grid.flange_width:
+        problems.append(f"task.tile.size={config.tile.size} must exceed the opening between the flanges "
+                        f"({config.grid.pitch - config.grid.flange_width:.3f} m), or the tile would fall through")
+    if config.tile.size >= config.grid.pitch - config.grid.web_thickness:
+        problems.append(f"task.tile.size={config.tile.size} must fit between the webs "
+                        f"({config.grid.pitch - config.grid.web_thickness:.3f} m)")
+    if not config.views.names or len(set(config.views.names)) != len(config.views.names):
+        problems.append("task.views.names must name each view once")
+    unknown = [v for v in config.views.names if v not in ("iso", "bottom", "side")]
+    if unknown:
+        problems.append(f"task.views.names has {', '.join(unknown)}; the views are iso, bottom and side")
+    if min(config.grid.cells) < 3:
+        problems.append(f"task.grid.cells={list(config.grid.cells)} must be at least 3 x 3 (an inner target cell)")
+    if problems:
+        raise ConfigError("; ".join(problems))

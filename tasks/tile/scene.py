@@ -1,0 +1,183 @@
+"""The tile world in MjSpec: a lift platform's deck, a tile stand, a suspended ceiling and its lights.
+
+The ceiling (T-bars, the tiles already installed, the dark slab above) hangs from one mocap body, so
+each episode moves the whole grid (its offset) without a recompile; the target cell is the one cell
+whose installed tile is taken out (hidden, contacts off). Everything a camera shows can be recoloured
+per episode from the compiled model (``Look``). The robot and the demonstrator's hands are added by
+their own code: this module is the world they share.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from skillforge.tasks.tile.config import TileTaskConfig
+
+_GEOM = mujoco.mjtGeom
+CEILING = "ceiling"
+TILE = "tile"
+STAND = "stand"
+DISTRACTOR = "distractor"
+MAX_DISTRACTORS = 4
+PARKED = np.array([0.0, 0.0, -5.0])  # where an unused distractor waits, below the floor
+
+# Colours the detector relies on: the new tile is magenta, the installed ones are pale, the slab behind an empty
+# cell is dark (the robot is orange). Look keeps every random colour inside its band.
+NEW_TILE_RGBA = (0.9, 0.3, 0.75, 1.0)
+INSTALLED_RGBA = (0.88, 0.88, 0.84, 1.0)
+SLAB_RGBA = (0.06, 0.06, 0.07, 1.0)
+GRID_RGBA = (0.75, 0.75, 0.78, 1.0)
+DECK_RGBA = (0.35, 0.37, 0.4, 1.0)
+STAND_RGBA = (0.2, 0.3, 0.55, 1.0)
+
+
+@dataclass(frozen=True)
+class Layout:
+    """One episode's ceiling: where the grid is, which cell is the target, where the tile starts."""
+
+    grid_offset: np.ndarray  # world xy of the grid's centre
+    target: tuple[int, int]  # cell index (along x, along y)
+    tile_start: np.ndarray  # world xyz of the tile centre on the stand
+    tile_yaw: float
+
+    def cell_center(self, cfg: TileTaskConfig, cell: tuple[int, int] | None = None) -> np.ndarray:
+        """World position of a cell's centre on the flanges' top plane (the target's by default)."""
+        i, j = self.target if cell is None else cell
+        nx, ny = cfg.grid.cells
+        local = np.array([(i - (nx - 1) / 2) * cfg.grid.pitch, (j - (ny - 1) / 2) * cfg.grid.pitch])
+        return np.array([*(self.grid_offset + local), cfg.grid.height])
+
+
+def sample_layout(cfg: TileTaskConfig, rng: np.random.Generator, target: tuple[int, int] | None = None) -> Layout:
+    """A target cell inside the arm's reach (``context.target_x/y``), the grid around it, the tile on the stand."""
+    nx, ny = cfg.grid.cells
+    if target is None:  # an inner cell, so the target has installed neighbours on every side
+        target = (int(rng.integers(1, max(2, nx - 1))), int(rng.integers(1, max(2, ny - 1))))
+    center = np.array([rng.uniform(*cfg.context.target_x), rng.uniform(*cfg.context.target_y)])
+    local = np.array([(target[0] - (nx - 1) / 2) * cfg.grid.pitch, (target[1] - (ny - 1) / 2) * cfg.grid.pitch])
+    jitter = cfg.context.tile_jitter
+    tile = np.array([*(np.asarray(cfg.stand.center) + rng.uniform(-jitter, jitter, 2)),
+                     cfg.stand.height + cfg.tile.thickness / 2])
+    return Layout(grid_offset=center - local, target=target, tile_start=tile,
+                  tile_yaw=float(rng.uniform(-cfg.context.tile_yaw, cfg.context.tile_yaw)))
+
+
+def build_world(spec: mujoco.MjSpec, cfg: TileTaskConfig) -> None:
+    """Floor, deck, stand, ceiling (grid, installed tiles, slab), the tile, distractor slots and lights."""
+    world = spec.worldbody
+    quality = spec.visual.quality
+    quality.shadowsize, quality.offsamples = 0, 0
+    world.add_geom(name="floor", type=_GEOM.mjGEOM_PLANE, size=[6, 6, 0.1], pos=[0, 0, -1.6],
+                   rgba=[0.45, 0.45, 0.45, 1])
+    world.add_geom(name="deck", type=_GEOM.mjGEOM_BOX, size=[0.9, 0.9, 0.05], pos=[0.2, 0.0, -0.05],
+                   rgba=list(DECK_RGBA))
+    world.add_geom(name="lift", type=_GEOM.mjGEOM_BOX, size=[0.5, 0.5, 0.75], pos=[0.2, 0.0, -0.85],
+                   rgba=[0.3, 0.3, 0.32, 1], contype=0, conaffinity=0)
+    _add_stand(world, cfg)
+    _add_ceiling(world, cfg)
+    _add_tile(world, cfg)
+    for k in range(MAX_DISTRACTORS):
+        body = world.add_body(name=f"{DISTRACTOR}{k}", mocap=True, pos=list(PARKED))
+        shape = _GEOM.mjGEOM_BOX if k % 2 == 0 else _GEOM.mjGEOM_CYLINDER
+        body.add_geom(name=f"{DISTRACTOR}{k}_geom", type=shape, size=[0.05, 0.05, 0.08], rgba=[0.2, 0.6, 0.3, 1],
+                      contype=0, conaffinity=0)
+    for k, pos in enumerate(([0.8, -0.8, -0.2], [-0.4, 0.6, -0.3], [0.6, 0.7, 0.1])):
+        world.add_light(name=f"work_light{k}", pos=pos, dir=list(np.array([0.5, 0.0, 0.9]) - np.array(pos)),
+                        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, castshadow=0, diffuse=[0.5, 0.5, 0.5])
+
+
+def _add_stand(world: mujoco.MjsBody, cfg: TileTaskConfig) -> None:
+    """A cart whose top is a U-shaped frame, open toward +y (the ceiling's side): the tile rests on its bars, the
+    arm reaches up inside the U from below and leaves through the open side with the tile."""
+    sx, sy = cfg.stand.center
+    top, inner = cfg.stand.height, cfg.stand.rail_gap
+    stand = world.add_body(name=STAND, pos=[sx, sy, 0.0])
+    bar = 0.03  # the frame's bars: the tile's edges rest on their inner half
+    half = inner / 2 + bar
+    for k, (x, y, hx, hy) in enumerate(((-(inner + bar) / 2, 0, bar / 2, half),
+                                         ((inner + bar) / 2, 0, bar / 2, half),
+                                         (0, -(inner + bar) / 2, inner / 2, bar / 2))):
+        stand.add_geom(name=f"rail{k}", type=_GEOM.mjGEOM_BOX, size=[hx, hy, 0.01], pos=[x, y, top - 0.01],
+                       rgba=list(STAND_RGBA), friction=[0.8, 0.005, 0.0001])
+    corner = inner / 2 + bar / 2
+    for k, (x, y) in enumerate(((corner, half - 0.015), (-corner, half - 0.015), (corner, -corner), (-corner, -corner))):
+        stand.add_geom(name=f"leg{k}", type=_GEOM.mjGEOM_BOX, size=[0.015, 0.015, top / 2 - 0.01],
+                       pos=[x, y, top / 2 - 0.01], rgba=list(STAND_RGBA))
+
+
+def _add_ceiling(world: mujoco.MjsBody, cfg: TileTaskConfig) -> None:
+    """T-bars as boxes (flange ledge, upright web) on a mocap body at the flanges' top plane (local z = 0)."""
+    g = cfg.grid
+    nx, ny = g.cells
+    ceiling = world.add_body(name=CEILING, mocap=True, pos=[0.5, 0.0, g.height])
+    half_x, half_y = nx * g.pitch / 2, ny * g.pitch / 2
+    for axis, count, half_len in ((0, nx, half_y), (1, ny, half_x)):  # lines of constant x, then of constant y
+        for k in range(count + 1):
+            at = (k - count / 2) * g.pitch
+            for part, width, height, z in (("flange", g.flange_width, g.flange_thickness, -g.flange_thickness / 2),
+                                           ("web", g.web_thickness, g.web_height, g.web_height / 2)):
+                size = [width / 2, half_len, height / 2] if axis == 0 else [half_len, width / 2, height / 2]
+                pos = [at, 0.0, z] if axis == 0 else [0.0, at, z]
+                ceiling.add_geom(name=f"tbar_{'xy'[axis]}{k}_{part}", type=_GEOM.mjGEOM_BOX, size=size, pos=pos,
+                                 rgba=list(GRID_RGBA), friction=[0.6, 0.005, 0.0001])
+    t = cfg.tile
+    for i in range(nx):
+        for j in range(ny):
+            center = [(i - (nx - 1) / 2) * g.pitch, (j - (ny - 1) / 2) * g.pitch, t.thickness / 2]
+            ceiling.add_geom(name=f"installed_{i}_{j}", type=_GEOM.mjGEOM_BOX,
+                             size=[t.size / 2, t.size / 2, t.thickness / 2], pos=center, rgba=list(INSTALLED_RGBA))
+    ceiling.add_geom(name="slab", type=_GEOM.mjGEOM_BOX, size=[half_x + 1.0, half_y + 1.0, 0.05],
+                     pos=[0.0, 0.0, g.plenum + 0.05], rgba=list(SLAB_RGBA))
+
+
+def _add_tile(world: mujoco.MjsBody, cfg: TileTaskConfig) -> None:
+    t = cfg.tile
+    body = world.add_body(name=TILE, pos=[*cfg.stand.center, cfg.stand.height + t.thickness / 2])
+    body.add_freejoint(name="tile_free")
+    body.add_geom(name="tile_geom", type=_GEOM.mjGEOM_BOX, size=[t.size / 2, t.size / 2, t.thickness / 2],
+                  mass=t.mass, rgba=list(NEW_TILE_RGBA), friction=[0.8, 0.005, 0.0001], condim=3,
+                  solref=[0.005, 1], solimp=[0.95, 0.99, 0.001, 0.5, 2])
+
+
+class World:
+    """Addresses into the compiled model, and placing one episode's layout."""
+
+    def __init__(self, model: mujoco.MjModel, cfg: TileTaskConfig) -> None:
+        self.cfg = cfg
+        self.ceiling_mocap = model.body(CEILING).mocapid[0]
+        self.tile_body = model.body(TILE).id
+        self.tile_joint = model.joint("tile_free")
+        self.tile_geom = model.geom("tile_geom").id
+        nx, ny = cfg.grid.cells
+        self.installed = {(i, j): model.geom(f"installed_{i}_{j}").id for i in range(nx) for j in range(ny)}
+        self.installed_rgba = model.geom_rgba[list(self.installed.values())].copy()
+        self.distractors = [model.body(f"{DISTRACTOR}{k}").mocapid[0] for k in range(MAX_DISTRACTORS)]
+        self.distractor_geoms = [model.geom(f"{DISTRACTOR}{k}_geom").id for k in range(MAX_DISTRACTORS)]
+
+    def place(self, model: mujoco.MjModel, data: mujoco.MjData, layout: Layout, rng: np.random.Generator) -> None:
+        """The grid where the layout says, its target cell empty, the tile on the stand, the distractors."""
+        cfg = self.cfg
+        data.mocap_pos[self.ceiling_mocap] = [*layout.grid_offset, cfg.grid.height]
+        for k, (cell, geom) in enumerate(self.installed.items()):
+            empty = cell == layout.target
+            model.geom_rgba[geom] = [0, 0, 0, 0] if empty else self.installed_rgba[k]
+            model.geom_contype[geom] = model.geom_conaffinity[geom] = 0 if empty else 1
+        adr = self.tile_joint.qposadr[0]
+        data.qpos[adr:adr + 3] = layout.tile_start
+        yaw = layout.tile_yaw
+        data.qpos[adr + 3:adr + 7] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
+        data.qvel[self.tile_joint.dofadr[0]:self.tile_joint.dofadr[0] + 6] = 0.0
+        count = int(rng.integers(0, min(cfg.context.distractors, MAX_DISTRACTORS) + 1))
+        for k, mocap in enumerate(self.distractors):
+            if k < count:  # on the deck, away from the robot's base and the stand
+                angle, radius = rng.uniform(0.3 * np.pi, 1.7 * np.pi), rng.uniform(0.45, 0.8)
+                data.mocap_pos[mocap] = [radius * np.cos(angle), radius * np.sin(angle), 0.08]
+            else:
+                data.mocap_pos[mocap] = PARKED
+
+    def tile_pose(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """The tile's centre (world) and rotation matrix (3, 3)."""
+        return data.xpos[self.tile_body].copy(), data.xmat[self.tile_body].reshape(3, 3).copy()
