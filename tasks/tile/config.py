@@ -21,7 +21,7 @@ class GridConfig:
     flange_thickness: float = setting(0.004, "flange thickness (m)")
     web_height: float = setting(0.038, "height of the T-bar's upright web above the flange (m)")
     web_thickness: float = setting(0.006, "web thickness (m)")
-    height: float = setting(1.05, "height of the flanges' top above the robot's base (m): the lift has raised the arm "
+    height: float = setting(0.95, "height of the flanges' top above the robot's base (m): the lift has raised the arm "
                                   "to where it holds a tile up comfortably")
     cells: tuple[int, int] = setting((4, 4), "cells along x and y")
     plenum: float = setting(0.50, "height of the dark structural slab above the flanges (m)")
@@ -47,8 +47,11 @@ class StandConfig:
 class ContextConfig:
     """What changes from episode to episode, besides the view: what a demonstration is in a context of."""
 
-    target_x: tuple[float, float] = setting((0.45, 0.58), "range of the target cell centre's x (m, world)")
-    target_y: tuple[float, float] = setting((-0.22, 0.22), "range of the target cell centre's y (m, world)")
+    target_distance: tuple[float, float] = setting((0.38, 0.48), "range of the target cell centre's horizontal "
+                                                                 "distance from the robot's base (m)")
+    target_azimuth: tuple[float, float] = setting((-0.4, 0.4), "range of its direction from the base (rad, from +x)")
+    grid_yaw: float = setting(0.1, "the grid's turn from having the cell's diagonal point at the base: uniform "
+                                   "within this (rad)")
     tile_jitter: float = setting(0.03, "the tile's start on the stand: uniform offset in x and y (m)")
     tile_yaw: float = setting(0.15, "the tile's start yaw: uniform within this (rad)")
     look: bool = setting(True, "randomize lighting and the colours of grid, tiles, slab, stand and deck")

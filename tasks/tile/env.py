@@ -14,6 +14,7 @@ Observation (Dict): ``image`` (one view, uint8 SxSx3; the episode's view, see ``
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 from typing import Any
@@ -28,7 +29,7 @@ from skillforge.env import RobotTaskEnv
 from skillforge.errors import ConfigError
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, SceneBuilder
 from skillforge.tasks.tile.config import TileTaskConfig
-from skillforge.tasks.tile.expert import GRIP, reach_yaw, tool_rotation
+from skillforge.tasks.tile.expert import near_yaw, tool_rotation
 from skillforge.tasks.tile.look import Look, view_cameras
 from skillforge.tasks.tile.scene import TILE, Layout, World, build_world, sample_layout
 
@@ -99,29 +100,41 @@ class TileEnv(RobotTaskEnv):
             self.look.randomize(self.model, rng)
         self._release(at_once=True)
         self.released_at, self.still_s = None, 0.0
+        self._expert = None
         self._start_arm()
         mujoco.mj_forward(self.model, self.data)
         self.simulate(max(1, round(0.2 / self.model.opt.timestep)))  # the tile settles on the rails
         self.controller.reset(self.arm_qpos())
-        self._expert = None
 
     def _start_arm(self) -> None:
         """The arm ready under the tile on the cart, the tool pointing up (a teleport: resets only). IK is seeded
-        from a few postures and the first that touches nothing but the tile is taken."""
+        from a few postures; the first that touches nothing but the tile and from which the expert's whole path
+        stays inside the joint ranges is taken (the first collision-free one if none does)."""
+        from skillforge.tasks.tile.expert import TileExpert
+
         layout, tool = self.layout, self.robot.description.tool
-        quarter = np.pi / 2
-        reach = reach_yaw(layout.tile_start, far=False)
-        rot = tool_rotation(layout.tile_yaw + quarter * np.round((reach - layout.tile_yaw) / quarter))
-        ready = layout.tile_start - (tool.pad_reach + self.config.tile.thickness / 2 + 0.10) * rot[:, 2] - GRIP * rot[:, 1]
+        cell = layout.cell_center(self.config)
+        rot = tool_rotation(near_yaw(layout.tile_yaw, float(np.arctan2(cell[1], cell[0]))))  # the quarter turn that
+        # is nearest the threading's yaw, so the wrist hardly turns on the way
+        ready = layout.tile_start - (tool.pad_reach + self.config.tile.thickness / 2 + 0.10) * rot[:, 2]
         toward = float(np.arctan2(ready[1], ready[0]))
-        for q2, q4, q6 in ((0.6, -2.0, 1.2), (0.0, -1.2, -1.2), (0.6, -1.2, 1.2), (0.0, -2.0, -1.2)):
-            seed = np.array([toward, q2, 0.0, q4, 0.0, q6, 0.0])
-            result = self.robot.ik.solve(seed, ready - self.robot.base_pos, rot)
-            if result.converged and not self._arm_collides(result.q_arm):
-                self.set_arm_qpos(result.q_arm)
+        fallback = None
+        for q2, q4, q6, q7 in itertools.product((0.6, 0.0, 1.0), (-2.0, -1.2, 1.2), (1.2, -1.2), (0.0, -1.5, 1.5)):
+            seed = np.array([toward, q2, 0.0, q4, 0.0, q6, q7])
+            result = self.robot.ik.solve(seed, ready - self.robot.base_pos, rot, restarts=0)
+            if not result.converged or self._arm_collides(result.q_arm):
+                continue
+            self.set_arm_qpos(result.q_arm)
+            self.controller.reset(result.q_arm)
+            expert = TileExpert(self)
+            if expert.complete:
+                self._expert = expert
                 return
-        raise ConfigError(f"the arm cannot reach under the tile on the cart at {ready.round(3).tolist()} without "
-                          "touching the scene; move task.stand.center or task.stand.height")
+            fallback = fallback if fallback is not None else result.q_arm
+        if fallback is None:
+            raise ConfigError(f"the arm cannot reach under the tile on the cart at {ready.round(3).tolist()} without "
+                              "touching the scene; move task.stand.center or task.stand.height")
+        self.set_arm_qpos(fallback)
 
     def _arm_collides(self, q: np.ndarray) -> bool:
         saved = self.data.qpos.copy()

@@ -1,10 +1,12 @@
 """The scripted IK expert: how a tile goes into a suspended ceiling, as a path of tool poses.
 
 Under the tile on the cart, up to its underside, the cup on, a short lift and out through the cart's open
-side; then, in joint space, to under the target cell, turned 45 degrees to the grid and tilted, so that the
-line where the tile crosses the flanges' plane runs along the cell's diagonal (0.83 m) instead of its side
-(0.586 m); slid up along its own plane through the cell until it is clear of the webs; levelled, turned back
-square to the grid, centred over the cell, lowered onto the flanges; the cup off, and the arm down.
+side; then, in joint space, to under the target cell, turned 45 degrees to the grid and tilted about the
+cell's diagonal (the grid is hung so that the diagonal points at the robot), so that the line where the tile
+crosses the flanges' plane runs along that diagonal (0.83 m) instead of a side (0.586 m); slid up along its own
+plane through the cell (sideways to the robot, so the reach hardly changes) until it is clear of the webs;
+levelled by a turn about its low edge, turned square to the grid, centred over the cell, lowered onto the
+flanges; the cup off, and the arm down.
 
 The path is planned once per episode: Cartesian where the tile's way matters (picking, threading, seating),
 joint space for the long carry in between, whose end posture is searched over IK seeds until the rest of
@@ -14,7 +16,6 @@ so what the expert does a policy can do.
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -27,7 +28,7 @@ if TYPE_CHECKING:
 THREAD_YAW = np.pi / 4  # the tile's edges along the cell's diagonals while it crosses the flanges' plane
 THREAD_TILT = np.radians(35.0)
 WEB_MARGIN = 0.03  # how far past the webs' top the tile's low edge goes before levelling (m)
-GRIP = 0.18  # the cup holds the tile this far from its centre (on the tool's -y side), as a person holds it low
+GRIP = 0.0  # the cup holds the tile this far from its centre, on the tool's -y side
 LIMIT_MARGIN = 0.08  # rad: a planned posture keeps every joint this far inside its range
 
 
@@ -71,6 +72,7 @@ class TileExpert:
         self.cell = env.layout.cell_center(cfg)
         self.start = env.layout.tile_start.copy()
         self.failed_at = ""  # where planning found the path leaving the arm's reach, if it did
+        self.complete = False  # the whole path stays inside the joint ranges
         self.path = self._plan()
         self.index, self.waited = 0, 0
 
@@ -80,57 +82,64 @@ class TileExpert:
         return center - self.offset * rot[:, 2] - GRIP * rot[:, 1], rot
 
     def _plan(self) -> list[Waypoint]:
-        env, cfg, cell = self.env, self.env.config, self.cell
-        start_yaw = near_yaw(env.layout.tile_yaw, reach_yaw(self.start, far=False))
-        thread_yaw = near_yaw(THREAD_YAW, reach_yaw(cell, far=True))
-        flat, tilted = tool_rotation(start_yaw), tool_rotation(thread_yaw, THREAD_TILT)
-        square, level = tool_rotation(near_yaw(0.0, thread_yaw)), tool_rotation(thread_yaw)
-        v, half = tilted[:, 1], cfg.tile.size / 2  # the tilted tile's in-plane up direction
-        below = cell - (half + 0.03) * v  # its top edge 3 cm under the flanges' plane
-        above = cell + (half + (cfg.grid.web_height + WEB_MARGIN) / np.sin(THREAD_TILT)) * v  # low edge past the webs
-        high = np.array([cell[0], cell[1], above[2]])
-        rest = np.array([cell[0], cell[1], cell[2] + cfg.tile.thickness / 2 + 0.001])
+        """The whole path from the arm's posture now, Cartesian, each pose checked through IK (warm-started, as
+        the controller will solve it); ``complete`` says whether all of it stays inside the joint ranges."""
+        env = self.env
+        q = env.arm_qpos()
+        pos, rot = env.controller.tool_pose(q)
+        start_yaw = float(Rotation.from_matrix(rot).as_euler("zyx")[0])  # the env put the tool square to the tile
+        azimuth = float(np.arctan2(self.cell[1], self.cell[0]))
+        best: list[Waypoint] = []
+        for thread_yaw in sorted((azimuth, azimuth + np.pi, azimuth - np.pi), key=lambda y: abs(y - start_yaw)):
+            # the tilt axis along the radial diagonal, turned the short way from the tool's yaw
+            path, q_end = self._cartesian(pos, rot, q, self._pick(tool_rotation(start_yaw), thread_yaw) +
+                                          self._place(thread_yaw))
+            if q_end is not None:
+                self.complete = True
+                return path
+            best = best or path
+        return best
+
+    def _pick(self, flat: np.ndarray, thread_yaw: float) -> list[tuple]:
+        cell, half = self.cell, self.env.config.tile.size / 2
         lifted = self.start + np.array([0.0, 0.0, 0.03])
-        aside = lifted + np.array([0.0, 0.3, 0.0])  # the hand out through the cart frame's open side
-        pick = [("under_tile", self.start - [0, 0, 0.06], flat, False, 0, False),
+        aside = lifted + np.array([0.0, 0.40, 0.0])  # the hand out through the cart frame's open side
+        away = np.array([cell[0], cell[1], lifted[2]])  # flat, under the cell, just under the installed tiles
+        turned = tool_rotation(thread_yaw)  # the tile turns with the arm on the way: its yaw is free until it tilts
+        low = np.array([cell[0], cell[1], cell[2] - half * np.sin(THREAD_TILT) - 0.06])  # room to tilt
+        return [("under_tile", self.start - [0, 0, 0.06], flat, False, 0, False),
                 ("to_underside", self.start - [0, 0, 0.003], flat, False, 0, False),
                 ("engage", self.start - [0, 0, 0.003], flat, True, 3, False),
                 ("lift", lifted, flat, True, 0, False),
-                ("aside", aside, flat, True, 0, False)]
-        place = [("thread_start", below, tilted, True, 0, False),
-                 ("thread", above, tilted, True, 0, False),
-                 ("level", above, level, True, 0, False),
-                 ("square", above, square, True, 0, False),
-                 ("over_cell", high, square, True, 0, False),
-                 ("lower", rest + [0, 0, 0.02], square, True, 0, False),
-                 ("seat", rest, square, True, 2, True),
-                 ("release", rest, square, False, 4, False),
-                 ("retreat", rest - [0, 0, 0.15], square, False, 10**6, False)]
-        q = env.arm_qpos()
-        pos, rot = env.controller.tool_pose(q)
-        path, q = self._cartesian(pos, rot, q, pick)
-        if q is None:
-            return path  # the pick itself leaves the joint ranges: the expert tries, and the episode shows it
-        carry_to = self.tool_for_tile(below - np.array([0.0, 0.0, 0.08]), tilted)
-        for seed in self._seeds(carry_to):
-            carry = self._joint_space(q, seed, carry_to)
-            if carry is None:
-                continue
-            rest_path, q_end = self._cartesian(carry_to[0], carry_to[1], carry[1], place)
-            if q_end is not None:
-                return path + carry[0] + rest_path
-        return path  # no posture found: the expert lifts the tile and stops (the episode fails)
+                ("aside", aside, flat, True, 0, False),
+                ("away", away, turned, True, 0, False),
+                ("down", low, turned, True, 0, False),
+                ("turn", low, tool_rotation(thread_yaw, THREAD_TILT), True, 0, False)]
 
-    def _seeds(self, pose: tuple[np.ndarray, np.ndarray]):
-        """IK solutions for ``pose`` from a spread of postures, the roomiest (joint-limit margin) first."""
-        robot, found = self.env.robot, []
-        toward = float(np.arctan2(pose[0][1], pose[0][0]))
-        for q2, q4, q6, q7 in itertools.product((-0.4, 0.2, 0.7), (-1.8, -1.2, 1.2), (-1.2, 1.2), (-1.5, 0.0, 1.5)):
-            seed = np.array([toward, q2, 0.0, q4, 0.0, q6, q7])
-            result = robot.ik.solve(seed, pose[0] - robot.base_pos, pose[1], restarts=0)
-            if result.converged:
-                found.append((self._margin(result.q_arm), result.q_arm))
-        return [q for margin, q in sorted(found, key=lambda item: -item[0]) if margin > LIMIT_MARGIN]
+    def _place(self, thread_yaw: float) -> list[tuple]:
+        """The threading, levelling and seating for a tilt about the tool's x at ``thread_yaw``."""
+        cfg, cell, layout = self.env.config, self.cell, self.env.layout
+        tilted = tool_rotation(thread_yaw, THREAD_TILT)
+        v, half = tilted[:, 1], cfg.tile.size / 2  # the tilted tile's in-plane up direction
+        below = cell - (half + 0.03) * v  # its top edge 3 cm under the flanges' plane
+        above = cell + (half + (cfg.grid.web_height + WEB_MARGIN) / np.sin(THREAD_TILT)) * v  # low edge past the webs
+        low_edge = above - half * v
+        v_flat = np.array([v[0], v[1], 0.0]) / np.linalg.norm(v[:2])
+        levelled = low_edge + half * v_flat  # turned about the low edge: the tile flat just above the webs
+        square = tool_rotation(near_yaw(layout.grid_yaw, thread_yaw))
+        over = np.array([cell[0], cell[1], levelled[2]])
+        rest = np.array([cell[0], cell[1], cell[2] + cfg.tile.thickness / 2 + 0.001])
+        turns = [(f"level{k}", low_edge + half * (np.cos(t) * v_flat + np.sin(t) * np.array([0, 0, 1.0])),
+                  tool_rotation(thread_yaw, t), True, 0, False) for k, t in enumerate(np.linspace(THREAD_TILT, 0, 6)[1:])]
+        return [("thread_start", below, tilted, True, 0, False),
+                ("thread", above, tilted, True, 0, False),
+                *turns,
+                ("square", levelled, square, True, 0, False),
+                ("over_cell", over, square, True, 0, False),
+                ("lower", rest + [0, 0, 0.02], square, True, 0, False),
+                ("seat", rest, square, True, 2, True),
+                ("release", rest, square, False, 4, False),
+                ("retreat", rest - [0, 0, 0.15], square, False, 10**6, False)]
 
     def _margin(self, q: np.ndarray) -> float:
         ik = self.env.robot.ik
@@ -158,21 +167,6 @@ class TileExpert:
                 path.append(Waypoint(p, r, suction, name, hold if last else 0, slow))
             pos, rot = target_pos, target_rot
         return path, q
-
-    def _joint_space(self, q_from: np.ndarray, q_to: np.ndarray, pose) -> tuple[list[Waypoint], np.ndarray] | None:
-        """Poses along a straight line in joint space; None if the tile would touch the ceiling on the way."""
-        steps = int(np.ceil(np.max(np.abs(q_to - q_from)) / 0.04)) + 1
-        half, ceiling = self.env.config.tile.size / 2, self.cell[2] - 0.02
-        path = []
-        for k in range(1, steps + 1):
-            q = q_from + (k / steps) * (q_to - q_from)
-            pos, rot = self.env.controller.tool_pose(q)
-            center = pos + self.offset * rot[:, 2] + GRIP * rot[:, 1]
-            corners = [center + sx * half * rot[:, 0] + sy * half * rot[:, 1] for sx in (-1, 1) for sy in (-1, 1)]
-            if max(c[2] for c in corners) > ceiling:
-                return None
-            path.append(Waypoint(pos, rot, True, "carry"))
-        return path, q_to
 
     # ---- acting -------------------------------------------------------------------------------
     @property

@@ -39,30 +39,41 @@ class Layout:
     """One episode's ceiling: where the grid is, which cell is the target, where the tile starts."""
 
     grid_offset: np.ndarray  # world xy of the grid's centre
-    target: tuple[int, int]  # cell index (along x, along y)
+    grid_yaw: float  # the grid's runners' direction (rad, about world z)
+    target: tuple[int, int]  # cell index (along the grid's x, along its y)
     tile_start: np.ndarray  # world xyz of the tile centre on the stand
     tile_yaw: float
 
     def cell_center(self, cfg: TileTaskConfig, cell: tuple[int, int] | None = None) -> np.ndarray:
         """World position of a cell's centre on the flanges' top plane (the target's by default)."""
-        i, j = self.target if cell is None else cell
-        nx, ny = cfg.grid.cells
-        local = np.array([(i - (nx - 1) / 2) * cfg.grid.pitch, (j - (ny - 1) / 2) * cfg.grid.pitch])
-        return np.array([*(self.grid_offset + local), cfg.grid.height])
+        return np.array([*(self.grid_offset + _turn(self.grid_yaw) @ _local(cfg, self.target if cell is None else cell)),
+                         cfg.grid.height])
+
+
+def _local(cfg: TileTaskConfig, cell: tuple[int, int]) -> np.ndarray:
+    nx, ny = cfg.grid.cells
+    return np.array([(cell[0] - (nx - 1) / 2) * cfg.grid.pitch, (cell[1] - (ny - 1) / 2) * cfg.grid.pitch])
+
+
+def _turn(yaw: float) -> np.ndarray:
+    return np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
 
 
 def sample_layout(cfg: TileTaskConfig, rng: np.random.Generator, target: tuple[int, int] | None = None) -> Layout:
-    """A target cell inside the arm's reach (``context.target_x/y``), the grid around it, the tile on the stand."""
+    """A target cell inside the arm's reach (``context.target_distance/azimuth``), the grid around it, turned so
+    that the cell's diagonal points at the robot (``context.grid_yaw`` jitter), and the tile on the cart."""
+    c = cfg.context
     nx, ny = cfg.grid.cells
     if target is None:  # an inner cell, so the target has installed neighbours on every side
         target = (int(rng.integers(1, max(2, nx - 1))), int(rng.integers(1, max(2, ny - 1))))
-    center = np.array([rng.uniform(*cfg.context.target_x), rng.uniform(*cfg.context.target_y)])
-    local = np.array([(target[0] - (nx - 1) / 2) * cfg.grid.pitch, (target[1] - (ny - 1) / 2) * cfg.grid.pitch])
-    jitter = cfg.context.tile_jitter
+    distance, azimuth = rng.uniform(*c.target_distance), rng.uniform(*c.target_azimuth)
+    center = distance * np.array([np.cos(azimuth), np.sin(azimuth)])
+    grid_yaw = float(azimuth - np.pi / 4 + rng.uniform(-c.grid_yaw, c.grid_yaw))
+    jitter = c.tile_jitter
     tile = np.array([*(np.asarray(cfg.stand.center) + rng.uniform(-jitter, jitter, 2)),
                      cfg.stand.height + cfg.tile.thickness / 2])
-    return Layout(grid_offset=center - local, target=target, tile_start=tile,
-                  tile_yaw=float(rng.uniform(-cfg.context.tile_yaw, cfg.context.tile_yaw)))
+    return Layout(grid_offset=center - _turn(grid_yaw) @ _local(cfg, target), grid_yaw=grid_yaw, target=target,
+                  tile_start=tile, tile_yaw=float(rng.uniform(-c.tile_yaw, c.tile_yaw)))
 
 
 def build_world(spec: mujoco.MjSpec, cfg: TileTaskConfig) -> None:
@@ -161,6 +172,7 @@ class World:
         """The grid where the layout says, its target cell empty, the tile on the stand, the distractors."""
         cfg = self.cfg
         data.mocap_pos[self.ceiling_mocap] = [*layout.grid_offset, cfg.grid.height]
+        data.mocap_quat[self.ceiling_mocap] = [np.cos(layout.grid_yaw / 2), 0.0, 0.0, np.sin(layout.grid_yaw / 2)]
         for k, (cell, geom) in enumerate(self.installed.items()):
             empty = cell == layout.target
             model.geom_rgba[geom] = [0, 0, 0, 0] if empty else self.installed_rgba[k]
