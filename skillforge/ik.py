@@ -106,6 +106,7 @@ class InverseKinematics:
         max_iterations: int | None = None,
         restarts: int | None = None,
         posture: npt.ArrayLike | None = None,
+        posture_cost: float | None = None,
     ) -> IKResult:
         """Joint positions putting the tool at ``target_pos`` (3,) / ``target_rot`` (3, 3), base frame.
 
@@ -113,7 +114,8 @@ class InverseKinematics:
         ``max_iterations`` (default: the config's), retries from up to ``restarts`` (default: the
         constructor's) perturbed seeds and keeps the best. Pass ``restarts=0`` to stay on the start's
         branch, as a controller must to avoid jumps. ``posture`` (arm joints) is what the weak posture task
-        pulls toward instead of the home pose, for tasks whose tool works far from home (pointing up, say).
+        pulls toward instead of the home pose, for tasks whose tool works far from home (pointing up, say);
+        ``posture_cost`` its weight against the tool pose's 1 (default the robot config's ``ik_posture_cost``).
         """
         target_pos, target_rot = self._check_target(target_pos, target_rot)
         q_start = np.asarray(q_arm_start, dtype=float)
@@ -124,6 +126,7 @@ class InverseKinematics:
         self.frame_task.set_target(self._world_from_base @ in_base)
         home = np.asarray(self.description.home_qpos, dtype=float)
         self.posture_task.set_target(self.full_q(home if posture is None else np.asarray(posture, dtype=float)))
+        self.posture_task.set_cost(self.config.ik_posture_cost if posture_cost is None else posture_cost)
 
         seed = np.clip(q_start, self.lower, self.upper)
         best: tuple[float, np.ndarray, float, float] | None = None  # (score, q, position, orientation error)

@@ -29,7 +29,7 @@ from skillforge.env import RobotTaskEnv
 from skillforge.errors import ConfigError
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, SceneBuilder
 from skillforge.tasks.tile.config import TileTaskConfig
-from skillforge.tasks.tile.expert import near_yaw, tool_rotation
+from skillforge.tasks.tile.expert import near_yaw, thread_axis_yaw, tool_rotation
 from skillforge.tasks.tile.look import Look, view_cameras
 from skillforge.tasks.tile.scene import TILE, Layout, World, build_world, sample_layout
 
@@ -114,8 +114,8 @@ class TileEnv(RobotTaskEnv):
 
         layout, tool = self.layout, self.robot.description.tool
         cell = layout.cell_center(self.config)
-        rot = tool_rotation(near_yaw(layout.tile_yaw, float(np.arctan2(cell[1], cell[0]))))  # the quarter turn that
-        # is nearest the threading's yaw, so the wrist hardly turns on the way
+        rot = tool_rotation(near_yaw(layout.tile_yaw, thread_axis_yaw(cell[:2])))  # the quarter turn that is
+        # nearest the threading's yaw, so the wrist hardly turns on the way
         ready = layout.tile_start - (tool.pad_reach + self.config.tile.thickness / 2 + 0.10) * rot[:, 2]
         toward = float(np.arctan2(ready[1], ready[0]))
         fallback = None

@@ -26,10 +26,14 @@ if TYPE_CHECKING:
     from skillforge.tasks.tile.env import TileEnv
 
 THREAD_YAW = np.pi / 4  # the tile's edges along the cell's diagonals while it crosses the flanges' plane
-THREAD_TILT = np.radians(35.0)
+THREAD_TILT = np.radians(30.0)
+THREAD_PHI = 0.5  # rad: the tile slides up toward the robot, turned this much off the line of reach, so the rise
+# (0.37 m) and the travel (0.65 m) follow the band where the iiwa holds a tool pointing up with room in every joint
 WEB_MARGIN = 0.03  # how far past the webs' top the tile's low edge goes before levelling (m)
+THREAD_SHIFT = 0.05  # the crossing line sits this far on the tile's low side of the diagonal: the strip of tile
+# between the flanges' plane and the webs' top (0.1 m wide at a 20 degree tilt) then stays over the opening
 GRIP = 0.0  # the cup holds the tile this far from its centre, on the tool's -y side
-LIMIT_MARGIN = 0.08  # rad: a planned posture keeps every joint this far inside its range
+LIMIT_MARGIN = 0.15  # rad: a planned posture keeps every joint this far inside its range (execution lags)
 
 
 def reach_yaw(point: np.ndarray, far: bool) -> float:
@@ -38,6 +42,14 @@ def reach_yaw(point: np.ndarray, far: bool) -> float:
     it is up under the grid."""
     x, y = float(point[0]), float(point[1])
     return float(np.arctan2(x, -y)) if far else float(np.arctan2(-x, y))
+
+
+def thread_axis_yaw(cell_xy: np.ndarray) -> float:
+    """The direction (rad) of the tilt axis for a cell centred at ``cell_xy``: across the tile's way up, which
+    leads toward the robot's base turned by THREAD_PHI. The grid is hung with a diagonal along it."""
+    inward = float(np.arctan2(-cell_xy[1], -cell_xy[0]))
+    way = inward + THREAD_PHI  # the horizontal direction the tile slides in
+    return way - np.pi / 2  # the tool's x, with the tool's y (the tile's up-slope) along the way
 
 
 def tool_rotation(yaw: float, tilt: float = 0.0) -> np.ndarray:
@@ -88,41 +100,58 @@ class TileExpert:
         q = env.arm_qpos()
         pos, rot = env.controller.tool_pose(q)
         start_yaw = float(Rotation.from_matrix(rot).as_euler("zyx")[0])  # the env put the tool square to the tile
-        azimuth = float(np.arctan2(self.cell[1], self.cell[0]))
-        best: list[Waypoint] = []
-        for thread_yaw in sorted((azimuth, azimuth + np.pi, azimuth - np.pi), key=lambda y: abs(y - start_yaw)):
-            # the tilt axis along the radial diagonal, turned the short way from the tool's yaw
-            path, q_end = self._cartesian(pos, rot, q, self._pick(tool_rotation(start_yaw), thread_yaw) +
-                                          self._place(thread_yaw))
-            if q_end is not None:
-                self.complete = True
-                return path
-            best = best or path
-        return best
+        # the tilt axis along the cell's diagonal nearest the ideal one (the grid hangs within a few degrees of it)
+        thread_yaw = near_yaw(self.env.layout.grid_yaw + np.pi / 4, thread_axis_yaw(self.cell[:2]))
+        path, q_end = self._cartesian(pos, rot, q, self._pick(tool_rotation(start_yaw), thread_yaw) +
+                                      self._place(thread_yaw))
+        self.complete = q_end is not None
+        return path
 
     def _pick(self, flat: np.ndarray, thread_yaw: float) -> list[tuple]:
-        cell, half = self.cell, self.env.config.tile.size / 2
+        """Off the cart, out through its open side, then round the robot on an arc at the cart's reach to under
+        the cell, the tile turning and, once clear of the cart, tilting on the way."""
+        cfg = self.env.config
         lifted = self.start + np.array([0.0, 0.0, 0.03])
-        aside = lifted + np.array([0.0, 0.40, 0.0])  # the hand out through the cart frame's open side
-        away = np.array([cell[0], cell[1], lifted[2]])  # flat, under the cell, just under the installed tiles
-        turned = tool_rotation(thread_yaw)  # the tile turns with the arm on the way: its yaw is free until it tilts
-        low = np.array([cell[0], cell[1], cell[2] - half * np.sin(THREAD_TILT) - 0.06])  # room to tilt
+        open_side = np.array([-np.sin(cfg.stand.yaw), np.cos(cfg.stand.yaw), 0.0])  # the cart's local +y
+        aside = lifted + 0.40 * open_side  # the hand out of the frame
+        tilted = tool_rotation(thread_yaw, THREAD_TILT)
+        below = self._thread_points(tilted)[0]
+        arc = []
+        a0, a1 = np.arctan2(aside[1], aside[0]), np.arctan2(below[1], below[0])
+        r0, r1 = np.linalg.norm(aside[:2]), np.linalg.norm(below[:2])
+        start_yaw = float(Rotation.from_matrix(flat).as_euler("zyx")[0])
+        count = max(2, int(np.ceil(abs(a1 - a0) / 0.12)))
+        for k in range(1, count + 1):
+            f = k / count
+            a, r = a0 + f * (a1 - a0), r0 + f * (r1 - r0)
+            z = aside[2] + f * (below[2] - aside[2])
+            tilt = THREAD_TILT * max(0.0, (f - 0.5) / 0.5)  # level over the cart, tilted by the end
+            yaw = start_yaw + f * (thread_yaw - start_yaw)
+            arc.append((f"carry{k}", np.array([r * np.cos(a), r * np.sin(a), z]), tool_rotation(yaw, tilt), True, 0,
+                        False))
         return [("under_tile", self.start - [0, 0, 0.06], flat, False, 0, False),
                 ("to_underside", self.start - [0, 0, 0.003], flat, False, 0, False),
                 ("engage", self.start - [0, 0, 0.003], flat, True, 3, False),
                 ("lift", lifted, flat, True, 0, False),
                 ("aside", aside, flat, True, 0, False),
-                ("away", away, turned, True, 0, False),
-                ("down", low, turned, True, 0, False),
-                ("turn", low, tool_rotation(thread_yaw, THREAD_TILT), True, 0, False)]
+                *arc]
+
+    def _thread_points(self, tilted: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Where the tile's centre starts and ends its slide up through the cell, and the line it crosses at."""
+        cfg, cell = self.env.config, self.cell
+        v, half = tilted[:, 1], cfg.tile.size / 2  # the tilted tile's in-plane up direction
+        v_flat = np.array([v[0], v[1], 0.0]) / np.linalg.norm(v[:2])
+        line = cell - THREAD_SHIFT * v_flat  # where it crosses the flanges' plane
+        below = line - (half + 0.03) * v  # its top edge 3 cm under the flanges' plane
+        above = line + (half + (cfg.grid.web_height + WEB_MARGIN) / np.sin(THREAD_TILT)) * v  # low edge past the webs
+        return below, above, line
 
     def _place(self, thread_yaw: float) -> list[tuple]:
         """The threading, levelling and seating for a tilt about the tool's x at ``thread_yaw``."""
         cfg, cell, layout = self.env.config, self.cell, self.env.layout
         tilted = tool_rotation(thread_yaw, THREAD_TILT)
-        v, half = tilted[:, 1], cfg.tile.size / 2  # the tilted tile's in-plane up direction
-        below = cell - (half + 0.03) * v  # its top edge 3 cm under the flanges' plane
-        above = cell + (half + (cfg.grid.web_height + WEB_MARGIN) / np.sin(THREAD_TILT)) * v  # low edge past the webs
+        v, half = tilted[:, 1], cfg.tile.size / 2
+        below, above, _ = self._thread_points(tilted)
         low_edge = above - half * v
         v_flat = np.array([v[0], v[1], 0.0]) / np.linalg.norm(v[:2])
         levelled = low_edge + half * v_flat  # turned about the low edge: the tile flat just above the webs
@@ -159,8 +188,9 @@ class TileExpert:
                 s = k / steps
                 p, r = pos + s * (target_pos - pos), slerp(s).as_matrix()
                 if q is not None:
-                    result = robot.ik.solve(q, p - robot.base_pos, r, max_iterations=30, restarts=0)
-                    q = result.q_arm if result.converged and self._margin(result.q_arm) > 0.02 else None
+                    result = robot.ik.solve(q, p - robot.base_pos, r, max_iterations=self.env.controller.max_iterations,
+                                            restarts=0)
+                    q = result.q_arm if result.converged and self._margin(result.q_arm) > LIMIT_MARGIN else None
                     if q is None:
                         self.failed_at = f"{name} {s:.2f}: {'joint limit' if result.converged else 'unreachable'}"
                 last = k == steps

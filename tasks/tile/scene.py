@@ -68,7 +68,9 @@ def sample_layout(cfg: TileTaskConfig, rng: np.random.Generator, target: tuple[i
         target = (int(rng.integers(1, max(2, nx - 1))), int(rng.integers(1, max(2, ny - 1))))
     distance, azimuth = rng.uniform(*c.target_distance), rng.uniform(*c.target_azimuth)
     center = distance * np.array([np.cos(azimuth), np.sin(azimuth)])
-    grid_yaw = float(azimuth - np.pi / 4 + rng.uniform(-c.grid_yaw, c.grid_yaw))
+    from skillforge.tasks.tile.expert import thread_axis_yaw  # the grid hangs so one diagonal lies along it
+
+    grid_yaw = float(thread_axis_yaw(center) - np.pi / 4 + rng.uniform(-c.grid_yaw, c.grid_yaw))
     jitter = c.tile_jitter
     tile = np.array([*(np.asarray(cfg.stand.center) + rng.uniform(-jitter, jitter, 2)),
                      cfg.stand.height + cfg.tile.thickness / 2])
@@ -105,7 +107,8 @@ def _add_stand(world: mujoco.MjsBody, cfg: TileTaskConfig) -> None:
     arm reaches up inside the U from below and leaves through the open side with the tile."""
     sx, sy = cfg.stand.center
     top, inner = cfg.stand.height, cfg.stand.rail_gap
-    stand = world.add_body(name=STAND, pos=[sx, sy, 0.0])
+    yaw = cfg.stand.yaw
+    stand = world.add_body(name=STAND, pos=[sx, sy, 0.0], quat=[np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)])
     bar = 0.03  # the frame's bars: the tile's edges rest on their inner half
     half = inner / 2 + bar
     for k, (x, y, hx, hy) in enumerate(((-(inner + bar) / 2, 0, bar / 2, half),
