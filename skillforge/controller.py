@@ -97,11 +97,14 @@ class PoseController:
     the measured joints, and an unreachable target is pulled back to the pose IK reached.
     """
 
-    def __init__(self, robot: Robot, *, max_iterations: int = 20, posture: npt.ArrayLike | None = None) -> None:
-        """``posture`` (arm joints): the IK's weak pull, when the task works far from the robot's home pose."""
+    def __init__(self, robot: Robot, *, max_iterations: int = 20, posture: npt.ArrayLike | None = None,
+                 posture_cost: float | None = None) -> None:
+        """``posture`` (arm joints): the IK's weak pull (weight ``posture_cost``, default the robot config's), when
+        the task works far from the robot's home pose; a task may change both between episodes."""
         self.robot = robot
         self.max_iterations = max_iterations
         self.posture = None if posture is None else np.asarray(posture, dtype=float)
+        self.posture_cost = posture_cost
         self.target_pos = np.zeros(3)  # world frame
         self.target_rot = np.eye(3)  # world frame, columns: tool x, y, z (approach axis)
         self.last_result: IKResult | None = None
@@ -128,7 +131,8 @@ class PoseController:
         self.target_pos = self.target_pos + dpos
         self.target_rot = Rotation.from_rotvec(drot).as_matrix() @ self.target_rot
         result = self.robot.ik.solve(q_arm, self.target_pos - self.robot.base_pos, self.target_rot,
-                                     max_iterations=self.max_iterations, restarts=0, posture=self.posture)
+                                     max_iterations=self.max_iterations, restarts=0, posture=self.posture,
+                                     posture_cost=self.posture_cost)
         if not result.converged:  # anti-windup: hold the target where the arm got to
             self.target_pos, self.target_rot = self.tool_pose(result.q_arm)
         self.last_result = result

@@ -21,7 +21,7 @@ class GridConfig:
     flange_thickness: float = setting(0.004, "flange thickness (m)")
     web_height: float = setting(0.038, "height of the T-bar's upright web above the flange (m)")
     web_thickness: float = setting(0.006, "web thickness (m)")
-    height: float = setting(1.05, "height of the flanges' top above the robot's base (m): the lift has raised the arm "
+    height: float = setting(1.12, "height of the flanges' top above the robot's base (m): the lift has raised the arm "
                                   "to where it holds a tile up comfortably")
     cells: tuple[int, int] = setting((4, 4), "cells along x and y")
     plenum: float = setting(0.50, "height of the dark structural slab above the flanges (m)")
@@ -38,8 +38,8 @@ class TileConfig:
 class StandConfig:
     """The tile's start: flat on a cart whose top is an open frame, so the tool comes from underneath."""
 
-    center: tuple[float, float] = setting((0.28, -0.55), "cart centre (m, world xy)")
-    yaw: float = setting(-1.1, "the cart's turn about z (rad): its frame's open side faces its local +y")
+    center: tuple[float, float] = setting((0.046, -0.648), "the stand's centre (m, world xy)")
+    yaw: float = setting(-1.5, "the stand's turn about z (rad): its frame's open side faces its local +y")
     height: float = setting(0.85, "height of the frame's top above the base (m)")
     rail_gap: float = setting(0.54, "the frame's inner width (m): the tile's edges rest on its bars")
 
@@ -48,10 +48,10 @@ class StandConfig:
 class ContextConfig:
     """What changes from episode to episode, besides the view: what a demonstration is in a context of."""
 
-    target_distance: tuple[float, float] = setting((0.36, 0.52), "range of the target cell centre's horizontal "
+    target_distance: tuple[float, float] = setting((0.36, 0.42), "range of the target cell centre's horizontal "
                                                                  "distance from the robot's base (m)")
-    target_azimuth: tuple[float, float] = setting((-0.3, 0.3), "range of its direction from the base (rad, from +x)")
-    grid_yaw: float = setting(0.1, "the grid's turn from the orientation the expert threads best in (a cell diagonal "
+    target_azimuth: tuple[float, float] = setting((-0.15, 0.15), "range of its direction from the base (rad, from +x)")
+    grid_yaw: float = setting(0.03, "the grid's turn from the orientation the expert threads best in (a cell diagonal "
                                    "across its line of reach): uniform within this (rad)")
     tile_jitter: float = setting(0.03, "the tile's start on the stand: uniform offset in x and y (m)")
     tile_yaw: float = setting(0.15, "the tile's start yaw: uniform within this (rad)")

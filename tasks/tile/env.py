@@ -35,6 +35,8 @@ from skillforge.tasks.tile.scene import TILE, Layout, World, build_world, sample
 
 _PROPRIO = 11
 _PRIVILEGED = 9
+GRIP_TURNS = (0.0, np.pi / 2, -np.pi / 2, np.pi)
+START_TRIES = 2  # start postures planned from before the first is kept anyway (the carry is in joint space)
 
 
 class TileEnv(RobotTaskEnv):
@@ -113,36 +115,57 @@ class TileEnv(RobotTaskEnv):
         from skillforge.tasks.tile.expert import TileExpert
 
         layout, tool = self.layout, self.robot.description.tool
-        cell = layout.cell_center(self.config)
-        rot = tool_rotation(near_yaw(layout.tile_yaw, thread_axis_yaw(cell[:2])))  # the quarter turn that is
-        # nearest the threading's yaw, so the wrist hardly turns on the way
-        ready = layout.tile_start - (tool.pad_reach + self.config.tile.thickness / 2 + 0.10) * rot[:, 2]
-        toward = float(np.arctan2(ready[1], ready[0]))
+        square = near_yaw(layout.tile_yaw, thread_axis_yaw(layout.cell_center(self.config)[:2]))
         fallback = None
-        for q2, q4, q6, q7 in itertools.product((0.6, 0.0, 1.0), (-2.0, -1.2, 1.2), (1.2, -1.2), (0.0, -1.5, 1.5)):
-            seed = np.array([toward, q2, 0.0, q4, 0.0, q6, q7])
-            result = self.robot.ik.solve(seed, ready - self.robot.base_pos, rot, restarts=0)
-            if not result.converged or self._arm_collides(result.q_arm):
-                continue
-            self.set_arm_qpos(result.q_arm)
-            self.controller.reset(result.q_arm)
-            expert = TileExpert(self)
-            if expert.complete:
-                self._expert = expert
-                return
-            fallback = fallback if fallback is not None else result.q_arm
+        for grip in GRIP_TURNS:  # which way round the tool holds the tile: each puts the wrist elsewhere
+            rot = tool_rotation(square + grip)
+            ready = layout.tile_start - (tool.pad_reach + self.config.tile.thickness / 2 + 0.10) * rot[:, 2]
+            toward = float(np.arctan2(ready[1], ready[0]))
+            tried = 0
+            for q2, q4, q6, q7 in itertools.product((0.6, 0.0, 1.0), (-2.0, -1.2, 1.2), (1.2, -1.2), (0.0, -1.5, 1.5)):
+                seed = np.array([toward, q2, 0.0, q4, 0.0, q6, q7])
+                result = self.robot.ik.solve(seed, ready - self.robot.base_pos, rot, restarts=0)
+                if not result.converged or self._arm_collides(result.q_arm):
+                    continue
+                self.set_arm_qpos(result.q_arm)
+                self.controller.reset(result.q_arm)
+                expert = TileExpert(self)
+                if expert.complete:
+                    self._expert = expert
+                    return
+                fallback = fallback if fallback is not None else result.q_arm
+                tried += 1
+                if tried == START_TRIES:
+                    break
         if fallback is None:
-            raise ConfigError(f"the arm cannot reach under the tile on the cart at {ready.round(3).tolist()} without "
+            raise ConfigError(f"the arm cannot reach under the tile on the cart at {layout.tile_start.round(3).tolist()} without "
                               "touching the scene; move task.stand.center or task.stand.height")
         self.set_arm_qpos(fallback)
 
     def _arm_collides(self, q: np.ndarray) -> bool:
-        saved = self.data.qpos.copy()
+        return bool(self.pose_collides(q))
+
+    def pose_collides(self, q: np.ndarray, tile: tuple[np.ndarray, np.ndarray] | None = None) -> str:
+        """What the arm at ``q`` (and the tile, if its pose is given: held) would touch besides each other, as
+        "geom|geom", or "" for nothing; the state is put back as it was. The expert's planner checks its path with it."""
+        saved_qpos = self.data.qpos.copy()
         self.data.qpos[self.arm_qpos_adr] = q
+        tile_geom = self.world.tile_geom
+        if tile is not None:
+            adr = self.world.tile_joint.qposadr[0]
+            quat = np.empty(4)
+            mujoco.mju_mat2Quat(quat, np.asarray(tile[1], float).ravel())
+            self.data.qpos[adr:adr + 3], self.data.qpos[adr + 3:adr + 7] = tile[0], quat
         mujoco.mj_forward(self.model, self.data)
-        contacts = self.data.contact[:self.data.ncon]
-        hit = any((c.geom1 in self._robot_geoms) != (c.geom2 in self._robot_geoms) for c in contacts)
-        self.data.qpos[:] = saved
+        hit = ""
+        for c in self.data.contact[:self.data.ncon]:
+            ours = [g in self._robot_geoms or (tile is not None and g == tile_geom) for g in (c.geom1, c.geom2)]
+            robot_and_tile = tile_geom in (c.geom1, c.geom2) and any(g in self._robot_geoms for g in (c.geom1, c.geom2))
+            if ours[0] != ours[1] and not robot_and_tile:
+                hit = f"{self.model.geom(c.geom1).name}|{self.model.geom(c.geom2).name}"
+                break
+        self.data.qpos[:] = saved_qpos
+        mujoco.mj_forward(self.model, self.data)
         return hit
 
     def apply_action(self, action: np.ndarray) -> None:

@@ -1,47 +1,49 @@
 """The scripted IK expert: how a tile goes into a suspended ceiling, as a path of tool poses.
 
-Under the tile on the cart, up to its underside, the cup on, a short lift and out through the cart's open
-side; then, in joint space, to under the target cell, turned 45 degrees to the grid and tilted about the
-cell's diagonal (the grid is hung so that the diagonal points at the robot), so that the line where the tile
-crosses the flanges' plane runs along that diagonal (0.83 m) instead of a side (0.586 m); slid up along its own
-plane through the cell (sideways to the robot, so the reach hardly changes) until it is clear of the webs;
-levelled by a turn about its low edge, turned square to the grid, centred over the cell, lowered onto the
-flanges; the cup off, and the arm down.
+Under the tile on the stand, up to its underside (the cup 15 cm off its centre), the cup on, a lift and out
+through the stand's open side; then, in joint space, to under the target cell, the tile's edges turned 45
+degrees to the grid and tilted 30 degrees about one of them, so that the line where the tile's plane crosses
+the flanges' plane runs along the cell's diagonal (0.83 m of opening for the tile's 0.60 m); slid up along its
+own plane, which keeps that line fixed, until its low edge is clear of the webs; levelled by a turn about that
+edge, turned square to the grid, centred over the cell, lowered onto the flanges; the cup off, the arm down.
 
-The path is planned once per episode: Cartesian where the tile's way matters (picking, threading, seating),
-joint space for the long carry in between, whose end posture is searched over IK seeds until the rest of
-the path stays inside the joint limits. The actions are the env's own (pose deltas, scaled and clipped),
-so what the expert does a policy can do.
+The path is planned once per episode and checked the way it will run: every pose through the controller's own
+IK, warm-started, with room in every joint, and against contact (the arm with the scene, the held tile with
+everything). Cartesian where the tile's way matters, joint space for the carry, whose end posture is searched
+over IK seeds and the iiwa's exact twins (shoulder, elbow and wrist flips) until the rest stays feasible. The
+actions are the env's own (pose deltas, scaled and clipped), so what the expert does a policy can do.
 """
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
+from skillforge.geometry import wrap_angle as wrap
+
 if TYPE_CHECKING:
     from skillforge.tasks.tile.env import TileEnv
 
 THREAD_YAW = np.pi / 4  # the tile's edges along the cell's diagonals while it crosses the flanges' plane
 THREAD_TILT = np.radians(30.0)
-THREAD_PHI = 0.5  # rad: the tile slides up toward the robot, turned this much off the line of reach, so the rise
-# (0.37 m) and the travel (0.65 m) follow the band where the iiwa holds a tool pointing up with room in every joint
+THREAD_PHI = 0.9  # rad: the tile slides up toward the robot, turned this much off the line of reach (a scan of
+# 0 to 1 found 0.75 to 1 best): the rise and the travel then keep room in the iiwa's joints, its fifth above all
 WEB_MARGIN = 0.03  # how far past the webs' top the tile's low edge goes before levelling (m)
 THREAD_SHIFT = 0.05  # the crossing line sits this far on the tile's low side of the diagonal: the strip of tile
 # between the flanges' plane and the webs' top (0.1 m wide at a 20 degree tilt) then stays over the opening
-GRIP = 0.0  # the cup holds the tile this far from its centre, on the tool's -y side
-LIMIT_MARGIN = 0.15  # rad: a planned posture keeps every joint this far inside its range (execution lags)
-
-
-def reach_yaw(point: np.ndarray, far: bool) -> float:
-    """The tool yaw that puts the cup on the tile's half far from the robot's base at ``point`` (``far``) or near
-    it: the wrist stays where it has room to bend, near when the tile is low and far out (on the cart), far when
-    it is up under the grid."""
-    x, y = float(point[0]), float(point[1])
-    return float(np.arctan2(x, -y)) if far else float(np.arctan2(-x, y))
+GRIP = 0.15  # the cup holds the tile this far from its centre, on the tool's -y side: the tile's low side while it
+# is threaded, which passes the cell last, so the hand stays under the opening when the tile's centre has slid up
+# past it over the neighbouring cell
+CLEAR_PHASES = ("aside", "carry", "thread", "level", "square", "over_cell", "lower")  # the held tile touches nothing
+PRE_THREAD_DROPS = (0.12, 0.05)  # the carry ends this far below the threading's start, clear of the grid (m)
+CARRY_JOINT_STEP = 0.05  # rad per step at most on the carry
+ASIDE = (0.40, 0.30, 0.20)  # how far the tile is slid out through the stand's open side, first that works (m)
+MAX_POSTURES = 24  # carry ends tried, nearest first
+LIMIT_MARGIN = 0.10  # rad: a planned posture keeps every joint this far inside its range (execution lags)
 
 
 def thread_axis_yaw(cell_xy: np.ndarray) -> float:
@@ -62,6 +64,23 @@ def near_yaw(yaw: float, preferred: float) -> float:
     """``yaw`` turned by the quarter turn nearest ``preferred``: a square tile looks the same every 90 degrees."""
     quarter = np.pi / 2
     return float(yaw + quarter * np.round((preferred - yaw) / quarter))
+
+
+def twins(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> list[np.ndarray]:
+    """``q`` and the postures that put the iiwa's tool in exactly the same pose: its shoulder, elbow and wrist
+    are each three axes through one point, so (a + pi, -b, c + pi) on any such triple changes nothing but the
+    links' way round. Only those inside the joint ranges."""
+    out = []
+    for flips in itertools.product((False, True), repeat=3):
+        twin = np.array(q, dtype=float)
+        for flip, (a, b, c) in zip(flips, ((0, 1, 2), (2, 3, 4), (4, 5, 6))):
+            if flip:
+                twin[b] = -twin[b]
+                for j in (a, c):
+                    twin[j] += np.pi if twin[j] + np.pi <= upper[j] else -np.pi
+        if np.all(twin >= lower) and np.all(twin <= upper):
+            out.append(twin)
+    return out
 
 
 @dataclass(frozen=True)
@@ -94,47 +113,103 @@ class TileExpert:
         return center - self.offset * rot[:, 2] - GRIP * rot[:, 1], rot
 
     def _plan(self) -> list[Waypoint]:
-        """The whole path from the arm's posture now, Cartesian, each pose checked through IK (warm-started, as
-        the controller will solve it); ``complete`` says whether all of it stays inside the joint ranges."""
+        """The whole path from the arm's posture now; ``complete`` says whether all of it stays inside the joint
+        ranges and touches nothing. Each pose is checked through IK warm-started as the controller will solve it."""
         env = self.env
         q = env.arm_qpos()
         pos, rot = env.controller.tool_pose(q)
         start_yaw = float(Rotation.from_matrix(rot).as_euler("zyx")[0])  # the env put the tool square to the tile
         # the tilt axis along the cell's diagonal nearest the ideal one (the grid hangs within a few degrees of it)
-        thread_yaw = near_yaw(self.env.layout.grid_yaw + np.pi / 4, thread_axis_yaw(self.cell[:2]))
-        path, q_end = self._cartesian(pos, rot, q, self._pick(tool_rotation(start_yaw), thread_yaw) +
-                                      self._place(thread_yaw))
-        self.complete = q_end is not None
-        return path
+        thread_yaw = near_yaw(env.layout.grid_yaw + np.pi / 4, thread_axis_yaw(self.cell[:2]))
+        pick, q_aside = self._cartesian(pos, rot, q, self._pick(tool_rotation(start_yaw)))
+        if q_aside is None:
+            return pick
+        open_side = np.array([-np.sin(env.config.stand.yaw), np.cos(env.config.stand.yaw), 0.0])  # the stand's +y
+        for distance in ASIDE:  # out through the open side, as far as the arm goes (the carry is checked anyway)
+            tile_at = pick[-1].pos + self.offset * pick[-1].rot[:, 2] + GRIP * pick[-1].rot[:, 1] + distance * open_side
+            out, q_out = self._cartesian(pick[-1].pos, pick[-1].rot, q_aside,
+                                         [("aside", tile_at, pick[-1].rot, True, 0, False)])
+            if q_out is not None:
+                pick, q_aside = pick + out, q_out
+                break
+        grip = float(np.pi / 2 * np.round(wrap(start_yaw - thread_yaw) / (np.pi / 2)))  # the tool's quarter turn
+        # against the tile's frame in the threading: chosen at the start (the env tries each), kept to the end
+        turn = Rotation.from_euler("z", grip).as_matrix()
+        place = [(name, center, rot @ turn, *rest) for name, center, rot, *rest in self._place(thread_yaw)]
+        failures, partial = [], pick
+        for drop in PRE_THREAD_DROPS:
+            pre_pos, pre_rot = self.tool_for_tile(np.asarray(place[0][1]) - [0.0, 0.0, drop], place[0][2])
+            for q_pre in self._postures(pre_pos, pre_rot, q_aside):
+                carry, q_end = self._joint_space(q_aside, q_pre)
+                rest = []
+                if q_end is not None:
+                    end_pos, end_rot = env.controller.tool_pose(q_end)
+                    rest, q_done = self._cartesian(end_pos, end_rot, q_end, place)
+                    if q_done is not None:
+                        self.complete, self.failed_at = True, ""
+                        return pick + carry + rest
+                failures.append(self.failed_at)
+                partial = partial if len(partial) > len(pick) else pick + carry + rest  # the nearest posture's try
+        self.failed_at = failures[0] if failures else "under the cell: no posture reaches it"
+        return partial
 
-    def _pick(self, flat: np.ndarray, thread_yaw: float) -> list[tuple]:
-        """Off the cart, out through its open side, then round the robot on an arc at the cart's reach to under
-        the cell, the tile turning and, once clear of the cart, tilting on the way."""
-        cfg = self.env.config
-        lifted = self.start + np.array([0.0, 0.0, 0.03])
-        open_side = np.array([-np.sin(cfg.stand.yaw), np.cos(cfg.stand.yaw), 0.0])  # the cart's local +y
-        aside = lifted + 0.40 * open_side  # the hand out of the frame
-        tilted = tool_rotation(thread_yaw, THREAD_TILT)
-        below = self._thread_points(tilted)[0]
-        arc = []
-        a0, a1 = np.arctan2(aside[1], aside[0]), np.arctan2(below[1], below[0])
-        r0, r1 = np.linalg.norm(aside[:2]), np.linalg.norm(below[:2])
-        start_yaw = float(Rotation.from_matrix(flat).as_euler("zyx")[0])
-        count = max(2, int(np.ceil(abs(a1 - a0) / 0.12)))
-        for k in range(1, count + 1):
-            f = k / count
-            a, r = a0 + f * (a1 - a0), r0 + f * (r1 - r0)
-            z = aside[2] + f * (below[2] - aside[2])
-            tilt = THREAD_TILT * max(0.0, (f - 0.5) / 0.5)  # level over the cart, tilted by the end
-            yaw = start_yaw + f * (thread_yaw - start_yaw)
-            arc.append((f"carry{k}", np.array([r * np.cos(a), r * np.sin(a), z]), tool_rotation(yaw, tilt), True, 0,
-                        False))
+    def _pick(self, flat: np.ndarray) -> list[tuple]:
+        """Up to the tile's underside on the stand, the cup on and a short lift (out through the open side next)."""
+        lifted = self.start + np.array([0.0, 0.0, 0.08])
         return [("under_tile", self.start - [0, 0, 0.06], flat, False, 0, False),
                 ("to_underside", self.start - [0, 0, 0.003], flat, False, 0, False),
                 ("engage", self.start - [0, 0, 0.003], flat, True, 3, False),
-                ("lift", lifted, flat, True, 0, False),
-                ("aside", aside, flat, True, 0, False),
-                *arc]
+                ("lift", lifted, flat, True, 0, False)]
+
+    def _postures(self, pos: np.ndarray, rot: np.ndarray, q_from: np.ndarray) -> list[np.ndarray]:
+        """Joint positions holding the tool at ``pos``/``rot`` with room in every joint, from several IK seeds,
+        nearest to ``q_from`` first: where the carry may end."""
+        robot = self.env.robot
+        toward = float(np.arctan2(pos[1], pos[0]))
+        seeds = [q_from] + [np.array([toward, q2, q3, q4, 0.0, q6, q7]) for q2, q3, q4, q6, q7 in
+                            itertools.product((0.3, 0.9), (0.0,), (-1.6, 1.6), (-1.2, 1.2), (0.0, 1.5, -1.5))]
+        found: list[np.ndarray] = []
+        for seed in seeds:
+            result = robot.ik.solve(seed, pos - robot.base_pos, rot, restarts=0)
+            if not result.converged:
+                continue
+            for q in twins(result.q_arm, self.env.robot.ik.lower, self.env.robot.ik.upper):
+                if self._margin(q) > LIMIT_MARGIN and not any(np.allclose(q, other, atol=0.05) for other in found):
+                    found.append(q)
+        return sorted(found, key=lambda q: float(np.max(np.abs(q - q_from))))[:MAX_POSTURES]
+
+    def _joint_space(self, q_from: np.ndarray, q_to: np.ndarray) -> tuple[list[Waypoint], np.ndarray | None]:
+        """A straight line in joint space, as the tool poses along it (what the env's actions move), each checked
+        through the controller's IK and for contact with the tile held."""
+        env, a = self.env, self.env.config.actions
+        poses = [env.controller.tool_pose(q_from + s * (q_to - q_from))[0] for s in np.linspace(0.0, 1.0, 25)]
+        travel = sum(np.linalg.norm(p1 - p0) for p0, p1 in itertools.pairwise(poses))
+        steps = int(np.ceil(max(np.max(np.abs(q_to - q_from)) / CARRY_JOINT_STEP, travel / a.move_scale))) or 1
+        path, q = [], q_from
+        for k in range(1, steps + 1):
+            p, r = env.controller.tool_pose(q_from + k / steps * (q_to - q_from))
+            q = self._check(q, p, r, "carry", k / steps)
+            if q is None:
+                return path, None
+            path.append(Waypoint(p, r, True, "carry", 0, False))
+        return path, q
+
+    def _check(self, q: np.ndarray, p: np.ndarray, r: np.ndarray, name: str, s: float) -> np.ndarray | None:
+        """The controller's IK for the tool at ``p``/``r`` from ``q``, or None (and why in ``failed_at``) when it
+        fails, leaves too little room in a joint or touches the scene."""
+        robot = self.env.robot
+        ctrl = self.env.controller
+        result = robot.ik.solve(q, p - robot.base_pos, r, max_iterations=ctrl.max_iterations, restarts=0,
+                                posture=ctrl.posture, posture_cost=ctrl.posture_cost)
+        if not result.converged or self._margin(result.q_arm) <= LIMIT_MARGIN:
+            self.failed_at = f"{name} {s:.2f}: {'joint limit' if result.converged else 'unreachable'}"
+            return None
+        tile = (p + self.offset * r[:, 2] + GRIP * r[:, 1], r) if name.startswith(CLEAR_PHASES) else None
+        hit = self.env.pose_collides(result.q_arm, tile)
+        if hit:
+            self.failed_at = f"{name} {s:.2f}: {hit}"
+            return None
+        return result.q_arm
 
     def _thread_points(self, tilted: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Where the tile's centre starts and ends its slide up through the cell, and the line it crosses at."""
@@ -164,8 +239,8 @@ class TileExpert:
                 ("thread", above, tilted, True, 0, False),
                 *turns,
                 ("square", levelled, square, True, 0, False),
-                ("over_cell", over, square, True, 0, False),
-                ("lower", rest + [0, 0, 0.02], square, True, 0, False),
+                ("over_cell", over, square, True, 4, False),  # settle: the tile is 2 mm narrower than the webs' gap
+                ("lower", rest + [0, 0, 0.02], square, True, 4, True),
                 ("seat", rest, square, True, 2, True),
                 ("release", rest, square, False, 4, False),
                 ("retreat", rest - [0, 0, 0.15], square, False, 10**6, False)]
@@ -176,7 +251,7 @@ class TileExpert:
 
     def _cartesian(self, pos, rot, q, phases) -> tuple[list[Waypoint], np.ndarray | None]:
         """Straight lines in pose space through ``phases``, checked through IK from ``q`` (warm-started)."""
-        robot, a = self.env.robot, self.env.config.actions
+        a = self.env.config.actions
         path = []
         for name, center, tile_rot, suction, hold, slow in phases:
             target_pos, target_rot = self.tool_for_tile(np.asarray(center, float), tile_rot)
@@ -188,11 +263,7 @@ class TileExpert:
                 s = k / steps
                 p, r = pos + s * (target_pos - pos), slerp(s).as_matrix()
                 if q is not None:
-                    result = robot.ik.solve(q, p - robot.base_pos, r, max_iterations=self.env.controller.max_iterations,
-                                            restarts=0)
-                    q = result.q_arm if result.converged and self._margin(result.q_arm) > LIMIT_MARGIN else None
-                    if q is None:
-                        self.failed_at = f"{name} {s:.2f}: {'joint limit' if result.converged else 'unreachable'}"
+                    q = self._check(q, p, r, name, s)
                 last = k == steps
                 path.append(Waypoint(p, r, suction, name, hold if last else 0, slow))
             pos, rot = target_pos, target_rot

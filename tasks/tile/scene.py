@@ -103,8 +103,9 @@ def build_world(spec: mujoco.MjSpec, cfg: TileTaskConfig) -> None:
 
 
 def _add_stand(world: mujoco.MjsBody, cfg: TileTaskConfig) -> None:
-    """A cart whose top is a U-shaped frame, open toward +y (the ceiling's side): the tile rests on its bars, the
-    arm reaches up inside the U from below and leaves through the open side with the tile."""
+    """A stand whose top is a U-shaped frame, open toward +y (the ceiling's side), on two posts on its side away
+    from the robot (+x): the tile rests on its bars, the arm reaches up inside the U from below and leaves through
+    the open side with the tile."""
     sx, sy = cfg.stand.center
     top, inner = cfg.stand.height, cfg.stand.rail_gap
     yaw = cfg.stand.yaw
@@ -117,7 +118,8 @@ def _add_stand(world: mujoco.MjsBody, cfg: TileTaskConfig) -> None:
         stand.add_geom(name=f"rail{k}", type=_GEOM.mjGEOM_BOX, size=[hx, hy, 0.01], pos=[x, y, top - 0.01],
                        rgba=list(STAND_RGBA), friction=[0.8, 0.005, 0.0001])
     corner = inner / 2 + bar / 2
-    for k, (x, y) in enumerate(((corner, half - 0.015), (-corner, half - 0.015), (corner, -corner), (-corner, -corner))):
+    for k, (x, y) in enumerate(((corner, half - 0.015), (corner, -corner))):  # posts on the far side only: the
+        # robot's elbow swings under the near side
         stand.add_geom(name=f"leg{k}", type=_GEOM.mjGEOM_BOX, size=[0.015, 0.015, top / 2 - 0.01],
                        pos=[x, y, top / 2 - 0.01], rgba=list(STAND_RGBA))
 
