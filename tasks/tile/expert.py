@@ -26,7 +26,9 @@ from scipy.spatial.transform import Rotation, Slerp
 from skillforge.geometry import wrap_angle as wrap
 
 if TYPE_CHECKING:
+    from skillforge.tasks.tile.config import TileTaskConfig
     from skillforge.tasks.tile.env import TileEnv
+    from skillforge.tasks.tile.scene import Layout
 
 THREAD_YAW = np.pi / 4  # the tile's edges along the cell's diagonals while it crosses the flanges' plane
 THREAD_TILT = np.radians(30.0)
@@ -81,6 +83,31 @@ def twins(q: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> list[np.ndarra
         if np.all(twin >= lower) and np.all(twin <= upper):
             out.append(twin)
     return out
+
+
+def install_poses(cfg: TileTaskConfig, layout: Layout, thread_yaw: float, tilt: float = THREAD_TILT,
+                  shift: float = THREAD_SHIFT, web_margin: float = WEB_MARGIN) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """The tile's own way in, as (phase, centre, rotation) from under the cell to resting on its flanges: tilted by
+    ``tilt`` about ``thread_yaw`` (a cell diagonal), slid up along its plane (which keeps the line where it crosses
+    the flanges' plane fixed, ``shift`` to its low side of the cell centre) until its low edge is ``web_margin``
+    past the webs, levelled by a turn about that edge, turned square, centred and lowered. Any hand that holds
+    the tile, the robot's or the demonstrator's, follows these."""
+    cell = layout.cell_center(cfg)
+    tilted = tool_rotation(thread_yaw, tilt)
+    v, half = tilted[:, 1], cfg.tile.size / 2  # the tilted tile's in-plane up direction
+    v_flat = np.array([v[0], v[1], 0.0]) / np.linalg.norm(v[:2])
+    line = cell - shift * v_flat  # where it crosses the flanges' plane
+    below = line - (half + 0.03) * v  # its top edge 3 cm under the flanges' plane
+    above = line + (half + (cfg.grid.web_height + web_margin) / np.sin(tilt)) * v  # its low edge past the webs
+    low_edge = above - half * v
+    levelled = low_edge + half * v_flat  # turned about the low edge: the tile flat just above the webs
+    square = tool_rotation(near_yaw(layout.grid_yaw, thread_yaw))
+    over = np.array([cell[0], cell[1], levelled[2]])
+    rest = np.array([cell[0], cell[1], cell[2] + cfg.tile.thickness / 2 + 0.001])
+    turns = [(f"level{k}", low_edge + half * (np.cos(t) * v_flat + np.sin(t) * np.array([0, 0, 1.0])),
+              tool_rotation(thread_yaw, t)) for k, t in enumerate(np.linspace(tilt, 0, 6)[1:])]
+    return [("thread_start", below, tilted), ("thread", above, tilted), *turns, ("square", levelled, square),
+            ("over_cell", over, square), ("lower", rest + [0, 0, 0.02], square), ("seat", rest, square)]
 
 
 @dataclass(frozen=True)
@@ -211,39 +238,16 @@ class TileExpert:
             return None
         return result.q_arm
 
-    def _thread_points(self, tilted: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Where the tile's centre starts and ends its slide up through the cell, and the line it crosses at."""
-        cfg, cell = self.env.config, self.cell
-        v, half = tilted[:, 1], cfg.tile.size / 2  # the tilted tile's in-plane up direction
-        v_flat = np.array([v[0], v[1], 0.0]) / np.linalg.norm(v[:2])
-        line = cell - THREAD_SHIFT * v_flat  # where it crosses the flanges' plane
-        below = line - (half + 0.03) * v  # its top edge 3 cm under the flanges' plane
-        above = line + (half + (cfg.grid.web_height + WEB_MARGIN) / np.sin(THREAD_TILT)) * v  # low edge past the webs
-        return below, above, line
-
     def _place(self, thread_yaw: float) -> list[tuple]:
-        """The threading, levelling and seating for a tilt about the tool's x at ``thread_yaw``."""
-        cfg, cell, layout = self.env.config, self.cell, self.env.layout
-        tilted = tool_rotation(thread_yaw, THREAD_TILT)
-        v, half = tilted[:, 1], cfg.tile.size / 2
-        below, above, _ = self._thread_points(tilted)
-        low_edge = above - half * v
-        v_flat = np.array([v[0], v[1], 0.0]) / np.linalg.norm(v[:2])
-        levelled = low_edge + half * v_flat  # turned about the low edge: the tile flat just above the webs
-        square = tool_rotation(near_yaw(layout.grid_yaw, thread_yaw))
-        over = np.array([cell[0], cell[1], levelled[2]])
-        rest = np.array([cell[0], cell[1], cell[2] + cfg.tile.thickness / 2 + 0.001])
-        turns = [(f"level{k}", low_edge + half * (np.cos(t) * v_flat + np.sin(t) * np.array([0, 0, 1.0])),
-                  tool_rotation(thread_yaw, t), True, 0, False) for k, t in enumerate(np.linspace(THREAD_TILT, 0, 6)[1:])]
-        return [("thread_start", below, tilted, True, 0, False),
-                ("thread", above, tilted, True, 0, False),
-                *turns,
-                ("square", levelled, square, True, 0, False),
-                ("over_cell", over, square, True, 4, False),  # settle: the tile is 2 mm narrower than the webs' gap
-                ("lower", rest + [0, 0, 0.02], square, True, 4, True),
-                ("seat", rest, square, True, 2, True),
-                ("release", rest, square, False, 4, False),
-                ("retreat", rest - [0, 0, 0.15], square, False, 10**6, False)]
+        """The threading, levelling and seating for a tilt about the tool's x at ``thread_yaw``, then letting go."""
+        poses = {name: (center, rot) for name, center, rot in install_poses(self.env.config, self.env.layout,
+                                                                            thread_yaw)}
+        rest, square = poses["seat"]
+        flags = {"over_cell": (4, False),  # settle: the tile is 2 mm narrower than the webs' gap
+                 "lower": (4, True), "seat": (2, True)}
+        return [(name, center, rot, True, *flags.get(name, (0, False))) for name, (center, rot) in poses.items()] + \
+            [("release", rest, square, False, 4, False),
+             ("retreat", rest - [0, 0, 0.15], square, False, 10**6, False)]
 
     def _margin(self, q: np.ndarray) -> float:
         ik = self.env.robot.ik
