@@ -61,12 +61,14 @@ class ContextConfig:
 
 @dataclass(kw_only=True)
 class ViewsConfig:
-    """The cameras, placed from the target cell each episode (a site camera a worker would set up)."""
+    """The cameras: site cameras on the lift's deck, set up somewhere else each episode."""
 
     names: tuple[str, ...] = setting(("iso", "bottom"), "views rendered: iso (from below and aside), bottom "
                                                        "(from underneath)")
     image_size: int = setting(48, "image height and width (px) of the observation and the demonstrations")
-    jitter: float = setting(0.03, "camera position and look-at jitter per episode, uniform per axis (m)")
+    jitter: float = setting(0.2, "camera position jitter per episode about its spot on the deck, uniform in x and y, "
+                                 "half that in z (m)")
+    aim_jitter: float = setting(0.08, "jitter of the point it looks at, uniform per axis (m)")
     render: bool = setting(True, "false: skip rendering, the images stay black")
 
 

@@ -96,8 +96,7 @@ class TileEnv(RobotTaskEnv):
             raise ConfigError(f"view {self.view!r} is not one of task.views.names ({', '.join(self.config.views.names)})")
         self.layout = sample_layout(self.config, rng, options.get("target"))
         self.world.place(self.model, self.data, self.layout, rng)
-        cell = self.layout.cell_center(self.config)
-        view_cameras(self.model, self.config, cell, rng)
+        view_cameras(self.model, self.config, rng)
         if self.config.context.look:
             self.look.randomize(self.model, rng)
         self._release(at_once=True)
@@ -302,6 +301,7 @@ class TileEnv(RobotTaskEnv):
     def view_config(self) -> dict[str, Any]:
         v = self.config.views
         return {"views.names": list(v.names), "views.image_size": v.image_size, "views.jitter": v.jitter,
+                "views.aim_jitter": v.aim_jitter,
                 "context.look": self.config.context.look}
 
 

@@ -16,11 +16,13 @@ from skillforge.scene import look_at_xyaxes
 from skillforge.tasks.tile.config import TileTaskConfig
 from skillforge.tasks.tile.scene import DISTRACTOR, MAX_DISTRACTORS
 
-# view -> (camera offset from the target cell centre, look-at offset, vertical field of view in degrees)
+# view -> (camera position, look-at point, vertical field of view in degrees), in the lift's frame (the world): site
+# cameras a worker sets up on the deck, a new spot each episode (views.jitter, views.aim_jitter), so the cell and
+# the stand land somewhere else in the picture every time
 VIEWS = {
-    "iso": ((-1.0, -1.55, -1.0), (-0.22, -0.3, -0.3), 58.0),
-    "bottom": ((-0.08, -0.22, -0.80), (0.0, 0.0, 0.0), 70.0),
-    "side": ((-1.6, 0.0, -0.45), (-0.2, -0.2, -0.25), 55.0),
+    "iso": ((-0.75, 0.75, 0.25), (0.25, -0.3, 1.0), 65.0),
+    "bottom": ((0.4, 0.1, 0.02), (0.25, -0.3, 1.1), 80.0),
+    "side": ((-1.3, -0.6, 0.5), (0.25, -0.3, 0.95), 60.0),
 }
 
 
@@ -31,13 +33,14 @@ def _quat(pos: np.ndarray, lookat: np.ndarray) -> np.ndarray:
     return quat
 
 
-def view_cameras(model: mujoco.MjModel, cfg: TileTaskConfig, cell: np.ndarray, rng: np.random.Generator) -> None:
-    """Each view's camera set up from the target cell, jittered by ``views.jitter``."""
-    jitter = cfg.views.jitter
-    for name in cfg.views.names:
-        offset, aim, fovy = VIEWS[name]
-        pos = cell + np.asarray(offset) + rng.uniform(-jitter, jitter, 3)
-        lookat = cell + np.asarray(aim) + rng.uniform(-jitter, jitter, 3)
+def view_cameras(model: mujoco.MjModel, cfg: TileTaskConfig, rng: np.random.Generator) -> None:
+    """Each view's camera somewhere near its spot on the deck (``views.jitter``), aimed near its point
+    (``views.aim_jitter``). The caller runs ``mj_forward`` before rendering (cameras move in ``mj_kinematics``)."""
+    v = cfg.views
+    for name in v.names:
+        spot, aim, fovy = VIEWS[name]
+        pos = np.asarray(spot) + rng.uniform(-1.0, 1.0, 3) * np.array([v.jitter, v.jitter, v.jitter / 2])
+        lookat = np.asarray(aim) + rng.uniform(-v.aim_jitter, v.aim_jitter, 3)
         cam = model.camera(name).id
         model.cam_pos[cam] = pos
         model.cam_quat[cam] = _quat(pos, lookat)

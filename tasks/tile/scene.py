@@ -32,6 +32,9 @@ SLAB_RGBA = (0.06, 0.06, 0.07, 1.0)
 GRID_RGBA = (0.75, 0.75, 0.78, 1.0)
 DECK_RGBA = (0.35, 0.37, 0.4, 1.0)
 STAND_RGBA = (0.2, 0.3, 0.55, 1.0)
+SKIN_RGBA = (0.87, 0.68, 0.56, 1.0)
+SLEEVE_RGBA = (0.25, 0.33, 0.45, 1.0)
+HANDS = "hands"
 
 
 @dataclass(frozen=True)
@@ -92,6 +95,7 @@ def build_world(spec: mujoco.MjSpec, cfg: TileTaskConfig) -> None:
     _add_stand(world, cfg)
     _add_ceiling(world, cfg)
     _add_tile(world, cfg)
+    _add_hands(world)
     for k in range(MAX_DISTRACTORS):
         body = world.add_body(name=f"{DISTRACTOR}{k}", mocap=True, pos=list(PARKED))
         shape = _GEOM.mjGEOM_BOX if k % 2 == 0 else _GEOM.mjGEOM_CYLINDER
@@ -158,6 +162,19 @@ def _add_tile(world: mujoco.MjsBody, cfg: TileTaskConfig) -> None:
                   solref=[0.005, 1], solimp=[0.95, 0.99, 0.001, 0.5, 2])
 
 
+def _add_hands(world: mujoco.MjsBody) -> None:
+    """The demonstrator's two hands and forearms, on one mocap body whose frame sits on the tile's underside between
+    them (x along the tile's edge, z its normal): a person holding the tile up from below near its low edge. Seen,
+    never touched (the demonstration moves the tile itself); parked below the floor when nobody demonstrates."""
+    hands = world.add_body(name=HANDS, mocap=True, pos=list(PARKED))
+    for side, x in (("left", -0.14), ("right", 0.14)):
+        hands.add_geom(name=f"{side}_hand", type=_GEOM.mjGEOM_BOX, size=[0.045, 0.055, 0.016], pos=[x, 0.0, -0.017],
+                       rgba=list(SKIN_RGBA), contype=0, conaffinity=0)
+        hands.add_geom(name=f"{side}_forearm", type=_GEOM.mjGEOM_CAPSULE, size=[0.036, 0.0, 0.0],
+                       fromto=[x, -0.04, -0.05, 1.5 * x, -0.22, -0.30], rgba=list(SLEEVE_RGBA), contype=0,
+                       conaffinity=0)
+
+
 class World:
     """Addresses into the compiled model, and placing one episode's layout."""
 
@@ -172,6 +189,7 @@ class World:
         self.installed_rgba = model.geom_rgba[list(self.installed.values())].copy()
         self.distractors = [model.body(f"{DISTRACTOR}{k}").mocapid[0] for k in range(MAX_DISTRACTORS)]
         self.distractor_geoms = [model.geom(f"{DISTRACTOR}{k}_geom").id for k in range(MAX_DISTRACTORS)]
+        self.hands_mocap = model.body(HANDS).mocapid[0]
 
     def place(self, model: mujoco.MjModel, data: mujoco.MjData, layout: Layout, rng: np.random.Generator) -> None:
         """The grid where the layout says, its target cell empty, the tile on the stand, the distractors."""
@@ -187,6 +205,7 @@ class World:
         yaw = layout.tile_yaw
         data.qpos[adr + 3:adr + 7] = [np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2)]
         data.qvel[self.tile_joint.dofadr[0]:self.tile_joint.dofadr[0] + 6] = 0.0
+        data.mocap_pos[self.hands_mocap] = PARKED
         count = int(rng.integers(0, min(cfg.context.distractors, MAX_DISTRACTORS) + 1))
         for k, mocap in enumerate(self.distractors):
             if k < count:  # on the deck, away from the robot's base and the stand
@@ -194,6 +213,14 @@ class World:
                 data.mocap_pos[mocap] = [radius * np.cos(angle), radius * np.sin(angle), 0.08]
             else:
                 data.mocap_pos[mocap] = PARKED
+
+    def set_tile_pose(self, data: mujoco.MjData, pos: np.ndarray, rot: np.ndarray) -> None:
+        """Put the tile there, at rest (a kinematic move: the demonstrator's hands carry it)."""
+        adr, dof = self.tile_joint.qposadr[0], self.tile_joint.dofadr[0]
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, np.asarray(rot, dtype=float).ravel())
+        data.qpos[adr:adr + 3], data.qpos[adr + 3:adr + 7] = pos, quat
+        data.qvel[dof:dof + 6] = 0.0
 
     def tile_pose(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
         """The tile's centre (world) and rotation matrix (3, 3)."""
