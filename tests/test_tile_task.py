@@ -1,0 +1,73 @@
+"""The tile task: its config checks, success judged by physics, the suction cup, and the scripted expert."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from skillforge.errors import ConfigError
+from skillforge.testing import check_task, make_env
+
+
+@pytest.fixture(scope="module")
+def env():
+    env = make_env("tile", "task.views.render=false")
+    yield env
+    env.close()
+
+
+def _seat(task, offset=(0.0, 0.0), tilt_deg: float = 0.0, lift: float = 0.001) -> None:
+    """Put the tile over the target cell by hand and let go, as if a hand had just released it."""
+    from scipy.spatial.transform import Rotation
+
+    cfg = task.config
+    cell = task.layout.cell_center(cfg)
+    rot = Rotation.from_euler("zx", [task.layout.grid_yaw, np.radians(tilt_deg)]).as_matrix()
+    pos = cell + [offset[0], offset[1], cfg.tile.thickness / 2 + lift]
+    task.world.set_tile_pose(task.data, pos, rot)
+    task.suction_on = True
+    task._release()
+
+
+def test_a_tile_set_down_square_on_the_flanges_is_installed_after_a_second_still(env):
+    env.reset(seed=1)
+    task = env.unwrapped
+    _seat(task)
+    still = [task.quantities()["success"]]
+    for _ in range(30):  # 1.5 s; the arm holds still below
+        env.step(np.zeros(7, np.float32))
+        still.append(task.quantities()["success"])
+    q = task.quantities()
+    assert q["installed"] and q["released"] and q["tile_tilt_deg"] < 1.0 and q["tile_offset"] < 0.005
+    assert not still[0] and still[-1]  # success waits for the second of stillness
+
+
+def test_a_tile_off_centre_falls_through_or_tilts_and_is_not_installed(env):
+    env.reset(seed=1)
+    task = env.unwrapped
+    _seat(task, offset=(0.05, 0.0))  # one edge off its flange: it drops in
+    for _ in range(30):
+        env.step(np.zeros(7, np.float32))
+    q = task.quantities()
+    assert not q["installed"] and not q["success"]
+
+
+def test_bad_geometry_is_refused_with_the_fix():
+    with pytest.raises(ConfigError, match="must exceed the opening"):
+        make_env("tile", "task.tile.size=0.5")
+    with pytest.raises(ConfigError, match="iso, bottom and side"):
+        make_env("tile", "task.views.names=[top]")
+
+
+def test_the_task_keeps_the_contract_and_its_expert_installs_tiles():
+    env = make_env("tile", "task.views.render=false")
+    report = check_task(env, episodes=2, seed=0)
+    assert report["expert_success_rate"] == 1.0
+
+
+def test_the_expert_plans_a_complete_path_that_touches_nothing(env):
+    env.reset(seed=3)
+    expert = env.unwrapped._expert
+    assert expert is not None and expert.complete, expert.failed_at if expert else "no plan"
+    phases = {w.phase for w in expert.path}
+    assert {"thread", "level0", "seat", "release"} <= phases
