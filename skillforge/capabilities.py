@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 import numpy as np
 
 if TYPE_CHECKING:
+    from skillforge.demos.recording import Demonstration
     from skillforge.robot import Robot
 
 
@@ -117,12 +118,28 @@ class ImageView(Protocol):
     def view_config(self) -> dict[str, Any]: ...
 
 
+@runtime_checkable
+class Demonstrates(Protocol):
+    """A demonstrator that is not the robot (a person's hands, say) performs the task on camera.
+
+    Called by: ``skillforge demos`` (in its worker processes) and learners from video, once per context.
+    When: right after ``reset(seed=...)``, whose context (scene, colours, cameras) the demonstration is in; it
+    leaves the state changed, so reset again before acting. Returns a
+    :class:`skillforge.demos.recording.Demonstration`: ``frames`` time-normalised images per view of the task's
+    cameras at its image size, the same at ``viewing_size`` (0: none) for people, and per-frame ground truth.
+    ``rng`` draws the demonstrator's own variation (its pace, its path).
+    """
+
+    def demonstrate(self, frames: int, viewing_size: int, rng: np.random.Generator) -> Demonstration: ...
+
+
 CAPABILITIES: dict[str, tuple[type, str]] = {
     "expert": (ExpertTask, "learner=scripted and learner=dagger"),
     "evaluation_cases": (EvaluationCases, "skillforge eval tables per case and group"),
     "skill_control": (SkillControl, "learner=skills and every built-in skill"),
     "approach_yaws": (ApproachYaws, "move_to(above=) and place(at=) turn the jaw by themselves"),
     "image_view": (ImageView, "policies checked against the view they were trained on"),
+    "demonstrates": (Demonstrates, "skillforge demos: demonstration videos by a demonstrator other than the robot"),
 }
 
 

@@ -11,6 +11,8 @@ import subprocess
 import sys
 import threading
 from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
 
 from skillforge.errors import SkillforgeError
 from skillforge.registry import KINDS
@@ -75,6 +77,46 @@ def cmd_eval(args: argparse.Namespace) -> int:
     else:
         print((out / "eval.md").read_text())
         print(f"table, JSON, chart and recording in {out}", file=sys.stderr)
+    return 0
+
+
+def _options(pairs: dict[str, str], dataclass_type, prefix: str) -> tuple[Any, list[str]]:
+    """Split ``key=value`` pairs into the fields of ``dataclass_type`` (also as ``prefix.key``) and the rest."""
+    import dataclasses
+
+    from omegaconf import OmegaConf
+
+    from skillforge.errors import ConfigError
+
+    keys = {f.name for f in dataclasses.fields(dataclass_type)}
+    ours, rest = [], []
+    for key, value in pairs.items():
+        name = key.removeprefix(prefix + ".")
+        if name in keys:
+            is_list = name in {f.name for f in dataclasses.fields(dataclass_type) if "tuple" in str(f.type)}
+            if is_list and not value.startswith("["):
+                value = f"[{value}]"  # views=iso,bottom
+            ours.append(f"{name}={value}")
+        else:
+            rest.append(f"{key}={value}")
+    try:
+        options = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(dataclass_type), OmegaConf.from_dotlist(ours)))
+    except Exception as exc:
+        raise ConfigError(f"{prefix} option: {str(exc).splitlines()[0]}") from exc
+    return options, rest
+
+
+def cmd_demos(args: argparse.Namespace) -> int:
+    from skillforge.config import compose, parse_overrides
+    from skillforge.demos.generate import DemosConfig, generate
+    from skillforge.env_factory import EnvFactory
+
+    plugins = _plugins()
+    options, overrides = _options(parse_overrides(args.overrides), DemosConfig, "demos")
+    resolved = compose(plugins.registry, overrides, need_learner=False)
+    config = resolved.to_dict()
+    out = generate(EnvFactory(config, plugins=plugins), config["select"]["task"], options, Path(config["run"]["root"]))
+    print(out)
     return 0
 
 
@@ -208,6 +250,11 @@ def build_parser() -> argparse.ArgumentParser:
                                                  "baseline=, seed=, root=, device=")
     ev.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
     ev.set_defaults(func=cmd_eval)
+    demos = sub.add_parser("demos", help="film demonstrations by a demonstrator other than the robot: "
+                                         "skillforge demos task=tile n=75 views=iso,bottom")
+    demos.add_argument("overrides", nargs="*", help="config overrides and demos options: n=, views=, frames=, "
+                                                    "viewing_size=, validation=, seed=, workers=, fps=")
+    demos.set_defaults(func=cmd_demos)
     show = sub.add_parser("show", help="print the fully resolved config with defaults, help and the task's "
                                        "capabilities; or a policy's card: skillforge show pretrained:grasp")
     show.add_argument("overrides", nargs="*", help="key=value overrides, or one policy source (run dir, .pt, "

@@ -45,3 +45,7 @@ class ActionError(SkillforgeError):
 
 class SkillError(SkillforgeError):
     """A skill expression that does not parse, names an unknown skill, or a skill that cannot run."""
+
+
+class DatasetError(SkillforgeError):
+    """A demonstration dataset that is missing, truncated, corrupt or of another format version."""

@@ -10,6 +10,7 @@ times from the first touch to rest, whatever its length, as the context-translat
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -18,6 +19,7 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
+from skillforge.demos.recording import Demonstration
 from skillforge.render import CameraRenderer
 from skillforge.tasks.tile.expert import install_poses, near_yaw, thread_axis_yaw, tool_rotation
 from skillforge.tasks.tile.scene import PARKED
@@ -65,17 +67,6 @@ class Stroke:
     hands: list[np.ndarray] = field(default_factory=list)  # the hands' positions instead, while the tile stays
 
 
-@dataclass(frozen=True)
-class Demonstration:
-    """What the cameras saw and what really happened, frame by frame."""
-
-    images: dict[str, np.ndarray]  # view -> (T, S, S, 3) uint8, the learning size
-    viewing: dict[str, np.ndarray]  # view -> (T, V, V, 3) uint8, for people
-    truth: dict[str, Any]  # per-frame arrays and the episode's constants (see ``TileDemonstrator.truth``)
-    installed: bool
-    style: Style
-
-
 def minimum_jerk(s: float) -> float:
     """The smooth 0 -> 1 profile of a practised human reach (zero speed and acceleration at both ends)."""
     s = min(max(s, 0.0), 1.0)
@@ -87,6 +78,7 @@ class TileDemonstrator:
 
     def __init__(self, env: TileEnv, viewing_size: int = 240) -> None:
         self.env = env
+        self.viewing_size = viewing_size
         self.views = tuple(env.config.views.names)
         self.viewer = CameraRenderer(env.model, {name: (viewing_size, viewing_size) for name in self.views}) \
             if viewing_size else None
@@ -230,7 +222,7 @@ class TileDemonstrator:
         data.mocap_pos[world.hands_mocap] = PARKED
         return Demonstration(images={v: np.stack(images[v]) for v in self.views},
                              viewing={v: np.stack(viewing[v]) for v in self.views} if self.viewer else {},
-                             truth=self.truth(rows), installed=bool(installed), style=style)
+                             truth=self.truth(rows), success=bool(installed), style=dataclasses.asdict(style))
 
     def _record(self, images, viewing, rows, time: float, stroke: str) -> None:
         env, data = self.env, self.env.data

@@ -25,6 +25,7 @@ import numpy as np
 
 from skillforge.capabilities import EvalCase, EvalPlan
 from skillforge.controller import PoseController
+from skillforge.demos.recording import Demonstration
 from skillforge.env import RobotTaskEnv
 from skillforge.errors import ConfigError
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, SceneBuilder
@@ -69,6 +70,7 @@ class TileEnv(RobotTaskEnv):
         })
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (7,), np.float32)
         self._expert = None
+        self._demonstrator = None
 
     def _hand_name(self) -> str:
         spec = self.robot.load_spec()
@@ -286,6 +288,14 @@ class TileEnv(RobotTaskEnv):
         if self._expert is None:
             self._expert = TileExpert(self)
         return self._expert.action()
+
+    def demonstrate(self, frames: int, viewing_size: int, rng: np.random.Generator) -> Demonstration:
+        """Demonstrates: a person's hands install the tile while the robot stands by (tasks/tile/demonstrator.py)."""
+        from skillforge.tasks.tile.demonstrator import TileDemonstrator
+
+        if self._demonstrator is None or self._demonstrator.viewing_size != viewing_size:
+            self._demonstrator = TileDemonstrator(self, viewing_size)
+        return self._demonstrator.demonstrate(frames, rng)
 
     def evaluation_cases(self) -> EvalPlan:
         """One case per view: the policy sees the episode through that camera."""

@@ -44,7 +44,7 @@ CLEAR_PHASES = ("aside", "carry", "thread", "level", "square", "over_cell", "low
 PRE_THREAD_DROPS = (0.12, 0.05)  # the carry ends this far below the threading's start, clear of the grid (m)
 CARRY_JOINT_STEP = 0.05  # rad per step at most on the carry
 ASIDE = (0.40, 0.30, 0.20)  # how far the tile is slid out through the stand's open side, first that works (m)
-MAX_POSTURES = 24  # carry ends tried, nearest first
+MAX_POSTURES = 24  # carry ends tried per drop, nearest first
 LIMIT_MARGIN = 0.10  # rad: a planned posture keeps every joint this far inside its range (execution lags)
 
 
