@@ -63,6 +63,8 @@ class Look:
         self.deck = model.geom("deck").id
         self.stand = [g for g in range(model.ngeom) if model.geom(g).name.startswith(("rail", "leg"))]
         self.distractors = [model.geom(f"{DISTRACTOR}{k}_geom").id for k in range(MAX_DISTRACTORS)]
+        self.hands = [model.geom(f"{side}_hand").id for side in ("left", "right")]
+        self.sleeves = [model.geom(f"{side}_forearm").id for side in ("left", "right")]
         self.light = (model.light_dir.copy(), model.light_diffuse.copy(), model.light_ambient.copy())
 
     def randomize(self, model: mujoco.MjModel, rng: np.random.Generator) -> None:
@@ -78,6 +80,8 @@ class Look:
         model.geom_rgba[self.stand] = _hsv(rng.uniform(0.5, 0.68), rng.uniform(0.3, 0.7), rng.uniform(0.3, 0.6))
         for g in self.distractors:  # any hue but the tile's magentas (and the robot's orange)
             model.geom_rgba[g] = _hsv(rng.uniform(0.2, 0.72), rng.uniform(0.4, 0.9), rng.uniform(0.4, 0.9))
+        model.geom_rgba[self.hands] = _hsv(rng.uniform(0.03, 0.1), rng.uniform(0.25, 0.6), rng.uniform(0.35, 0.95))
+        model.geom_rgba[self.sleeves] = _hsv(rng.uniform(0.0, 0.75), rng.uniform(0.1, 0.6), rng.uniform(0.3, 0.8))
         direction, diffuse, ambient = self.light
         tilt = direction + rng.uniform(-0.3, 0.3, direction.shape)
         model.light_dir[:] = tilt / np.linalg.norm(tilt, axis=1, keepdims=True)
