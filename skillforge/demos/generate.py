@@ -34,6 +34,8 @@ class DemosConfig:
     viewing_size: int = setting(240, "size (px) of the MP4s for people; 0: no MP4s")
     validation: int = setting(20, "demonstrations held out of fitting, for choosing (a recipe, a checkpoint)")
     seed: int = setting(0, "seed of the contexts (and of the split)")
+    purpose: str = setting("demos", "the seed stream: demos (training data) | eval (held-out contexts, which no "
+                                    "training dataset of any seed contains)")
     workers: int = setting(2, "worker processes (0: all in this process)")
     progress: bool = setting(True, "show a progress bar on stderr")
     fps: float = setting(5.0, "frames per second of the MP4s")
@@ -93,12 +95,14 @@ def generate(factory: EnvFactory, task: str, cfg: DemosConfig, root: Path) -> Pa
     """Film ``cfg.n`` demonstrations into a new directory under ``root``; returns it."""
     if cfg.n < 2 or not 0 <= cfg.validation < cfg.n:
         raise ConfigError(f"demos: n={cfg.n} must be at least 2 and validation={cfg.validation} in [0, n)")
+    if cfg.purpose not in PURPOSES:
+        raise ConfigError(f"demos: purpose={cfg.purpose!r} is not one of {', '.join(PURPOSES)}")
     if cfg.frames < 2:
         raise ConfigError(f"demos: frames={cfg.frames} must be at least 2")
     if cfg.views:
         factory = factory.with_overrides(f"task.views.names=[{','.join(cfg.views)}]")
     out = new_dataset_dir(root, task)
-    seeds = context_seeds(cfg.seed, cfg.n, "demos")
+    seeds = context_seeds(cfg.seed, cfg.n, cfg.purpose)
     jobs = [Job(index=k, seed=s) for k, s in enumerate(seeds)]
     bar = tqdm(total=len(jobs), desc="demos", unit="demo", disable=not cfg.progress, dynamic_ncols=True)
     entries = []
@@ -123,7 +127,7 @@ def generate(factory: EnvFactory, task: str, cfg: DemosConfig, root: Path) -> Pa
     split = {"train": sorted(order[validation:]), "validation": sorted(order[:validation])}
     first = min(entries, key=lambda e: e["id"])
     header = {"task": task, "views": first["views"], "frames": cfg.frames, "image_size": first["image_size"],
-              "viewing_size": cfg.viewing_size, "seed": cfg.seed, "n": cfg.n,
+              "viewing_size": cfg.viewing_size, "seed": cfg.seed, "purpose": cfg.purpose, "n": cfg.n,
               "failed": sorted(e["id"] for e in entries if not e["success"]),
               "task_config": factory.config.get("task", {}), "overrides": list(factory.overrides),
               "created": datetime.now().isoformat(timespec="seconds")}

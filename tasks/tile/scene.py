@@ -22,6 +22,7 @@ TILE = "tile"
 STAND = "stand"
 DISTRACTOR = "distractor"
 MAX_DISTRACTORS = 4
+MATTE = "matte"  # the material of what the judge reads by colour: no highlight
 PARKED = np.array([0.0, 0.0, -5.0])  # where an unused distractor waits, below the floor
 
 # Colours the detector relies on: the new tile is magenta, the installed ones are pale, the slab behind an empty
@@ -86,6 +87,9 @@ def build_world(spec: mujoco.MjSpec, cfg: TileTaskConfig) -> None:
     world = spec.worldbody
     quality = spec.visual.quality
     quality.shadowsize, quality.offsamples = 0, 0
+    # Ceiling, slab and tile are matte: a specular highlight washes a face toward white, and the judge of the
+    # translation tells the tile and the empty cell apart by colour (detector.py)
+    spec.add_material(name=MATTE, specular=0.0, shininess=0.0, reflectance=0.0)
     world.add_geom(name="floor", type=_GEOM.mjGEOM_PLANE, size=[6, 6, 0.1], pos=[0, 0, -1.6],
                    rgba=[0.45, 0.45, 0.45, 1])
     world.add_geom(name="deck", type=_GEOM.mjGEOM_BOX, size=[0.9, 0.9, 0.05], pos=[0.2, 0.0, -0.05],
@@ -142,15 +146,16 @@ def _add_ceiling(world: mujoco.MjsBody, cfg: TileTaskConfig) -> None:
                 size = [width / 2, half_len, height / 2] if axis == 0 else [half_len, width / 2, height / 2]
                 pos = [at, 0.0, z] if axis == 0 else [0.0, at, z]
                 ceiling.add_geom(name=f"tbar_{'xy'[axis]}{k}_{part}", type=_GEOM.mjGEOM_BOX, size=size, pos=pos,
-                                 rgba=list(GRID_RGBA), friction=[0.6, 0.005, 0.0001])
+                                 rgba=list(GRID_RGBA), material=MATTE, friction=[0.6, 0.005, 0.0001])
     t = cfg.tile
     for i in range(nx):
         for j in range(ny):
             center = [(i - (nx - 1) / 2) * g.pitch, (j - (ny - 1) / 2) * g.pitch, t.thickness / 2]
             ceiling.add_geom(name=f"installed_{i}_{j}", type=_GEOM.mjGEOM_BOX,
-                             size=[t.size / 2, t.size / 2, t.thickness / 2], pos=center, rgba=list(INSTALLED_RGBA))
+                             size=[t.size / 2, t.size / 2, t.thickness / 2], pos=center, rgba=list(INSTALLED_RGBA),
+                             material=MATTE)
     ceiling.add_geom(name="slab", type=_GEOM.mjGEOM_BOX, size=[half_x + 1.0, half_y + 1.0, 0.05],
-                     pos=[0.0, 0.0, g.plenum + 0.05], rgba=list(SLAB_RGBA))
+                     pos=[0.0, 0.0, g.plenum + 0.05], rgba=list(SLAB_RGBA), material=MATTE)
 
 
 def _add_tile(world: mujoco.MjsBody, cfg: TileTaskConfig) -> None:
@@ -158,7 +163,7 @@ def _add_tile(world: mujoco.MjsBody, cfg: TileTaskConfig) -> None:
     body = world.add_body(name=TILE, pos=[*cfg.stand.center, cfg.stand.height + t.thickness / 2])
     body.add_freejoint(name="tile_free")
     body.add_geom(name="tile_geom", type=_GEOM.mjGEOM_BOX, size=[t.size / 2, t.size / 2, t.thickness / 2],
-                  mass=t.mass, rgba=list(NEW_TILE_RGBA), friction=[0.8, 0.005, 0.0001], condim=3,
+                  mass=t.mass, rgba=list(NEW_TILE_RGBA), material=MATTE, friction=[0.8, 0.005, 0.0001], condim=3,
                   solref=[0.005, 1], solimp=[0.95, 0.99, 0.001, 0.5, 2])
 
 
