@@ -53,7 +53,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     from skillforge.config import compose, parse_overrides, without_learner
     from skillforge.env_factory import EnvFactory
     from skillforge.errors import ConfigError
-    from skillforge.evaluation import EvalConfig, evaluate, load_policy
+    from skillforge.evaluation import EvalConfig, EvaluatesItself, evaluate, load_policy
 
     plugins = _plugins()
     eval_keys = {f.name for f in dataclasses.fields(EvalConfig)}
@@ -70,8 +70,11 @@ def cmd_eval(args: argparse.Namespace) -> int:
     # a policy carries the config of its training run: its task, robot and reward are the default here
     trained = without_learner(policy.config) if policy is not None and policy.config else None
     resolved = compose(plugins.registry, overrides, base_config=trained, need_learner=False)
-    result, out = evaluate(args.source, EnvFactory(resolved.to_dict(), plugins=plugins), eval_cfg, plugins=plugins,
-                           policy=policy, progress=not args.json)
+    factory = EnvFactory(resolved.to_dict(), plugins=plugins)
+    if isinstance(policy, EvaluatesItself):
+        result, out = policy.evaluate(factory, eval_cfg, progress=not args.json)
+    else:
+        result, out = evaluate(args.source, factory, eval_cfg, plugins=plugins, policy=policy, progress=not args.json)
     if args.json:
         print(json.dumps(result, indent=2))
     else:
@@ -247,7 +250,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev = sub.add_parser("eval", help="evaluate a policy per object: skillforge eval RUN task.objects=tools trials=100")
     ev.add_argument("source", help="a run directory, a checkpoint .pt, pretrained:NAME, or random")
     ev.add_argument("overrides", nargs="*", help="config overrides and eval options: trials=, workers=, record=, "
-                                                 "baseline=, seed=, root=, device=")
+                                                 "baseline=, seed=, root=, device=, contexts=")
     ev.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
     ev.set_defaults(func=cmd_eval)
     demos = sub.add_parser("demos", help="film demonstrations by a demonstrator other than the robot: "

@@ -14,7 +14,7 @@ import multiprocessing as mp
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import gymnasium
 import numpy as np
@@ -41,6 +41,20 @@ class EvalConfig:
     seed: int = field(default=10_000, metadata={"help": "seed of trial 0; trial t uses seed + t"})
     root: str = field(default="runs", metadata={"help": "folder that holds evaluation directories"})
     device: str = field(default="cpu", metadata={"help": "torch device for the policy"})
+    contexts: int = field(default=20, metadata={"help": "held-out contexts, for a source that evaluates itself on "
+                                                        "contexts rather than trials (a context translator)"})
+
+
+@runtime_checkable
+class EvaluatesItself(Protocol):
+    """What a plugin may load for ``skillforge eval`` instead of a policy: a model that is judged its own way
+    (a context translator is scored on held-out contexts, not by acting). ``config`` is its training run's."""
+
+    config: dict[str, Any] | None
+
+    def evaluate(self, factory: EnvFactory, cfg: EvalConfig, *, progress: bool = True) -> tuple[dict[str, Any], Path]:
+        """Evaluate on ``factory``'s task; returns the result and the new directory that holds it."""
+        ...
 
 
 class RandomPolicy:

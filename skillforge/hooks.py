@@ -13,7 +13,7 @@ import pluggy
 
 if TYPE_CHECKING:
     from skillforge.runs import RunContext
-    from skillforge.tracing.events import EpisodeEnd, EpisodeStart, SkillEnd, SkillStart, StepRecord
+    from skillforge.tracing.events import EpisodeEnd, EpisodeStart, SkillEnd, SkillStart, StepRecord, TrainingLog
 
 hookimpl = pluggy.HookimplMarker("skillforge")
 
@@ -55,6 +55,10 @@ class Hooks:
     def skill_end(self, run: RunContext, event: SkillEnd) -> None:
         if self._relay is not None:
             self._relay.skillforge_skill_end(run=run, event=event)
+
+    def training_log(self, run: RunContext, event: TrainingLog) -> None:
+        if self._relay is not None:
+            self._relay.skillforge_training_log(run=run, event=event)
 
     def load_policy(self, source: str, device: str) -> Any:
         if self._relay is None:

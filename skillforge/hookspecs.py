@@ -13,7 +13,7 @@ import pluggy
 if TYPE_CHECKING:
     from skillforge.registry import Registrar
     from skillforge.runs import RunContext
-    from skillforge.tracing.events import EpisodeEnd, EpisodeStart, SkillEnd, SkillStart, StepRecord
+    from skillforge.tracing.events import EpisodeEnd, EpisodeStart, SkillEnd, SkillStart, StepRecord, TrainingLog
 
 hookspec = pluggy.HookspecMarker("skillforge")
 
@@ -94,3 +94,8 @@ def skillforge_load_policy(source: str, device: str) -> Any:
     np.ndarray`` over a batch (leading dimension = number of envs), deterministic, and a ``config``
     attribute: the resolved config dict of the run that trained it (or None).
     """
+
+
+@hookspec
+def skillforge_training_log(run: RunContext, event: TrainingLog) -> None:
+    """A learner that trains on data rather than episodes reports its curves and sample pictures here."""

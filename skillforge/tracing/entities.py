@@ -15,6 +15,7 @@ import rerun as rr
 APPLICATION_ID = "skillforge"
 
 STEP_TIMELINE = "step"  # global env step, sequence: everything logged per step
+TRAIN_TIMELINE = "train_step"  # optimisation step of a learner that trains on data (TrainingLog)
 EPISODE_TIMELINE = "episode"  # episode index, sequence: episode-level data (and skill events)
 
 WORLD = "world"
@@ -22,6 +23,7 @@ CAMERAS = "cameras"
 METRICS = "metrics"
 EPISODES = "episodes"
 EVENTS = "events"
+TRAINING = "training"  # a learner's curves (training/curves/<name>) and pictures (training/images/<name>)
 SKILLS = "skills"
 
 REWARD = f"{METRICS}/reward"

@@ -67,3 +67,16 @@ class SkillEnd:
     reason: str = ""
     duration_steps: int = 0
     duration_s: float = 0.0
+
+
+@dataclass(kw_only=True)
+class TrainingLog:
+    """A learner's progress at one optimisation step: curves and, optionally, pictures of what it makes.
+
+    ``images`` maps a name (``source``, ``translation``, ...) to uint8 ``(H, W, 3)`` or ``(k, H, W, 3)``; a stack
+    of k is shown side by side, so that the same k examples line up across names.
+    """
+
+    step: int
+    scalars: dict[str, float] = field(default_factory=dict)
+    images: dict[str, np.ndarray] = field(default_factory=dict)

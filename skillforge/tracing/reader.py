@@ -123,15 +123,24 @@ def read_transforms(path: Path | str, body: str) -> tuple[np.ndarray, np.ndarray
 
 def read_images(path: Path | str, camera: str) -> tuple[np.ndarray, list[np.ndarray]]:
     """``(steps, frames)`` of a camera; frames come back as HxWxC (or HxW) arrays."""
+    return _read_images(path, ent.camera_entity(camera), ent.STEP_TIMELINE)
+
+
+def read_training_images(path: Path | str, name: str) -> tuple[np.ndarray, list[np.ndarray]]:
+    """``(optimisation steps, pictures)`` a learner reported as ``name`` (a ``TrainingLog`` image)."""
+    return _read_images(path, f"{ent.TRAINING}/images/{ent.part(name)}", ent.TRAIN_TIMELINE)
+
+
+def _read_images(path: Path | str, entity: str, timeline: str) -> tuple[np.ndarray, list[np.ndarray]]:
     steps, frames = [], []
-    for row in _column_rows(path, ent.camera_entity(camera), "Image:buffer", _IMAGE_BYTES):
+    for row in _column_rows(path, entity, "Image:buffer", _IMAGE_BYTES):
         fmt = row["Image:format"][0]
         channels = _CHANNELS[ColorModel(fmt["color_model"]).name]
         datatype = ChannelDatatype(fmt["channel_datatype"]).name  # "U8", "F32", ...
         dtype = np.dtype(f"{datatype[0].lower()}{int(datatype[1:]) // 8}")  # numpy's "u1", "f4", ...
         raw = row["Image:buffer"].values[0].values.to_numpy(zero_copy_only=False)  # list<list<u8>> cell
         shape = (fmt["height"], fmt["width"], channels) if channels > 1 else (fmt["height"], fmt["width"])
-        steps.append(row[ent.STEP_TIMELINE])
+        steps.append(row[timeline])
         frames.append(raw.view(dtype).reshape(shape))
     return np.array(steps, dtype=np.int64), frames
 

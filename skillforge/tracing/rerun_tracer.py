@@ -28,7 +28,7 @@ from skillforge.errors import ConfigError, SceneError
 from skillforge.hooks import hookimpl
 from skillforge.runs import RunContext
 from skillforge.tracing import entities as ent
-from skillforge.tracing.events import EpisodeEnd, EpisodeStart, SkillEnd, SkillStart, StepRecord
+from skillforge.tracing.events import EpisodeEnd, EpisodeStart, SkillEnd, SkillStart, StepRecord, TrainingLog
 from skillforge.tracing.scene_geometry import body_geoms
 
 _IMAGE_BUFFER_BYTES = 32 * 2**20  # per camera: bounds memory for large frames
@@ -79,6 +79,14 @@ def trace_blueprint(cameras: Sequence[str] = ()) -> rrb.Blueprint:
     return rrb.Blueprint(rrb.Horizontal(rrb.Vertical(*scene), rrb.Vertical(*curves)), collapse_panels=True)
 
 
+def training_blueprint(image_names: Sequence[str]) -> rrb.Blueprint:
+    """The layout of a learner that trains on data: its pictures stacked (examples side by side), its curves."""
+    pictures = [rrb.Spatial2DView(origin=f"{ent.TRAINING}/images/{ent.part(n)}", name=n) for n in image_names]
+    curves = rrb.TimeSeriesView(origin=f"{ent.TRAINING}/curves", name="training curves")
+    log = rrb.TextLogView(origin="/", contents=[f"{ent.EVENTS}/**"], name="events")
+    return rrb.Blueprint(rrb.Horizontal(rrb.Vertical(*pictures), rrb.Vertical(curves, log)), collapse_panels=True)
+
+
 class RerunTracer:
     """A plugin writing one ``trace.rrd`` per run; honours ``run.trace`` (enabled, every, images).
 
@@ -110,6 +118,7 @@ class RerunTracer:
         self._scalars = _Rows((2,), np.float64, self._capacity)  # reward, success
         self._frames: dict[str, _Rows] = {}
         self._skill_starts: dict[str, int] = {}
+        self._training_layout = False
 
     @property
     def is_open(self) -> bool:
@@ -247,6 +256,23 @@ class RerunTracer:
             ),  # the episode is the row's `episode` timeline
         )
         self._rec.log(ent.skill_active_entity(event.path), rr.Scalars(0.0))
+
+    # -- training on data ---------------------------------------------------------------------
+
+    @hookimpl
+    def skillforge_training_log(self, run: RunContext, event: TrainingLog) -> None:
+        if self._rec is None:
+            return
+        if not self._training_layout:  # a run that trains on data gets its own layout when it first reports
+            self._rec.send_blueprint(training_blueprint(list(event.images)), make_active=True, make_default=True)
+            self._training_layout = True
+        self._rec.set_time(ent.TRAIN_TIMELINE, sequence=event.step)
+        for name, value in event.scalars.items():
+            self._rec.log(f"{ent.TRAINING}/curves/{ent.part(name)}", rr.Scalars(float(value)))
+        if self._images:
+            for name, image in event.images.items():
+                side_by_side = np.concatenate(list(image), axis=1) if image.ndim == 4 else image
+                self._rec.log(f"{ent.TRAINING}/images/{ent.part(name)}", rr.Image(np.ascontiguousarray(side_by_side)))
 
     # -- internals ---------------------------------------------------------------------------
 

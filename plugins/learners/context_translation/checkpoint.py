@@ -1,0 +1,94 @@
+"""Translator files: the weights, the config as plain data, the step and the loss history.
+
+Written atomically (a temp file in the same folder, then ``os.replace``) so that a crash mid-write leaves the
+previous file whole; read with ``weights_only=True`` so that a file can never run code. Every way a file can
+be unusable is a one-line ``TranslatorFileError`` naming the file and the fix.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from skillforge.errors import CheckpointError, ConfigError
+from skillforge.plugins.learners.context_translation.config import (
+    ContextTranslationConfig,
+    config_from_dict,
+    config_to_dict,
+)
+from skillforge.plugins.learners.context_translation.model import ContextTranslator
+
+FORMAT = "skillforge-context-translator"
+FORMAT_VERSION = 1
+FIX = "train again with checkpoint_path= or use another copy"
+
+
+class TranslatorFileError(CheckpointError):
+    """A context-translator file that is missing, truncated, corrupt, foreign or does not fit its config."""
+
+
+def save_translator(path: str | Path, model: ContextTranslator, config: ContextTranslationConfig, *, step: int,
+                    history: list[dict[str, float]], extra: dict[str, Any] | None = None) -> Path:
+    """Write ``path`` atomically; the folder is created if needed. ``extra``: more entries (tensors, plain data),
+    e.g. the learner's run config and the frames an evaluation translates."""
+    path = Path(path)
+    if path.is_dir():
+        raise TranslatorFileError(f"{path} is a directory; give the .pt file to write")
+    payload = {"format": FORMAT, "format_version": FORMAT_VERSION, "step": int(step),
+               "config": config_to_dict(config), "history": [dict(row) for row in history],
+               "model_state": {k: v.detach().cpu() for k, v in model.state_dict().items()}, **(extra or {})}
+    buffer = io.BytesIO()
+    torch.save(payload, buffer)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        with open(tmp, "wb") as f:
+            f.write(buffer.getvalue())
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+def read_translator_file(path: str | Path) -> dict[str, Any]:
+    """The file's payload (``model_state``, ``config``, ``step``, ``history``), checked to be one of ours."""
+    path = Path(path)
+    if not path.is_file():
+        raise TranslatorFileError(f"context translator {path} not found; {FIX}")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises RuntimeError, UnpicklingError, EOFError... for broken files
+        if "Weights only load failed" in str(exc):
+            raise TranslatorFileError(f"context translator {path} holds objects a weights-only load refuses; it "
+                                      f"was not written by save_translator, {FIX}") from exc
+        reason = (str(exc).strip().splitlines() or [type(exc).__name__])[0][:160]
+        raise TranslatorFileError(f"context translator {path} is corrupt or truncated ({reason}); {FIX}") from exc
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        raise TranslatorFileError(f"{path} is not a context-translator file; pass one written by train(..., "
+                                  "checkpoint_path=...)")
+    if payload.get("format_version") != FORMAT_VERSION:
+        raise TranslatorFileError(f"context translator {path} has format version {payload.get('format_version')}, "
+                                  f"this skillforge reads {FORMAT_VERSION}; load it with the version that wrote it")
+    missing = [key for key in ("model_state", "config", "step", "history") if key not in payload]
+    if missing:
+        raise TranslatorFileError(f"context translator {path} lacks {', '.join(missing)}; {FIX}")
+    return payload
+
+
+def load_translator(path: str | Path, device: str = "cpu") -> tuple[ContextTranslator, ContextTranslationConfig]:
+    """The trained model (in eval mode, on ``device``) and the config it was trained with."""
+    payload = read_translator_file(path)
+    try:
+        config = config_from_dict(payload["config"])
+        model = ContextTranslator(config.model)
+        model.load_state_dict(payload["model_state"], strict=True)
+    except (ConfigError, RuntimeError, KeyError, TypeError, ValueError) as exc:
+        reason = " ".join(line.strip() for line in str(exc).strip().splitlines()[:2])[:240]
+        raise TranslatorFileError(f"context translator {path} does not fit its own config ({reason}); {FIX}") from exc
+    return model.to(device).eval(), config

@@ -1,0 +1,129 @@
+"""The ``context_translation`` learner: demonstrations in, a translator and its held-out Table 2 out.
+
+One run: open (or film) a demonstration dataset, fit the translator on the train split's pairs, keep the
+checkpoint that scores best on the validation demonstrations' contexts, then judge it on ``eval_contexts`` fresh
+target contexts that no choice looked at and print that table. Losses and sample translations go to the run's
+Rerun trace and ``metrics.jsonl``; ``checkpoints/translator.pt`` is written atomically whenever validation improves.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from pathlib import Path
+from typing import Any
+
+from skillforge.capabilities import Demonstrates
+from skillforge.errors import ConfigError, DatasetError
+from skillforge.learner import LearnerContext
+from skillforge.plugins.learners.context_translation.learner_config import (
+    LearnerConfig,
+    check_learner,
+    translation_config,
+)
+
+CHECKPOINT = "translator.pt"
+MAX_VALIDATION_SOURCES = 20  # validation translates this many training videos into each validation context
+
+
+class ContextTranslationLearner:
+    def __init__(self, config: LearnerConfig) -> None:
+        check_learner(config)
+        self.config = config
+
+    def prepare(self, plugins, env) -> None:
+        if not self.config.demos and not isinstance(env.unwrapped, Demonstrates):
+            raise ConfigError(f"learner=context_translation films demonstrations when learner.demos is empty, and "
+                              f"task '{getattr(env.unwrapped, 'task_name', type(env.unwrapped).__name__)}' has no "
+                              "demonstrator; pass learner.demos=DATASET or choose a task that demonstrates")
+        if self.config.demos:
+            from skillforge.demos.dataset import open_dataset
+
+            open_dataset(self.config.demos)  # a damaged dataset is refused before the run directory exists
+
+    def run(self, ctx: LearnerContext) -> dict[str, Any]:
+        import numpy as np
+        import torch
+
+        from skillforge.demos.dataset import open_dataset
+        from skillforge.plugins.learners.context_translation.assess import (
+            assess,
+            sources_of,
+            targets_of,
+            validation_score,
+        )
+        from skillforge.plugins.learners.context_translation.checkpoint import save_translator
+        from skillforge.plugins.learners.context_translation.training import train
+        from skillforge.tracing.events import TrainingLog
+
+        cfg = self.config
+        torch.set_num_threads(cfg.torch_threads)
+        task = ctx.config.selection["task"]
+        dataset = open_dataset(cfg.demos) if cfg.demos else open_dataset(self._film(ctx, task, "demos"))
+        if dataset.header.get("task") != task:
+            raise DatasetError(f"{dataset.root} holds demonstrations of task '{dataset.header.get('task')}', not "
+                               f"'{task}'; pass task={dataset.header.get('task')} or another learner.demos")
+        views = list(cfg.views or dataset.views)
+        train_ids = list(dataset.ids_of("train"))[: cfg.train_demos or None]
+        validation_ids = list(dataset.ids_of("validation"))
+        if len(train_ids) < 2 or not validation_ids:
+            raise DatasetError(f"{dataset.root} has {len(train_ids)} train and {len(validation_ids)} validation "
+                               "demonstrations; the learner needs at least 2 and 1")
+        videos, demo_index, _ = dataset.videos(train_ids, views)
+        validation_sources = sources_of(dataset, train_ids, views)
+        step = max(1, len(validation_sources.final) // MAX_VALIDATION_SOURCES)
+        validation_sources = dataclasses.replace(
+            validation_sources, first=validation_sources.first[::step], final=validation_sources.final[::step],
+            views=validation_sources.views[::step], ids=validation_sources.ids[::step])
+        validation_targets = [targets_of(dataset, validation_ids, v) for v in views]
+        config = translation_config(cfg)
+        run = ctx.run
+
+        def on_log(step: int, parts: dict[str, float], sample: dict) -> None:
+            run.log_metrics({"step": step, **parts})
+            run.hooks.training_log(run, TrainingLog(step=step, scalars=parts, images=sample))
+
+        def validate(model) -> dict[str, float]:
+            scores = validation_score(model, validation_sources, validation_targets, cfg.judge)
+            run.log_metrics({"validation": scores})
+            return scores
+
+        path = run.checkpoint_dir / CHECKPOINT
+        result = train(videos, demo_index, config, seed=ctx.seed, progress=cfg.progress, checkpoint_path=None,
+                       on_log=on_log, validate=validate, validate_every=cfg.validate_every)
+        sources = sources_of(dataset, train_ids, views)
+        payload = {"learner": dataclasses.asdict(cfg), "run_config": run.config, "best_step": result.best_step,
+                   "validation": result.validation, "dataset": str(dataset.root),
+                   "sources": {"first": torch.from_numpy(np.ascontiguousarray(sources.first)),
+                               "final": torch.from_numpy(np.ascontiguousarray(sources.final)),
+                               "views": list(sources.views), "ids": list(sources.ids)}}
+        save_translator(path, result.model, config, step=result.best_step, history=result.history, extra=payload)
+        summary: dict[str, Any] = {"checkpoint": str(path), "dataset": str(dataset.root), "best_step": result.best_step,
+                                   "train_seconds": round(result.seconds, 1), "train_demos": len(train_ids),
+                                   "validation_success_rate": max(v["score"] for v in result.validation)}
+        if cfg.eval_contexts:
+            held_out = open_dataset(self._film(ctx, task, "eval"))
+            targets = [targets_of(held_out, list(held_out.ids), v) for v in views]
+            table = assess(result.model, sources, targets, cfg.judge, run.run_dir / "eval",
+                           title=f"context translation, {len(train_ids)} demos, held-out contexts "
+                                 f"(seed {cfg.eval_seed})",
+                           extra={"eval_seed": cfg.eval_seed, "eval_contexts_dir": str(held_out.root)})
+            summary.update(success_rate=table["success_rate"], ci95=table["ci95"],
+                           per_view={v: r["success_rate"] for v, r in table["per_view"].items()},
+                           baselines={m: r["success_rate"] for m, r in table["baselines"].items()})
+            print((run.run_dir / "eval" / "eval.md").read_text(), file=sys.stderr)
+        return summary
+
+    def _film(self, ctx: LearnerContext, task: str, purpose: str) -> Path:
+        """A new dataset under the run directory: training demonstrations, or held-out evaluation contexts."""
+        from skillforge.demos.generate import DemosConfig, generate
+
+        cfg = self.config
+        views = tuple(cfg.views)
+        if purpose == "demos":
+            options = DemosConfig(n=cfg.demos_n, validation=cfg.demos_validation, seed=cfg.demos_seed, views=views,
+                                  workers=cfg.workers, progress=cfg.progress)
+        else:
+            options = DemosConfig(n=max(2, cfg.eval_contexts), validation=0, seed=cfg.eval_seed, purpose="eval",
+                                  views=views, workers=cfg.workers, progress=cfg.progress, viewing_size=0)
+        return generate(ctx.env_factory, task, options, ctx.run.run_dir / ("demos" if purpose == "demos" else "eval"))
