@@ -41,7 +41,7 @@ def test_a_run_trains_validates_and_ends_with_a_held_out_table(run):
     assert any("translation" in r for r in rows) and any("validation" in r for r in rows)
 
 
-def test_the_trace_holds_the_four_training_pictures_and_the_loss_curves(run):
+def test_hook_training_log_puts_the_four_training_pictures_and_the_loss_curves_in_the_trace(run):
     run_dir, _ = run
     from skillforge.tracing import entities as ent
     from skillforge.tracing.reader import read_scalars, read_training_images
@@ -83,3 +83,14 @@ def test_a_target_without_a_visible_cell_fails_every_method():
     sources = Sources(first=blank, final=blank, views=["iso"], ids=["demo_0000"])
     judged = judge_view(Targets(view="iso", first=blank, final=blank), sources, lambda a, b, c: (a, b))
     assert all(not j.success(100.0).any() and not j.cell_found.any() for j in judged.values())
+
+
+def test_the_shipped_translator_still_installs_tiles_in_held_out_contexts(tmp_path, capsys):
+    """A slice of docs/RESULTS.md's table: the first 2 of its 20 held-out contexts (seed 10000), every view."""
+    capsys.readouterr()
+    assert main(["eval", "pretrained:tile-translator", "task=tile", "contexts=2", "workers=0", f"root={tmp_path}",
+                 "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["sources"] == 110 and result["contexts"] == 2  # 55 demos x 2 views, into 2 contexts x 2 views
+    assert result["success_rate"] >= 0.9 and min(r["success_rate"] for r in result["per_view"].values()) >= 0.85
+    assert result["success_rate"] > result["baselines"]["source_untranslated"]["success_rate"] + 0.4

@@ -37,6 +37,15 @@ class TranslatorArtifact:
         judge = (payload.get("learner") or {}).get("judge") or {}
         self.judge = JudgeConfig(**judge)
         self.best_step = payload.get("best_step")
+        learner = payload.get("learner") or {}
+        validation = payload.get("validation") or [{}]
+        self.card = {"source": source, "file": str(path), "learner": "context_translation",
+                     "preset": self.translation_config.preset, "demos": len(set(self.sources.ids)),
+                     "views": self.views, "dataset": payload.get("dataset"), "best_step": self.best_step,
+                     "validation_success_rate": max(v.get("score", float("nan")) for v in validation),
+                     "judge": {"threshold_px": self.judge.threshold_px},
+                     "held_out": payload.get("held_out") or "not evaluated in the file; run skillforge eval",
+                     "demos_source": learner.get("demos") or "filmed by the run"}
 
     @property
     def views(self) -> list[str]:

@@ -108,6 +108,10 @@ class ContextTranslationLearner:
                            title=f"context translation, {len(train_ids)} demos, held-out contexts "
                                  f"(seed {cfg.eval_seed})",
                            extra={"eval_seed": cfg.eval_seed, "eval_contexts_dir": str(held_out.root)})
+            payload["held_out"] = {"success_rate": table["success_rate"], "ci95": table["ci95"],
+                                   "per_view": {v: r["success_rate"] for v, r in table["per_view"].items()},
+                                   "contexts": table["contexts"], "seed": cfg.eval_seed}
+            save_translator(path, result.model, config, step=result.best_step, history=result.history, extra=payload)
             summary.update(success_rate=table["success_rate"], ci95=table["ci95"],
                            per_view={v: r["success_rate"] for v, r in table["per_view"].items()},
                            baselines={m: r["success_rate"] for m, r in table["baselines"].items()})
