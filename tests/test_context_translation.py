@@ -200,3 +200,22 @@ def test_a_broken_translator_file_is_a_one_line_error_naming_it(trained, tmp_pat
     message = str(info.value)
     assert str(broken) in message and "\n" not in message
     assert isinstance(info.value, CheckpointError)
+
+
+def test_validation_keeps_the_best_scoring_weights_in_the_result_and_the_file(tmp_path):
+    videos, ids = demo_videos()
+    scores, kept = iter([0.2, 0.9, 0.5]), {}
+
+    def validate(model):
+        score = next(scores)
+        kept[score] = {k: v.clone() for k, v in model.state_dict().items()}
+        assert not model.training  # judged as it will be used: no dropout, running batch-norm statistics
+        return {"score": score}
+
+    path = tmp_path / "translator.pt"
+    result = train(videos, ids, small_config("default", steps=6), seed=0, progress=False, checkpoint_path=path,
+                   validate=validate, validate_every=2)
+    assert result.best_step == 4 and [row["step"] for row in result.validation] == [2, 4, 6]
+    assert all(torch.equal(v, kept[0.9][k]) for k, v in result.model.state_dict().items())
+    loaded, _ = load_translator(path)
+    assert all(torch.equal(v, kept[0.9][k]) for k, v in loaded.state_dict().items())
