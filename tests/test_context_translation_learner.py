@@ -50,8 +50,10 @@ def test_hook_training_log_puts_the_four_training_pictures_and_the_loss_curves_i
     for name in ("source", "target_first_frame", "translation", "ground_truth"):
         steps, pictures = read_training_images(trace, name)
         assert steps.tolist() == [1, 2, 4] and pictures[0].shape == (48, 4 * 48, 3)  # four examples side by side
-    steps, losses = read_scalars(trace, "training/curves/translation", ent.TRAIN_TIMELINE)
+    steps, losses = read_scalars(trace, "training/curves/losses/translation", ent.TRAIN_TIMELINE)
     assert steps.tolist() == [1, 2, 4] and np.all(np.isfinite(losses))
+    steps, success = read_scalars(trace, "training/curves/validation/success", ent.TRAIN_TIMELINE)
+    assert steps.tolist() == [2, 4] and np.all((success >= 0) & (success <= 1))
 
 
 def test_the_translator_evaluates_itself_through_skillforge_eval(run, capsys):

@@ -79,12 +79,18 @@ def trace_blueprint(cameras: Sequence[str] = ()) -> rrb.Blueprint:
     return rrb.Blueprint(rrb.Horizontal(rrb.Vertical(*scene), rrb.Vertical(*curves)), collapse_panels=True)
 
 
-def training_blueprint(image_names: Sequence[str]) -> rrb.Blueprint:
-    """The layout of a learner that trains on data: its pictures stacked (examples side by side), its curves."""
+# distinct line colours for a learner's curves, in the order they first appear (Tableau 10)
+CURVE_COLOURS = ((31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75),
+                 (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207))
+
+
+def training_blueprint(image_names: Sequence[str], groups: Sequence[str] = ("losses",)) -> rrb.Blueprint:
+    """The layout of a learner that trains on data: its pictures stacked (examples side by side), one plot per
+    group of curves (a scalar ``"validation/score"`` is curve ``score`` of group ``validation``)."""
     pictures = [rrb.Spatial2DView(origin=f"{ent.TRAINING}/images/{ent.part(n)}", name=n) for n in image_names]
-    curves = rrb.TimeSeriesView(origin=f"{ent.TRAINING}/curves", name="training curves")
+    curves = [rrb.TimeSeriesView(origin=f"{ent.TRAINING}/curves/{ent.part(g)}", name=g) for g in groups]
     log = rrb.TextLogView(origin="/", contents=[f"{ent.EVENTS}/**"], name="events")
-    return rrb.Blueprint(rrb.Horizontal(rrb.Vertical(*pictures), rrb.Vertical(curves, log)), collapse_panels=True)
+    return rrb.Blueprint(rrb.Horizontal(rrb.Vertical(*pictures), rrb.Vertical(*curves, log)), collapse_panels=True)
 
 
 class RerunTracer:
@@ -118,7 +124,9 @@ class RerunTracer:
         self._scalars = _Rows((2,), np.float64, self._capacity)  # reward, success
         self._frames: dict[str, _Rows] = {}
         self._skill_starts: dict[str, int] = {}
-        self._training_layout = False
+        self._training_images: list[str] = []
+        self._training_groups: list[str] = []  # curve groups in the layout, in the order they appeared
+        self._training_curves: set[str] = set()
 
     @property
     def is_open(self) -> bool:
@@ -263,12 +271,23 @@ class RerunTracer:
     def skillforge_training_log(self, run: RunContext, event: TrainingLog) -> None:
         if self._rec is None:
             return
-        if not self._training_layout:  # a run that trains on data gets its own layout when it first reports
-            self._rec.send_blueprint(training_blueprint(list(event.images)), make_active=True, make_default=True)
-            self._training_layout = True
+        groups = [name.split("/", 1)[0] if "/" in name else "losses" for name in event.scalars]
+        new_images = [n for n in event.images if n not in self._training_images]
+        new_groups = [g for g in dict.fromkeys(groups) if g not in self._training_groups]
+        if new_images or new_groups:  # a run that trains on data gets its own layout, grown as it reports
+            self._training_images += new_images
+            self._training_groups += new_groups
+            self._rec.send_blueprint(training_blueprint(self._training_images, self._training_groups),
+                                     make_active=True, make_default=True)
         self._rec.set_time(ent.TRAIN_TIMELINE, sequence=event.step)
-        for name, value in event.scalars.items():
-            self._rec.log(f"{ent.TRAINING}/curves/{ent.part(name)}", rr.Scalars(float(value)))
+        for (name, value), group in zip(event.scalars.items(), groups, strict=True):
+            curve = name.split("/", 1)[1] if "/" in name else name
+            entity = f"{ent.TRAINING}/curves/{ent.part(group)}/{ent.part(curve)}"
+            if entity not in self._training_curves:  # a colour of its own per curve, named in the legend
+                colour = CURVE_COLOURS[len(self._training_curves) % len(CURVE_COLOURS)]
+                self._rec.log(entity, rr.SeriesLines(colors=[colour], names=[curve]), static=True)
+                self._training_curves.add(entity)
+            self._rec.log(entity, rr.Scalars(float(value)))
         if self._images:
             for name, image in event.images.items():
                 side_by_side = np.concatenate(list(image), axis=1) if image.ndim == 4 else image

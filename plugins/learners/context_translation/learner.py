@@ -79,13 +79,18 @@ class ContextTranslationLearner:
         config = translation_config(cfg)
         run = ctx.run
 
+        last_step = [0]
+
         def on_log(step: int, parts: dict[str, float], sample: dict) -> None:
+            last_step[0] = step
             run.log_metrics({"step": step, **parts})
             run.hooks.training_log(run, TrainingLog(step=step, scalars=parts, images=sample))
 
-        def validate(model) -> dict[str, float]:
+        def validate(model) -> dict[str, float]:  # called right after the same step's on_log
             scores = validation_score(model, validation_sources, validation_targets, cfg.judge)
-            run.log_metrics({"validation": scores})
+            run.log_metrics({"step": last_step[0], "validation": scores})
+            run.hooks.training_log(run, TrainingLog(step=last_step[0], scalars={
+                f"validation/{'success' if k == 'score' else k}": v for k, v in scores.items()}))
             return scores
 
         path = run.checkpoint_dir / CHECKPOINT
