@@ -98,9 +98,11 @@ def _grid(model: ContextTranslator, sources: Sources, targets: list[Targets], ju
                 picks += [(t, int(c), int(n)) for c, n in found[rng.permutation(len(found))[:per_kind]]]
         for t, c, n in [picks[k] for k in rng.permutation(len(picks))[:per_kind]]:
             translated = translator_fn(model)(sources.first[n:n + 1], sources.final[n:n + 1], t.first[c])[1][0]
-            distance = judged[t.view]["translator"].final_distance[c, n]
-            caption = (f"{'success' if want else 'failure'}: {sources.ids[n]} ({sources.views[n]}) into context {c} "
-                       f"({t.view}), tile-cell {distance:.1f} px")
+            j = judged[t.view]["translator"]
+            end, start = j.final_distance[c, n], j.first_distance[c, n]
+            why = f"ends {end:.1f} px from the cell" + (f", started {start:.1f} px from it" if start < threshold else "")
+            caption = f"{'success' if want else 'failure'}: {sources.ids[n]} ({sources.views[n]}) into context {c} " \
+                      f"({t.view}): {why}"
             rows.append(trial_row(sources.final[n], t.first[c], translated, None if t.final is None else t.final[c],
                                   caption, want))
     write_grid(rows, path, title)
