@@ -96,3 +96,15 @@ def test_the_shipped_translator_still_installs_tiles_in_held_out_contexts(tmp_pa
     assert result["sources"] == 110 and result["contexts"] == 2  # 55 demos x 2 views, into 2 contexts x 2 views
     assert result["success_rate"] >= 0.9 and min(r["success_rate"] for r in result["per_view"].values()) >= 0.85
     assert result["success_rate"] > result["baselines"]["source_untranslated"]["success_rate"] + 0.4
+
+
+def test_a_dataset_of_another_task_or_a_broken_one_is_refused_before_a_run(run, tmp_path, capsys):
+    run_dir, _ = run
+    dataset = next((run_dir / "demos" / "demos-tile").iterdir())
+    assert main(["run", "task=reach", "learner=context_translation", f"learner.demos={dataset}",
+                 f"run.root={tmp_path}"]) != 0
+    assert "holds demonstrations of task 'tile', not 'reach'" in capsys.readouterr().err
+    assert main(["run", "task=tile", "learner=context_translation", f"learner.demos={tmp_path / 'nothing'}",
+                 f"run.root={tmp_path}"]) != 0
+    assert "not found" in capsys.readouterr().err
+    assert not any(tmp_path.rglob("config.yaml"))

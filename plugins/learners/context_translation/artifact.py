@@ -10,6 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from skillforge.errors import ConfigError
 from skillforge.plugins.learners.context_translation.checkpoint import (
     FORMAT,
     TranslatorFileError,
@@ -36,7 +37,7 @@ class TranslatorArtifact:
                                views=list(frames["views"]), ids=list(frames["ids"]))
         judge = (payload.get("learner") or {}).get("judge") or {}
         self.judge = JudgeConfig(**judge)
-        self.best_step = payload.get("best_step")
+        self.best_step = payload.get("best_step", payload.get("step"))
         learner = payload.get("learner") or {}
         validation = payload.get("validation") or [{}]
         self.card = {"source": source, "file": str(path), "learner": "context_translation",
@@ -57,9 +58,11 @@ class TranslatorArtifact:
         from skillforge.plugins.learners.context_translation.assess import assess, targets_of
         from skillforge.runs import create_run_dir
 
+        if cfg.contexts < 2:
+            raise ConfigError(f"contexts={cfg.contexts}: a translator is judged on at least 2 held-out contexts")
         task = factory.config["select"]["task"]
         out = create_run_dir(Path(cfg.root), f"eval-{task}", self.source.replace("/", "_").replace(":", "-")[-40:])
-        options = DemosConfig(n=max(2, cfg.contexts), validation=0, seed=cfg.seed, purpose="eval",
+        options = DemosConfig(n=cfg.contexts, validation=0, seed=cfg.seed, purpose="eval",
                               views=tuple(self.views), workers=cfg.workers, progress=progress, viewing_size=0)
         held_out = open_dataset(generate(factory, task, options, out))
         targets = [targets_of(held_out, list(held_out.ids), v) for v in self.views]

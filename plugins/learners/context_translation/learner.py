@@ -39,7 +39,11 @@ class ContextTranslationLearner:
         if self.config.demos:
             from skillforge.demos.dataset import open_dataset
 
-            open_dataset(self.config.demos)  # a damaged dataset is refused before the run directory exists
+            dataset = open_dataset(self.config.demos)  # a damaged dataset is refused before the run directory exists
+            task = getattr(env.unwrapped, "task_name", None)
+            if dataset.header.get("task") != task:
+                raise DatasetError(f"{dataset.root} holds demonstrations of task '{dataset.header.get('task')}', "
+                                   f"not '{task}'; pass task={dataset.header.get('task')} or another learner.demos")
 
     def run(self, ctx: LearnerContext) -> dict[str, Any]:
         import numpy as np
@@ -59,10 +63,8 @@ class ContextTranslationLearner:
         cfg = self.config
         torch.set_num_threads(cfg.torch_threads)
         task = ctx.config.selection["task"]
-        dataset = open_dataset(cfg.demos) if cfg.demos else open_dataset(self._film(ctx, task, "demos"))
-        if dataset.header.get("task") != task:
-            raise DatasetError(f"{dataset.root} holds demonstrations of task '{dataset.header.get('task')}', not "
-                               f"'{task}'; pass task={dataset.header.get('task')} or another learner.demos")
+        # checked once more in prepare(); here without the checksums
+        dataset = open_dataset(cfg.demos, verify=False) if cfg.demos else open_dataset(self._film(ctx, task, "demos"))
         views = list(cfg.views or dataset.views)
         train_ids = list(dataset.ids_of("train"))[: cfg.train_demos or None]
         validation_ids = list(dataset.ids_of("validation"))
@@ -94,14 +96,15 @@ class ContextTranslationLearner:
             return scores
 
         path = run.checkpoint_dir / CHECKPOINT
-        result = train(videos, demo_index, config, seed=ctx.seed, progress=cfg.progress, checkpoint_path=None,
-                       on_log=on_log, validate=validate, validate_every=cfg.validate_every)
         sources = sources_of(dataset, train_ids, views)
-        payload = {"learner": dataclasses.asdict(cfg), "run_config": run.config, "best_step": result.best_step,
-                   "validation": result.validation, "dataset": str(dataset.root),
+        payload = {"learner": dataclasses.asdict(cfg), "run_config": run.config, "dataset": str(dataset.root),
                    "sources": {"first": torch.from_numpy(np.ascontiguousarray(sources.first)),
                                "final": torch.from_numpy(np.ascontiguousarray(sources.final)),
                                "views": list(sources.views), "ids": list(sources.ids)}}
+        # the best validated weights are on disk from the first validation on: an interrupted run keeps them
+        result = train(videos, demo_index, config, seed=ctx.seed, progress=cfg.progress, checkpoint_path=path,
+                       on_log=on_log, validate=validate, validate_every=cfg.validate_every, checkpoint_extra=payload)
+        payload.update(best_step=result.best_step, validation=result.validation)
         save_translator(path, result.model, config, step=result.best_step, history=result.history, extra=payload)
         summary: dict[str, Any] = {"checkpoint": str(path), "dataset": str(dataset.root), "best_step": result.best_step,
                                    "train_seconds": round(result.seconds, 1), "train_demos": len(train_ids),
@@ -133,6 +136,6 @@ class ContextTranslationLearner:
             options = DemosConfig(n=cfg.demos_n, validation=cfg.demos_validation, seed=cfg.demos_seed, views=views,
                                   workers=cfg.workers, progress=cfg.progress)
         else:
-            options = DemosConfig(n=max(2, cfg.eval_contexts), validation=0, seed=cfg.eval_seed, purpose="eval",
+            options = DemosConfig(n=cfg.eval_contexts, validation=0, seed=cfg.eval_seed, purpose="eval",
                                   views=views, workers=cfg.workers, progress=cfg.progress, viewing_size=0)
         return generate(ctx.env_factory, task, options, ctx.run.run_dir / ("demos" if purpose == "demos" else "eval"))

@@ -79,5 +79,7 @@ def check_learner(config: LearnerConfig) -> None:
     for key in ("eval_contexts", "workers", "train_demos"):
         if getattr(config, key) < 0:
             raise ConfigError(f"learner.{key}={getattr(config, key)} must be >= 0")
+    if config.eval_contexts == 1:
+        raise ConfigError("learner.eval_contexts=1: judge on 0 (none) or at least 2 held-out contexts")
     if not config.judge.threshold_px > 0 or config.judge.bootstrap < 1:
         raise ConfigError("learner.judge.threshold_px must be > 0 and learner.judge.bootstrap >= 1")

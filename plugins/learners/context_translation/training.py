@@ -48,11 +48,12 @@ class TrainResult:
 def train(videos: np.ndarray, demo_ids: np.ndarray, config: ContextTranslationConfig, *, seed: int,
           progress: bool = True, checkpoint_path: str | Path | None = None,
           on_log: LogCallback | None = None, validate: ValidateFn | None = None,
-          validate_every: int = 250) -> TrainResult:
+          validate_every: int = 250, checkpoint_extra: dict | None = None) -> TrainResult:
     """Train a ``ContextTranslator`` on uint8 ``videos`` ``(N, T, H, W, 3)`` of demonstrations ``demo_ids``.
 
     With ``validate`` the model is scored every ``validate_every`` steps and at the end; the weights kept (in the
     result and in ``checkpoint_path``) are those of the best score, the earliest on a tie. Without it, the last.
+    ``checkpoint_extra`` goes into every file written (``save_translator(extra=)``).
 
     Example:
         result = train(videos, demo_ids, preset_config("default"), seed=0, checkpoint_path="ct.pt")
@@ -97,11 +98,12 @@ def train(videos: np.ndarray, demo_ids: np.ndarray, config: ContextTranslationCo
                     if best is None or scores["score"] > best[0]:
                         best = (scores["score"], step, {k: v.detach().clone() for k, v in model.state_dict().items()})
                         if path is not None:
-                            save_translator(path, model, config, step=step, history=history)
+                            save_translator(path, model, config, step=step, history=history,
+                                            extra={**(checkpoint_extra or {}), "validation": validation})
                     bar.set_description(f"context translation (best {best[0]:.3f} at {best[1]})", refresh=False)
                 elif validate is None and path is not None and (step % settings.checkpoint_every == 0
                                                                 or step == settings.steps):
-                    save_translator(path, model, config, step=step, history=history)
+                    save_translator(path, model, config, step=step, history=history, extra=checkpoint_extra)
         best_step = settings.steps
         if best is not None:
             model.load_state_dict(best[2])
