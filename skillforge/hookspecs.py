@@ -92,7 +92,9 @@ def skillforge_load_policy(source: str, device: str) -> Any:
 
     Return None when the source is not yours. A policy has ``act(obs: dict[str, np.ndarray]) ->
     np.ndarray`` over a batch (leading dimension = number of envs), deterministic, and a ``config``
-    attribute: the resolved config dict of the run that trained it (or None).
+    attribute: the resolved config dict of the run that trained it (or None). A model that is judged
+    otherwise (a context translator) may instead implement ``skillforge.evaluation.EvaluatesItself``:
+    ``skillforge eval`` then calls its ``evaluate``.
     """
 
 
