@@ -58,13 +58,20 @@ def test_eval_on_the_tools_gives_a_row_per_test_tool_with_its_category(tmp_path,
     assert "| hammer | rod | 2 |" in table
 
 
-RESULTS_TABLE = {  # docs/RESULTS.md, pretrained:grasp, 100 seeded trials per tool: 95% Wilson intervals
-    "hammer": (0.930, 0.995), "pipe": (0.963, 1.0), "scissors": (0.963, 1.0),
-    "clamp": (0.946, 0.998), "rebar": (0.963, 1.0), "cordless_drill": (0.678, 0.842)}
+RESULTS_TABLE = {  # docs/RESULTS.md, pretrained:grasp: successes of 100 seeded trials per tool
+    "hammer": 98, "pipe": 100, "scissors": 100, "clamp": 99, "rebar": 100, "cordless_drill": 77}
 
 
 def test_the_shipped_checkpoint_reproduces_its_results_table_within_the_intervals(tmp_path, capsys):
+    """Each tool's reproduced rate lies in the 95 % Wilson interval of its published count, one trial either side
+    always allowed. The trials are seeded, but a dependency release (the simulator, the IK's QP solver) may move
+    a trajectory and so a trial: in December 2026 a fresh install moved the clamp from 99 to 100 and the
+    scissors from 100 to 99."""
+    from skillforge.eval_report import wilson_interval
+
     result = _eval(capsys, "pretrained:grasp", "task.objects=tools", "trials=100", "workers=2", "record=0",
                    "baseline=false", f"root={tmp_path}")
-    for tool, (lo, hi) in RESULTS_TABLE.items():
-        assert lo <= result["per_object"][tool]["success_rate"] <= hi, tool
+    for tool, published in RESULTS_TABLE.items():
+        lo, hi = wilson_interval(published, 100)
+        lo, hi = min(lo, (published - 1) / 100), max(hi, (published + 1) / 100)
+        assert lo <= result["per_object"][tool]["success_rate"] <= hi, (tool, published)
