@@ -63,8 +63,10 @@ class ContextTranslationLearner:
         cfg = self.config
         torch.set_num_threads(cfg.torch_threads)
         task = ctx.config.selection["task"]
-        # checked once more in prepare(); here without the checksums
-        dataset = open_dataset(cfg.demos, verify=False) if cfg.demos else open_dataset(self._film(ctx, task, "demos"))
+        if cfg.demos:
+            dataset = open_dataset(cfg.demos, verify=False)  # prepare() checked every file's checksum
+        else:
+            dataset = open_dataset(self._film(ctx, task, "demos", cfg.views))
         views = list(cfg.views or dataset.views)
         train_ids = list(dataset.ids_of("train"))[: cfg.train_demos or None]
         validation_ids = list(dataset.ids_of("validation"))
@@ -110,7 +112,7 @@ class ContextTranslationLearner:
                                    "train_seconds": round(result.seconds, 1), "train_demos": len(train_ids),
                                    "validation_success_rate": max(v["score"] for v in result.validation)}
         if cfg.eval_contexts:
-            held_out = open_dataset(self._film(ctx, task, "eval"))
+            held_out = open_dataset(self._film(ctx, task, "eval", views))
             targets = [targets_of(held_out, list(held_out.ids), v) for v in views]
             table = assess(result.model, sources, targets, cfg.judge, run.run_dir / "eval",
                            title=f"context translation, {len(train_ids)} demos, held-out contexts "
@@ -126,12 +128,13 @@ class ContextTranslationLearner:
             print((run.run_dir / "eval" / "eval.md").read_text(), file=sys.stderr)
         return summary
 
-    def _film(self, ctx: LearnerContext, task: str, purpose: str) -> Path:
-        """A new dataset under the run directory: training demonstrations, or held-out evaluation contexts."""
+    def _film(self, ctx: LearnerContext, task: str, purpose: str, views: list[str]) -> Path:
+        """A new dataset under the run directory: training demonstrations, or held-out evaluation contexts seen
+        from the views the translator was trained on (empty: the task's own)."""
         from skillforge.demos.generate import DemosConfig, generate
 
         cfg = self.config
-        views = tuple(cfg.views)
+        views = tuple(views)
         if purpose == "demos":
             options = DemosConfig(n=cfg.demos_n, validation=cfg.demos_validation, seed=cfg.demos_seed, views=views,
                                   workers=cfg.workers, progress=cfg.progress)
