@@ -30,8 +30,15 @@ from skillforge.plugins.learners.context_translation.training import translate
 
 def sources_of(dataset: DemoDataset, ids: list[str] | tuple[str, ...], views: list[str] | tuple[str, ...]) -> Sources:
     """Each (demonstration, view) of ``ids``: its first and final frames."""
-    videos, index, view_of = dataset.videos(list(ids), list(views))
-    return Sources(first=videos[:, 0], final=videos[:, -1], views=view_of, ids=[ids[k] for k in index])
+    return sources_from_videos(*dataset.videos(list(ids), list(views)), ids)
+
+
+def sources_from_videos(videos: np.ndarray, index: np.ndarray, view_of: list[str],
+                        ids: list[str] | tuple[str, ...]) -> Sources:
+    """``Sources`` of what ``DemoDataset.videos`` returned, without reading the frames again (copies, so that
+    the full videos are not kept alive, or saved, through a view)."""
+    return Sources(first=np.ascontiguousarray(videos[:, 0]), final=np.ascontiguousarray(videos[:, -1]),
+                   views=view_of, ids=[ids[k] for k in index])
 
 
 def targets_of(dataset: DemoDataset, ids: list[str] | tuple[str, ...], view: str) -> Targets:

@@ -46,13 +46,12 @@ class ContextTranslationLearner:
                                    f"not '{task}'; pass task={dataset.header.get('task')} or another learner.demos")
 
     def run(self, ctx: LearnerContext) -> dict[str, Any]:
-        import numpy as np
         import torch
 
         from skillforge.demos.dataset import open_dataset
         from skillforge.plugins.learners.context_translation.assess import (
             assess,
-            sources_of,
+            sources_from_videos,
             targets_of,
             validation_score,
         )
@@ -73,12 +72,11 @@ class ContextTranslationLearner:
         if len(train_ids) < 2 or not validation_ids:
             raise DatasetError(f"{dataset.root} has {len(train_ids)} train and {len(validation_ids)} validation "
                                "demonstrations; the learner needs at least 2 and 1")
-        videos, demo_index, _ = dataset.videos(train_ids, views)
-        validation_sources = sources_of(dataset, train_ids, views)
-        step = max(1, len(validation_sources.final) // MAX_VALIDATION_SOURCES)
-        validation_sources = dataclasses.replace(
-            validation_sources, first=validation_sources.first[::step], final=validation_sources.final[::step],
-            views=validation_sources.views[::step], ids=validation_sources.ids[::step])
+        videos, demo_index, view_of = dataset.videos(train_ids, views)
+        sources = sources_from_videos(videos, demo_index, view_of, train_ids)
+        step = max(1, len(sources.final) // MAX_VALIDATION_SOURCES)
+        validation_sources = dataclasses.replace(sources, first=sources.first[::step], final=sources.final[::step],
+                                                 views=sources.views[::step], ids=sources.ids[::step])
         validation_targets = [targets_of(dataset, validation_ids, v) for v in views]
         config = translation_config(cfg)
         run = ctx.run
@@ -98,10 +96,8 @@ class ContextTranslationLearner:
             return scores
 
         path = run.checkpoint_dir / CHECKPOINT
-        sources = sources_of(dataset, train_ids, views)
         payload = {"learner": dataclasses.asdict(cfg), "run_config": run.config, "dataset": str(dataset.root),
-                   "sources": {"first": torch.from_numpy(np.ascontiguousarray(sources.first)),
-                               "final": torch.from_numpy(np.ascontiguousarray(sources.final)),
+                   "sources": {"first": torch.from_numpy(sources.first), "final": torch.from_numpy(sources.final),
                                "views": list(sources.views), "ids": list(sources.ids)}}
         # the best validated weights are on disk from the first validation on: an interrupted run keeps them
         result = train(videos, demo_index, config, seed=ctx.seed, progress=cfg.progress, checkpoint_path=path,
