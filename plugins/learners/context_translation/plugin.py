@@ -11,7 +11,6 @@ from typing import Any
 from skillforge.hooks import hookimpl
 
 PRETRAINED_DIR = Path(__file__).resolve().parent / "pretrained"
-PRETRAINED_PREFIX = "pretrained:"
 
 
 def make_context_translation(config: Any) -> Any:
@@ -32,15 +31,9 @@ def skillforge_register_learners(registrar) -> None:
 def translator_file(source: str) -> Path | None:
     """The translator file ``source`` names if it could be ours: a shipped name, a run's translator, a .pt."""
     from skillforge.plugins.learners.context_translation.learner import CHECKPOINT
+    from skillforge.plugins.learners.policies.loader import candidate_file
 
-    if source.startswith(PRETRAINED_PREFIX):
-        path = PRETRAINED_DIR / f"{source.removeprefix(PRETRAINED_PREFIX)}.pt"
-        return path if path.is_file() else None
-    path = Path(source)
-    if path.is_dir():
-        path = path / "checkpoints" / CHECKPOINT
-        return path if path.is_file() else None
-    return path if path.suffix == ".pt" and path.is_file() else None
+    return candidate_file(source, PRETRAINED_DIR, CHECKPOINT)
 
 
 @hookimpl

@@ -25,14 +25,15 @@ def shipped_names(pretrained_dir: Path | None = None) -> list[str]:
     return sorted(p.stem for p in (pretrained_dir or PRETRAINED_DIR).glob("*.pt"))
 
 
-def candidate_file(source: str, pretrained_dir: Path | None = None) -> Path | None:
-    """The file ``source`` names if it could be ours: a shipped name, a run's ``checkpoints/latest.pt``, a .pt."""
+def candidate_file(source: str, pretrained_dir: Path | None = None, checkpoint: str = "latest.pt") -> Path | None:
+    """The file ``source`` names if it could be ours: a shipped name, a run's ``checkpoints/<checkpoint>``, a .pt.
+    Other learners' loaders call it with their own folder and checkpoint name."""
     if source.startswith(PRETRAINED_PREFIX):
         path = pretrained_path(source, pretrained_dir)
         return path if path.is_file() else None
     path = Path(source)
     if path.is_dir():
-        latest = path / "checkpoints" / "latest.pt"
+        latest = path / "checkpoints" / checkpoint
         return latest if latest.is_file() else None
     return path if path.suffix == ".pt" and path.is_file() else None
 
