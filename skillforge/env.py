@@ -11,10 +11,11 @@ The order of calls, which a subclass relies on:
   ``world_file()``, ``build_scene(builder)`` and ``camera_configs()`` and compiles the model; after it
   returns, ``self.model`` and ``self.data`` exist and the subclass sets its spaces.
 - ``reset``: MuJoCo's reset, the robot at home with the gripper open, ``reset_task(rng)`` (the reset's
-  ``options``, e.g. an evaluation case's, are in ``self.reset_options``), then ``observe()``.
+  ``options``, e.g. an evaluation case's, are in ``self.reset_options``), then ``observe()``; a reward
+  that reads observations then starts its episode from ``context_observation``.
 - ``step``: ``apply_action(action)`` (already clipped to the action space), then ``quantities()``
-  exactly once (kept as ``last_quantities`` for anyone who wants them again), the reward from them,
-  then ``observe()``.
+  exactly once (kept as ``last_quantities`` for anyone who wants them again), then ``observe()``, then
+  the reward from both (a reward learned from video reads the observation; ``skillforge.reward``).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ import numpy as np
 from skillforge.errors import ActionError
 from skillforge.geometry import wrap_angle
 from skillforge.render import CameraRenderer
-from skillforge.reward import Reward, check_reward_fits
+from skillforge.reward import ObservationReward, Reward, check_reward_fits
 from skillforge.robot import Robot
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, PhysicsConfig, SceneBuilder
 
@@ -113,9 +114,20 @@ class RobotTaskEnv(gymnasium.Env):
     def default_reward(self, quantities: dict[str, Any]) -> float:
         return float(quantities["success"])
 
-    def reward(self, quantities: dict[str, Any]) -> float:
-        """The run's reward plugin over ``quantities``, or the task's default reward without one."""
+    def reward(self, quantities: dict[str, Any], observation: Any = None) -> float:
+        """The run's reward plugin over ``quantities`` (an :class:`ObservationReward` over the ``observation``
+        after the step too), or the task's default reward without one."""
+        if isinstance(self.reward_fn, ObservationReward):
+            if observation is None:
+                raise ValueError(f"the reward of task '{self.task_name}' reads observations: pass the step's observation")
+            return float(self.reward_fn.score(quantities, observation, self.step_count))
         return float(self.reward_fn(quantities)) if self.reward_fn else self.default_reward(quantities)
+
+    def context_observation(self, first_observation: Any) -> Any:
+        """The observation an :class:`ObservationReward` starts each episode from: the context's first frame. The
+        reset's own by default; a task whose reset already moves the robot on (an IK approach before the learned
+        part) returns the one it kept from before that."""
+        return first_observation
 
     # ---- robot plumbing ---------------------------------------------------------------------
     def _index_robot(self) -> None:
@@ -210,7 +222,10 @@ class RobotTaskEnv(gymnasium.Env):
         self.reset_task(self.np_random)
         mujoco.mj_forward(self.model, self.data)
         self.step_count = 0
-        return self.observe(), {}
+        observation = self.observe()
+        if isinstance(self.reward_fn, ObservationReward):
+            self.reward_fn.start_episode(self.context_observation(observation), self.max_episode_steps)
+        return observation, {}
 
     def step(self, action):
         action = np.asarray(action, dtype=float)
@@ -221,11 +236,12 @@ class RobotTaskEnv(gymnasium.Env):
         self.apply_action(np.clip(action, self.action_space.low, self.action_space.high))
         self.step_count += 1
         quantities = self.last_quantities = self.quantities()
-        reward = self.reward(quantities)
+        observation = self.observe()  # before the reward: a reward may read it
+        reward = self.reward(quantities, observation)
         terminated = bool(quantities["success"])
         truncated = self.step_count >= self.config.max_steps and not terminated
         info = {"success": bool(quantities["success"]), "quantities": quantities}
-        return self.observe(), float(reward), terminated, truncated, info
+        return observation, float(reward), terminated, truncated, info
 
     # ---- skill-level control: what composed skills drive, beside the task's own action space ----
     @property

@@ -2,11 +2,14 @@
 
 Tasks publish quantities (``distance``, ``success``, ``lift_height``...) in a dict each step; a
 reward declares the ones it needs, so a mismatch fails when the run is built, not mid-episode.
+
+A reward learned from video reads the robot's camera instead (:class:`ObservationReward`): the env shows it the
+context's first observation when an episode starts and scores each step from the observation after it.
 """
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 from skillforge.errors import ConfigError
 
@@ -15,6 +18,23 @@ class Reward(Protocol):
     requires: tuple[str, ...]  # names of task quantities the reward reads
 
     def __call__(self, quantities: dict[str, Any]) -> float: ...
+
+
+@runtime_checkable
+class ObservationReward(Protocol):
+    """A reward computed from what the robot sees, as one learned from demonstration videos is.
+
+    ``start_episode`` gets the context's first observation (what a translator needs to put the demonstrations
+    into this episode's context) and the episode's length, once per episode; ``score`` then rates each step from
+    the observation after it. ``step`` counts the episode's steps from 1, so a reward can follow the
+    demonstrations in time.
+    """
+
+    requires: tuple[str, ...]
+
+    def start_episode(self, first_observation: Any, max_steps: int) -> None: ...
+
+    def score(self, quantities: dict[str, Any], observation: Any, step: int) -> float: ...
 
 
 def check_reward_fits(reward_name: str, reward: Reward, task_name: str, provided: tuple[str, ...]) -> None:

@@ -35,7 +35,7 @@ class SkillExecutor:
         self.task.control_step(target_pos, yaw, gripper_closed)
         self.last_obs = self.task.observe()
         quantities = self.task.last_quantities = self.task.quantities()  # once per control period, as in a step
-        reward = self.task.reward(quantities)
+        reward = self.task.reward(quantities, self.last_obs)
         self.last_info = {"success": bool(quantities["success"]), "quantities": quantities}
         grip = np.nan if gripper_closed is None else float(gripper_closed)
         action = np.array([*np.asarray(target_pos, float), np.nan if yaw is None else yaw, grip])

@@ -35,12 +35,17 @@ def save_translator(path: str | Path, model: ContextTranslator, config: ContextT
                     history: list[dict[str, float]], extra: dict[str, Any] | None = None) -> Path:
     """Write ``path`` atomically; the folder is created if needed. ``extra``: more entries (tensors, plain data),
     e.g. the learner's run config and the frames an evaluation translates."""
-    path = Path(path)
-    if path.is_dir():
-        raise TranslatorFileError(f"{path} is a directory; give the .pt file to write")
     payload = {"format": FORMAT, "format_version": FORMAT_VERSION, "step": int(step),
                "config": config_to_dict(config), "history": [dict(row) for row in history],
                "model_state": {k: v.detach().cpu() for k, v in model.state_dict().items()}, **(extra or {})}
+    return save_translator_payload(path, payload)
+
+
+def save_translator_payload(path: str | Path, payload: dict[str, Any]) -> Path:
+    """Write a whole payload (one ``read_translator_file`` returned, amended) to ``path`` atomically."""
+    path = Path(path)
+    if path.is_dir():
+        raise TranslatorFileError(f"{path} is a directory; give the .pt file to write")
     buffer = io.BytesIO()
     torch.save(payload, buffer)
     path.parent.mkdir(parents=True, exist_ok=True)

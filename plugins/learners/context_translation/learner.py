@@ -56,6 +56,7 @@ class ContextTranslationLearner:
             validation_score,
         )
         from skillforge.plugins.learners.context_translation.checkpoint import save_translator
+        from skillforge.plugins.learners.context_translation.sequences import SEQUENCES_KEY, pick_sequences, to_payload
         from skillforge.plugins.learners.context_translation.training import train
         from skillforge.tracing.events import TrainingLog
 
@@ -99,6 +100,8 @@ class ContextTranslationLearner:
         payload = {"learner": dataclasses.asdict(cfg), "run_config": run.config, "dataset": str(dataset.root),
                    "sources": {"first": torch.from_numpy(sources.first), "final": torch.from_numpy(sources.final),
                                "views": list(sources.views), "ids": list(sources.ids)}}
+        if cfg.reward_demos:
+            payload[SEQUENCES_KEY] = to_payload(pick_sequences(dataset, train_ids, views, cfg.reward_demos))
         # the best validated weights are on disk from the first validation on: an interrupted run keeps them
         result = train(videos, demo_index, config, seed=ctx.seed, progress=cfg.progress, checkpoint_path=path,
                        on_log=on_log, validate=validate, validate_every=cfg.validate_every, checkpoint_extra=payload)

@@ -44,6 +44,8 @@ class LearnerConfig:
     validate_every: int = setting(500, "steps between validations; the checkpoint kept is the best one")
     eval_contexts: int = setting(20, "held-out target contexts the run ends with (first frames, every view); 0: none")
     eval_seed: int = setting(10_000, "seed of those contexts (purpose eval: never a training context)")
+    reward_demos: int = setting(16, "whole training videos the translator file carries, for the rewards that follow "
+                                    "a demonstration in time (reward=lfd and its parts)")
     workers: int = setting(2, "worker processes that film demonstrations and evaluation contexts")
     torch_threads: int = setting(2, "torch CPU threads")
     progress: bool = setting(True, "progress bars on stderr")
@@ -76,7 +78,7 @@ def check_learner(config: LearnerConfig) -> None:
     for key in ("validate_every", "torch_threads"):
         if getattr(config, key) < 1:
             raise ConfigError(f"learner.{key}={getattr(config, key)} must be at least 1")
-    for key in ("eval_contexts", "workers", "train_demos"):
+    for key in ("eval_contexts", "workers", "train_demos", "reward_demos"):
         if getattr(config, key) < 0:
             raise ConfigError(f"learner.{key}={getattr(config, key)} must be >= 0")
     if config.eval_contexts == 1:

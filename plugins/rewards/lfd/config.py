@@ -1,0 +1,67 @@
+"""The keys of the rewards learned from video. Torch-free, so that registering them loads no torch.
+
+The three rewards are one computation with different weights: ``feature_tracking`` (eq. 8) weighs the feature
+term alone, ``image_tracking`` (eq. 9) the image term alone, ``lfd`` (eq. 10) both, the image term by ω.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from skillforge.errors import ConfigError
+from skillforge.fields import setting
+
+
+@dataclass(kw_only=True)
+class TrackingRewardConfig:
+    translator: str = setting("", "the context translator: pretrained:NAME, a learner=context_translation run "
+                                  "directory or its translator.pt (required)")
+    feature_weight: float = setting(1.0, "weight of eq. (8), minus the mean squared distance between the robot's "
+                                         "frame's features and the translated demonstrations' features")
+    image_weight: float = setting(0.0, "weight of eq. (9), minus the mean squared distance between the robot's "
+                                       "frame and the translated demonstrations' frames (pixels in [-1, 1])")
+    demos: int = setting(16, "demonstrations averaged at every step (eq. 8's n), of those the translator file "
+                             "carries; 0: all of them")
+    from_stroke: str = setting("", "follow each demonstration from its first frame of this move on (the tile "
+                                   "demonstrator's moves: reach, lift, out, carry, rise, thread, level, square, "
+                                   "over_cell, lower, let_go, rest); empty: from its first frame")
+    late_weight: float = setting(0.0, "steps later in the episode weigh 1 + late_weight * (their share of it): "
+                                      "0 weighs every step alike")
+    untrained: bool = setting(False, "an untrained translator of the translator file's shape instead of its "
+                                     "weights: the 'generic features' baseline")
+    seed: int = setting(0, "seed of the untrained translator's weights")
+    image_key: str = setting("image", "the observation's camera frame (uint8, H x W x 3) when it is a dict")
+    device: str = setting("cpu", "torch device of the translator")
+
+
+@dataclass(kw_only=True)
+class FeatureTrackingConfig(TrackingRewardConfig):
+    """Eq. (8) alone."""
+
+
+@dataclass(kw_only=True)
+class ImageTrackingConfig(TrackingRewardConfig):
+    """Eq. (9) alone."""
+
+    feature_weight: float = setting(0.0, "weight of eq. (8) (0: image tracking alone)")
+    image_weight: float = setting(1.0, "weight of eq. (9), minus the mean squared distance between the robot's "
+                                       "frame and the translated demonstrations' frames (pixels in [-1, 1])")
+
+
+@dataclass(kw_only=True)
+class LfdConfig(TrackingRewardConfig):
+    """Eq. (10): R_f + ω R_i."""
+
+    image_weight: float = setting(1.0, "ω of eq. (10): the image term's weight beside the feature term's")
+
+
+def check_reward_config(name: str, config: TrackingRewardConfig) -> None:
+    """One-line errors when the run is built, before any file is written."""
+    if not config.translator:
+        raise ConfigError(f"reward '{name}' is computed with a context translator: set reward.translator="
+                          "pretrained:tile-translator (or a learner=context_translation run directory or its .pt)")
+    if config.feature_weight < 0 or config.image_weight < 0 or config.feature_weight + config.image_weight == 0:
+        raise ConfigError(f"reward.feature_weight={config.feature_weight} and reward.image_weight="
+                          f"{config.image_weight} must be >= 0 and not both 0")
+    if config.demos < 0 or config.late_weight < 0:
+        raise ConfigError(f"reward.demos={config.demos} and reward.late_weight={config.late_weight} must be >= 0")

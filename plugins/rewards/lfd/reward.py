@@ -1,0 +1,87 @@
+"""The seed paper's rewards for learning from demonstration video, eqs. (8)-(10), on the robot's own frames.
+
+    R_f(O^l_t) = -|| En_s(O^l_t) - mean_i T(z_s^i,t, z_t) ||^2            eq. (8), feature tracking
+    R_i(O^l_t) = -|| O^l_t - mean_i M(O^s_i,t, O^t_0) ||^2                 eq. (9), image tracking
+    R(O^l_t)   = R_f + ω R_i                                               eq. (10)
+
+What ours does where the text is silent, and why:
+- The squared norms are means over features and over pixels (not sums), so that ω does not depend on the image
+  size or the feature count.
+- Time: step t of an episode of T steps follows goal frame round(t / T * (K - 1)) of the K demonstration frames
+  (the demonstrations are time-normalised to K frames; the last one is held after T). So the reward says "be
+  where the demonstrations were at this share of the way", as the equations' shared index t does.
+- The average over demonstrations is the equations' 1/n sum, taken over the demonstrations the translator file
+  carries (``demos`` of them); the authors' code weighs late steps more, which ``late_weight`` offers and leaves
+  off by default: the final frames already dominate a tracking reward once the earlier ones are matched.
+- Each episode costs one translation of every demonstration frame at its start (one batch; the demonstrations'
+  own encodings are made once, and frames are decoded only for the image term); each step costs one encoding of
+  the robot's frame (none for the image term alone).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+
+from skillforge.errors import ConfigError
+from skillforge.plugins.rewards.lfd.config import TrackingRewardConfig, check_reward_config
+from skillforge.plugins.rewards.lfd.goal import Goal, TranslatedDemos
+
+
+class TrackingReward:
+    """A learned reward (:class:`skillforge.reward.ObservationReward`): needs no task quantity, only frames."""
+
+    requires: tuple[str, ...] = ()
+
+    def __init__(self, config: TrackingRewardConfig, name: str = "lfd") -> None:
+        check_reward_config(name, config)
+        self.config, self.name = config, name
+        self.demos = TranslatedDemos(config.translator, demos=config.demos, from_stroke=config.from_stroke,
+                                     untrained=config.untrained, seed=config.seed, device=config.device)
+        self.goal: Goal | None = None
+        self.horizon = 1
+        self.last_terms: dict[str, float] = {}  # the step's feature and image terms, before weighting
+
+    # ---- ObservationReward ----------------------------------------------------------------------
+    def start_episode(self, first_observation: Any, max_steps: int) -> None:
+        self.goal = self.demos.goal(self._frame(first_observation), images=self.config.image_weight > 0)
+        self.horizon = max(1, int(max_steps))
+
+    def score(self, quantities: dict[str, Any], observation: Any, step: int) -> float:
+        if self.goal is None:
+            raise RuntimeError(f"reward '{self.name}' scored a step before its episode started (start_episode)")
+        frame = self._frame(observation)
+        k = self.goal_index(step)
+        c = self.config
+        total, terms = 0.0, {}
+        if c.feature_weight:
+            z = self.demos.encode(frame)
+            terms["feature"] = -float(torch.mean((z - self.goal.features[k]) ** 2))  # eq. (8)
+            total += c.feature_weight * terms["feature"]
+        if c.image_weight:
+            image = torch.from_numpy(frame).to(self.goal.images.device).movedim(-1, 0).float().div_(127.5).sub_(1.0)
+            terms["image"] = -float(torch.mean((image - self.goal.images[k]) ** 2))  # eq. (9)
+            total += c.image_weight * terms["image"]  # eq. (10): R_f + ω R_i
+        self.last_terms = terms
+        return total * (1.0 + c.late_weight * k / max(1, self.goal.frames - 1))
+
+    # ---- helpers --------------------------------------------------------------------------------
+    def goal_index(self, step: int) -> int:
+        """The goal frame step ``step`` (1 = after the first action) is compared with."""
+        frames = self.goal.frames if self.goal is not None else self.demos.goal_frames
+        return int(min(frames - 1, round(step / self.horizon * (frames - 1))))
+
+    def _frame(self, observation: Any) -> np.ndarray:
+        frame = observation.get(self.config.image_key) if isinstance(observation, dict) else observation
+        size = self.demos.image_size
+        if frame is None:
+            raise ConfigError(f"reward '{self.name}' reads the observation's {self.config.image_key!r}, which it lacks "
+                              f"(it has {', '.join(observation)}); set reward.image_key")
+        frame = np.asarray(frame)
+        if frame.dtype != np.uint8 or frame.shape != (size, size, 3):
+            raise ConfigError(f"reward '{self.name}' reads {size} x {size} x 3 uint8 frames (its translator's), the "
+                              f"observation's {self.config.image_key!r} is {frame.dtype} {frame.shape}; set "
+                              f"task.views.image_size={size}")
+        return frame

@@ -1,0 +1,147 @@
+"""The rewards learned from video (eqs. 8-10) with the shipped translator, on real tile frames, and tile_oracle."""
+
+import numpy as np
+import pytest
+
+from skillforge.config import compose
+from skillforge.env_factory import build_env
+from skillforge.errors import ConfigError
+from skillforge.plugin_manager import load_plugins
+from skillforge.plugins.learners.context_translation.checkpoint import read_translator_file
+from skillforge.plugins.learners.context_translation.plugin import translator_file
+from skillforge.plugins.learners.context_translation.sequences import from_payload
+from skillforge.plugins.rewards.lfd.config import FeatureTrackingConfig, ImageTrackingConfig, LfdConfig
+from skillforge.plugins.rewards.lfd.goal import window_starts
+from skillforge.plugins.rewards.lfd.reward import TrackingReward
+from skillforge.plugins.rewards.tile import TileOracle, TileOracleConfig
+from skillforge.reward import ObservationReward
+
+SHIPPED = "pretrained:tile-translator"
+
+
+@pytest.fixture(scope="module")
+def plugins():
+    return load_plugins()
+
+
+@pytest.fixture(scope="module")
+def demo(plugins):
+    """A demonstration filmed in a context no translator was trained or validated on, with its first frame."""
+    env = build_env(compose(plugins.registry, ["task=tile"], need_learner=False))
+    first = env.reset(seed=20_001, options={"view": "bottom"})[0]["image"]
+    shown = env.demonstrate(25, 0, np.random.default_rng(20_001))
+    return first, shown.images["bottom"]
+
+
+def test_the_learned_rewards_and_the_oracle_are_registered(plugins):
+    registry = plugins.registry
+    for name in ("feature_tracking", "image_tracking", "lfd"):
+        assert registry.get("reward", name).plugin.name == "lfd_rewards"
+    assert registry.get("reward", "tile_oracle").plugin.name == "tile_rewards"
+
+
+def test_a_learned_reward_without_a_translator_is_refused_when_the_run_is_built(plugins):
+    resolved = compose(plugins.registry, ["task=tile", "reward=lfd"], need_learner=False)
+    with pytest.raises(ConfigError, match="reward.translator=pretrained:tile-translator"):
+        build_env(resolved)
+
+
+def test_a_translator_source_that_names_nothing_is_refused_in_one_line(tmp_path):
+    with pytest.raises(ConfigError, match="names no context translator"):
+        TrackingReward(LfdConfig(translator=str(tmp_path / "missing.pt")))
+
+
+def test_the_shipped_translator_carries_whole_demonstration_videos():
+    sequences = from_payload(read_translator_file(translator_file(SHIPPED)))
+    assert sequences.frames.shape == (16, 25, 48, 48, 3) and sequences.frames.dtype == np.uint8
+    assert set(sequences.views) == {"iso", "bottom"} and len(sequences.strokes[0]) == 25
+    assert sequences.strokes[0][0] == "reach" and sequences.strokes[0][-1] == "rest"
+
+
+@pytest.mark.parametrize("config", [FeatureTrackingConfig, LfdConfig])
+def test_the_installed_tile_scores_higher_than_the_tile_on_its_cart(config, demo):
+    """At the episode's end the goal is the demonstrations' end: a frame of the tile resting on the flanges is
+    nearer it than the context's first frame and than a frame of the tile mid-way."""
+    first, frames = demo
+    reward = TrackingReward(config(translator=SHIPPED))
+    assert isinstance(reward, ObservationReward)
+    reward.start_episode({"image": first}, 100)
+    final, start, midway = (reward.score({}, {"image": frames[k]}, 100) for k in (24, 0, 12))
+    assert final > midway > start
+    assert reward.last_terms["feature"] < 0
+
+
+def test_the_untrained_translator_of_the_same_shape_barely_tells_the_frames_apart(demo):
+    """The 'generic features' baseline: the same network with weights never trained."""
+    first, frames = demo
+    trained = TrackingReward(FeatureTrackingConfig(translator=SHIPPED))
+    generic = TrackingReward(FeatureTrackingConfig(translator=SHIPPED, untrained=True))
+    spread = {}
+    for name, reward in (("trained", trained), ("generic", generic)):
+        reward.start_episode(first, 100)
+        scores = [reward.score({}, frames[k], 100) for k in (0, 24)]
+        spread[name] = (scores[1] - scores[0]) / abs(scores[0])
+    assert spread["trained"] > 0.5 > 5 * abs(spread["generic"])
+
+
+def test_image_tracking_reads_no_features_and_lfd_adds_omega_times_the_image_term(demo):
+    first, frames = demo
+    image = TrackingReward(ImageTrackingConfig(translator=SHIPPED))
+    lfd = TrackingReward(LfdConfig(translator=SHIPPED, image_weight=0.5))
+    for reward in (image, lfd):
+        reward.start_episode(first, 10)
+    r_image = image.score({}, frames[5], 3)
+    assert set(image.last_terms) == {"image"}
+    r_lfd = lfd.score({}, frames[5], 3)
+    assert r_lfd == pytest.approx(lfd.last_terms["feature"] + 0.5 * r_image, rel=1e-5)
+
+
+def test_steps_follow_the_demonstrations_in_time_and_hold_their_end(demo):
+    first, _ = demo
+    reward = TrackingReward(LfdConfig(translator=SHIPPED, late_weight=1.0))
+    reward.start_episode(first, 48)
+    assert [reward.goal_index(s) for s in (0, 2, 24, 48, 60)] == [0, 1, 12, 24, 24]
+    assert reward.goal.features.shape == (25, 100) and reward.goal.images.shape == (25, 3, 48, 48)
+
+
+def test_frames_of_the_wrong_shape_or_a_missing_image_are_refused_in_one_line(demo):
+    first, _ = demo
+    reward = TrackingReward(LfdConfig(translator=SHIPPED))
+    with pytest.raises(ConfigError, match="task.views.image_size=48"):
+        reward.start_episode(np.zeros((64, 64, 3), np.uint8), 10)
+    reward.start_episode(first, 10)
+    with pytest.raises(ConfigError, match="reward.image_key"):
+        reward.score({}, {"proprio": np.zeros(3)}, 1)
+    with pytest.raises(ConfigError, match="uint8"):
+        reward.score({}, first.astype(np.float32), 1)
+
+
+def test_a_window_follows_each_demonstration_from_its_first_frame_of_a_move():
+    strokes = [["reach", "carry", "thread", "level"], ["reach", "carry", "carry", "level"]]
+    assert window_starts(strokes, "") == [0, 0]
+    assert window_starts(strokes, "thread") == [2, 3]  # the second skips the move between frames: its next one
+    with pytest.raises(ConfigError, match="reach, carry, thread, level"):
+        window_starts(strokes, "fly")
+
+
+def test_weights_that_make_no_reward_are_refused():
+    with pytest.raises(ConfigError, match="not both 0"):
+        TrackingReward(LfdConfig(translator=SHIPPED, feature_weight=0.0, image_weight=0.0))
+
+
+def test_the_env_starts_the_reward_from_the_first_frame_and_scores_every_step(plugins):
+    resolved = compose(plugins.registry, ["task=tile", "reward=feature_tracking", f"reward.translator={SHIPPED}",
+                                          "task.max_steps=5"], need_learner=False)
+    env = build_env(resolved)
+    env.reset(seed=3)
+    assert env.reward_fn.goal is not None and env.reward_fn.horizon == 5
+    _, reward, *_ = env.step(np.zeros(7, np.float32))
+    assert np.isfinite(reward) and reward < 0 and reward == pytest.approx(env.reward_fn.last_terms["feature"])
+
+
+def test_tile_oracle_adds_progress_installed_and_success():
+    reward = TileOracle(TileOracleConfig())
+    idle = {"progress": 0.2, "installed": False, "success": False}
+    assert reward(idle) == pytest.approx(0.2)
+    assert reward({**idle, "progress": 0.9, "installed": True}) == pytest.approx(1.4)
+    assert reward({"progress": 1.0, "installed": True, "success": True}) == pytest.approx(6.5)
