@@ -71,3 +71,26 @@ def test_the_expert_plans_a_complete_path_that_touches_nothing(env):
     assert expert is not None and expert.complete, expert.failed_at if expert else "no plan"
     phases = {w.phase for w in expert.path}
     assert {"thread", "level0", "seat", "release"} <= phases
+
+
+def test_an_episode_can_start_with_the_tile_held_under_the_cell_and_the_expert_installs_it_from_there():
+    """task.start=under_cell: the pick and the carry done (as IK skills would), the cup on, the tile tilted below
+    the flanges; the context's first frame is still the tile on its cart, as in the demonstrations."""
+    env = make_env("tile", "task.start=under_cell", "task.max_steps=150")
+    task = env.unwrapped
+    obs, _ = env.reset(seed=4)
+    tile_pos, tile_rot = task.world.tile_pose(task.data)
+    cell = task.layout.cell_center(task.config)
+    assert task.suction_on and tile_pos[2] < cell[2] and np.degrees(np.arccos(tile_rot[2, 2])) > 20
+    first = task.context_observation(obs)
+    assert np.abs(first["image"].astype(int) - obs["image"].astype(int)).mean() > 2  # the cart's frame, not this one
+    for _ in range(150):
+        obs, _, terminated, truncated, info = env.step(task.expert_action())
+        if terminated or truncated:
+            break
+    assert info["success"] and task.step_count < 140
+
+
+def test_an_unknown_start_is_refused():
+    with pytest.raises(ConfigError, match="cart or under_cell"):
+        make_env("tile", "task.start=ceiling")

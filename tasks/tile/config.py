@@ -97,8 +97,14 @@ class ActionsConfig:
     turn_scale: float = setting(0.06, "radians of tool rotation per unit action (rotation vector, world frame)")
 
 
+START_POINTS = ("cart", "under_cell")
+
+
 @dataclass(kw_only=True)
 class TileTaskConfig(TaskConfig):
+    start: str = setting("cart", "cart: each episode starts with the tile on its cart (the whole skill); under_cell: "
+                                 "with the tile held tilted under the target cell, where the expert's carry ends "
+                                 "(the part a policy learns; the context's first frame is still the cart's)")
     max_steps: int = setting(400, "steps before an episode is truncated")
     control_dt: float = setting(0.05, "seconds of simulation per env step")
     grid: GridConfig = field(default_factory=GridConfig)

@@ -29,7 +29,8 @@ from skillforge.demos.recording import Demonstration
 from skillforge.env import RobotTaskEnv
 from skillforge.errors import ConfigError
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, SceneBuilder
-from skillforge.tasks.tile.config import TileTaskConfig
+from skillforge.tasks.tile.config import START_POINTS, TileTaskConfig
+from skillforge.tasks.tile.expert import GRIP as GRIP_OFFSET
 from skillforge.tasks.tile.expert import near_yaw, thread_axis_yaw, tool_rotation
 from skillforge.tasks.tile.look import Look, view_cameras
 from skillforge.tasks.tile.scene import TILE, Layout, World, build_world, sample_layout
@@ -71,6 +72,7 @@ class TileEnv(RobotTaskEnv):
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (7,), np.float32)
         self._expert = None
         self._demonstrator = None
+        self._context_frame: dict[str, np.ndarray] | None = None
 
     def _hand_name(self) -> str:
         spec = self.robot.load_spec()
@@ -104,10 +106,43 @@ class TileEnv(RobotTaskEnv):
         self._release(at_once=True)
         self.released_at, self.still_s = None, 0.0
         self._expert = None
+        self._context_frame = None
         self._start_arm()
         mujoco.mj_forward(self.model, self.data)
         self.simulate(max(1, round(0.2 / self.model.opt.timestep)))  # the tile settles on the rails
         self.controller.reset(self.arm_qpos())
+        if self.config.start == "under_cell":
+            self._context_frame = self.observe()  # the context's first frame: the tile still on its cart
+            self._start_under_cell()
+
+    def _start_under_cell(self) -> None:
+        """Teleport to where the expert's carry ends: the arm holding the tile tilted under the target cell (the
+        pick and the carry are IK skills; what follows is the part a policy learns). The expert goes on from there."""
+        expert = self._expert
+        end = expert.carry_end() if expert is not None and expert.complete else -1
+        if end < 0:
+            raise ConfigError(f"task.start=under_cell: no planned carry reaches the target cell at "
+                              f"{self.layout.cell_center(self.config).round(3).tolist()} "
+                              f"({expert.failed_at if expert else 'no plan'}); use another seed or task.start=cart")
+        point = expert.path[end]
+        self.set_arm_qpos(point.q)
+        tile_pos = point.pos + expert.offset * point.rot[:, 2] + GRIP_OFFSET * point.rot[:, 1]
+        adr, dof = self.world.tile_joint.qposadr[0], self.world.tile_joint.dofadr[0]
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, point.rot.ravel())
+        self.data.qpos[adr:adr + 3], self.data.qpos[adr + 3:adr + 7] = tile_pos, quat
+        self.data.qvel[dof:dof + 6] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+        if not self._engage():
+            raise ConfigError("task.start=under_cell: the cup does not reach the tile at the carry's end; "
+                              "this is a bug in the tile task, please report it with the seed")
+        self.simulate(max(1, round(0.1 / self.model.opt.timestep)))  # the weld takes the load
+        self.controller.reset(self.arm_qpos())
+        expert.skip_to(end + 1)
+
+    def context_observation(self, first_observation: Any) -> Any:
+        """The tile on its cart, also when the episode starts under the cell: what the demonstrations start from."""
+        return self._context_frame if self._context_frame is not None else first_observation
 
     def _start_arm(self) -> None:
         """The arm ready under the tile on the cart, the tool pointing up (a teleport: resets only). IK is seeded
@@ -323,6 +358,8 @@ def check_config(config: TileTaskConfig) -> None:
     if config.tile.size >= config.grid.pitch - config.grid.web_thickness:
         problems.append(f"task.tile.size={config.tile.size} must fit between the webs "
                         f"({config.grid.pitch - config.grid.web_thickness:.3f} m)")
+    if config.start not in START_POINTS:
+        problems.append(f"task.start={config.start!r} is unknown; choose {' or '.join(START_POINTS)}")
     if not config.views.names or len(set(config.views.names)) != len(config.views.names):
         problems.append("task.views.names must name each view once")
     unknown = [v for v in config.views.names if v not in ("iso", "bottom", "side")]

@@ -118,6 +118,7 @@ class Waypoint:
     phase: str
     hold: int = 0  # steps to stay once there
     slow: bool = False
+    q: np.ndarray | None = None  # the arm's posture there, as planning solved it (None past a failure)
 
 
 class TileExpert:
@@ -218,7 +219,7 @@ class TileExpert:
             q = self._check(q, p, r, "carry", k / steps)
             if q is None:
                 return path, None
-            path.append(Waypoint(p, r, True, "carry", 0, False))
+            path.append(Waypoint(p, r, True, "carry", 0, False, q))
         return path, q
 
     def _check(self, q: np.ndarray, p: np.ndarray, r: np.ndarray, name: str, s: float) -> np.ndarray | None:
@@ -269,11 +270,20 @@ class TileExpert:
                 if q is not None:
                     q = self._check(q, p, r, name, s)
                 last = k == steps
-                path.append(Waypoint(p, r, suction, name, hold if last else 0, slow))
+                path.append(Waypoint(p, r, suction, name, hold if last else 0, slow, q))
             pos, rot = target_pos, target_rot
         return path, q
 
     # ---- acting -------------------------------------------------------------------------------
+    def carry_end(self) -> int:
+        """The index of the carry's last waypoint: where the arm holds the tile tilted under the target cell, and
+        the part of the skill that a policy learns begins (the threading). -1 when the plan has none."""
+        return max((k for k, w in enumerate(self.path) if w.phase == "carry"), default=-1)
+
+    def skip_to(self, index: int) -> None:
+        """Go on from waypoint ``index`` as if the path up to it had been followed (the env put the arm there)."""
+        self.index, self.waited = index, 0
+
     @property
     def phase(self) -> str:
         return self.path[min(self.index, len(self.path) - 1)].phase
