@@ -94,3 +94,23 @@ def test_an_episode_can_start_with_the_tile_held_under_the_cell_and_the_expert_i
 def test_an_unknown_start_is_refused():
     with pytest.raises(ConfigError, match="cart or under_cell"):
         make_env("tile", "task.start=ceiling")
+
+
+def test_with_release_at_end_the_last_step_lets_go_and_is_judged_after_the_tile_settled():
+    """A fixed-length segment: the cup ignores the action, and the expert's moves up to its release, run for
+    exactly that many steps, end in an installed tile on the last step."""
+    free = make_env("tile", "task.start=under_cell", "task.max_steps=150", "task.views.render=false")
+    free.reset(seed=5)
+    steps = 0
+    while free.unwrapped._expert.phase != "release":
+        free.step(free.unwrapped.expert_action())
+        steps += 1
+    env = make_env("tile", "task.start=under_cell", "task.release=at_end", f"task.max_steps={steps}",
+                   "task.views.render=false")
+    env.reset(seed=5)
+    for k in range(steps):
+        action = env.unwrapped.expert_action()
+        action[6] = -1.0  # the cup holds anyway
+        _, _, terminated, truncated, info = env.step(action)
+        assert env.unwrapped.suction_on == (k < steps - 1)
+    assert terminated and not truncated and info["success"]

@@ -98,6 +98,7 @@ class ActionsConfig:
 
 
 START_POINTS = ("cart", "under_cell")
+RELEASES = ("action", "at_end")
 
 
 @dataclass(kw_only=True)
@@ -105,6 +106,10 @@ class TileTaskConfig(TaskConfig):
     start: str = setting("cart", "cart: each episode starts with the tile on its cart (the whole skill); under_cell: "
                                  "with the tile held tilted under the target cell, where the expert's carry ends "
                                  "(the part a policy learns; the context's first frame is still the cart's)")
+    release: str = setting("action", "action: the cup follows the action's last entry; at_end: it holds whatever the "
+                                     "action says until the episode's last step, which lets go, backs the arm off "
+                                     "downward while the tile settles for success.still_time, and is judged then (a "
+                                     "fixed-length learned segment with no release to discover)")
     max_steps: int = setting(400, "steps before an episode is truncated")
     control_dt: float = setting(0.05, "seconds of simulation per env step")
     grid: GridConfig = field(default_factory=GridConfig)

@@ -6,7 +6,8 @@ with a vacuum cup between the finger pads (``suction``). Success is judged by ph
 the tile rests on the target cell's flanges, level within 2 degrees, centred within 15 mm, and stays so
 for a second after the cup let go.
 
-Action (7,): tool motion (dx, dy, dz) and rotation vector (world frame), scaled, and the cup (> 0: on).
+Action (7,): tool motion (dx, dy, dz) and rotation vector (world frame), scaled, and the cup (> 0: on; with
+``task.release=at_end`` the cup holds until the last step instead).
 Observation (Dict): ``image`` (one view, uint8 SxSx3; the episode's view, see ``evaluation_cases``),
 ``proprio`` (11: tool position - cell centre, the tool's x and z axes, cup engaged, step fraction) and
 ``privileged`` (9: tile position - cell centre, its x and z axes), for an asymmetric critic.
@@ -29,7 +30,7 @@ from skillforge.demos.recording import Demonstration
 from skillforge.env import RobotTaskEnv
 from skillforge.errors import ConfigError
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, SceneBuilder
-from skillforge.tasks.tile.config import START_POINTS, TileTaskConfig
+from skillforge.tasks.tile.config import RELEASES, START_POINTS, TileTaskConfig
 from skillforge.tasks.tile.expert import GRIP as GRIP_OFFSET
 from skillforge.tasks.tile.expert import near_yaw, thread_axis_yaw, tool_rotation
 from skillforge.tasks.tile.look import Look, view_cameras
@@ -208,7 +209,8 @@ class TileEnv(RobotTaskEnv):
         a = self.config.actions
         q = self.controller.command(self.arm_qpos(), action[:3] * a.move_scale, action[3:6] * a.turn_scale)
         self.set_arm_targets(q)
-        want = bool(action[6] > 0.0)
+        at_end = self.config.release == "at_end"
+        want = self.suction_on if at_end else bool(action[6] > 0.0)  # at_end: the cup keeps what it has
         if want and not self.suction_on:
             self._engage()
         elif not want and self.suction_on:
@@ -217,6 +219,18 @@ class TileEnv(RobotTaskEnv):
         if self.suction_on and self._suction_force() > self.config.suction.max_force:
             self._release()  # the cup tore off: the tile falls
         self._track_stillness()
+        if at_end and self.step_count + 1 >= self.config.max_steps:
+            self._let_go_and_settle()
+
+    def _let_go_and_settle(self) -> None:
+        """The end of a fixed-length segment: the cup lets go, the arm backs off downward (as the expert's retreat
+        does) while the tile settles for the success time, and the step is judged after that."""
+        self._release()
+        periods = int(np.ceil(self.config.success.still_time / self.control_dt + 1e-9)) + 2
+        for _ in range(periods):
+            self.set_arm_targets(self.controller.command(self.arm_qpos(), np.array([0.0, 0.0, -0.01]), np.zeros(3)))
+            self.simulate()
+            self._track_stillness()
 
     # ---- the vacuum cup ------------------------------------------------------------------------
     def _engage(self) -> bool:
@@ -358,6 +372,8 @@ def check_config(config: TileTaskConfig) -> None:
     if config.tile.size >= config.grid.pitch - config.grid.web_thickness:
         problems.append(f"task.tile.size={config.tile.size} must fit between the webs "
                         f"({config.grid.pitch - config.grid.web_thickness:.3f} m)")
+    if config.release not in RELEASES:
+        problems.append(f"task.release={config.release!r} is unknown; choose {' or '.join(RELEASES)}")
     if config.start not in START_POINTS:
         problems.append(f"task.start={config.start!r} is unknown; choose {' or '.join(START_POINTS)}")
     if not config.views.names or len(set(config.views.names)) != len(config.views.names):
