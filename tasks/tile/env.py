@@ -39,6 +39,7 @@ from skillforge.tasks.tile.scene import TILE, Layout, World, build_world, sample
 _PROPRIO = 11
 _PRIVILEGED = 9
 GRIP_TURNS = (0.0, np.pi / 2, -np.pi / 2, np.pi)
+UNDER_CELL_TRIES = 5  # contexts drawn for a task.start=under_cell episode until the expert's carry can be planned
 START_TRIES = 2  # start postures planned from before the first is kept anyway (the carry is in joint space)
 
 
@@ -99,6 +100,25 @@ class TileEnv(RobotTaskEnv):
         self.view = options.get("view", self.config.views.names[0])
         if self.view not in self.config.views.names:
             raise ConfigError(f"view {self.view!r} is not one of task.views.names ({', '.join(self.config.views.names)})")
+        under_cell = self.config.start == "under_cell"
+        for attempt in range(UNDER_CELL_TRIES if under_cell else 1):
+            if attempt:  # the carry of the last context cannot be planned: another one, from a fresh state
+                mujoco.mj_resetData(self.model, self.data)
+                self.set_arm_qpos(self.robot.home_qpos)
+                self.start_gripper_open()
+            self._set_context(rng, options)
+            if not under_cell:
+                return
+            if self._expert is None:
+                from skillforge.tasks.tile.expert import TileExpert
+
+                self._expert = TileExpert(self)  # from the posture _start_arm fell back to
+            if self._expert.complete:
+                break
+        self._context_frame = self.observe()  # the context's first frame: the tile still on its cart
+        self._start_under_cell()
+
+    def _set_context(self, rng: np.random.Generator, options: dict[str, Any]) -> None:
         self.layout = sample_layout(self.config, rng, options.get("target"))
         self.world.place(self.model, self.data, self.layout, rng)
         view_cameras(self.model, self.config, rng)
@@ -112,9 +132,6 @@ class TileEnv(RobotTaskEnv):
         mujoco.mj_forward(self.model, self.data)
         self.simulate(max(1, round(0.2 / self.model.opt.timestep)))  # the tile settles on the rails
         self.controller.reset(self.arm_qpos())
-        if self.config.start == "under_cell":
-            self._context_frame = self.observe()  # the context's first frame: the tile still on its cart
-            self._start_under_cell()
 
     def _start_under_cell(self) -> None:
         """Teleport to where the expert's carry ends: the arm holding the tile tilted under the target cell (the

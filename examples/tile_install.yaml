@@ -1,0 +1,32 @@
+# The learned part of ceiling-tile installation, trained with rsl-rl's PPO from the reward learned from video
+# (eq. 10) alone: each episode starts with the tile held tilted under the target cell (the pick and the carry are
+# IK skills), the policy moves it for max_steps steps, the cup lets go on the last one and the tile settles; the
+# env's success flag is logged, never fed to the learner. The actor sees proprioception (the tool's pose relative
+# to the target cell, the time); the reward sees the camera.
+#   .venv/bin/skillforge run config=examples/tile_install.yaml
+#   .venv/bin/skillforge run config=examples/tile_install.yaml reward=tile_oracle      # the ground-truth yardstick
+select:
+  task: tile
+  learner: ppo
+  reward: lfd
+task:
+  start: under_cell
+  release: at_end
+  max_steps: 60
+  actions:
+    move_scale: 0.035
+    turn_scale: 0.1
+reward:
+  translator: pretrained:tile-translator
+  from_stroke: thread
+  image_weight: 0.1
+learner:
+  max_iterations: 500
+  max_wall_time_s: 7200
+  rollout_steps: 480
+  save_every: 25
+  eval_episodes: 2
+  actor:
+    observations: [proprio]
+    hidden_dims: [128, 128]
+    init_std: 0.5
