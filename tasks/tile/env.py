@@ -332,9 +332,9 @@ class TileEnv(RobotTaskEnv):
     # ---- observations ------------------------------------------------------------------------
     def observe(self) -> dict[str, np.ndarray]:
         size = self.config.views.image_size
-        if self.config.views.render:
-            images = self.render_cameras()
-            image = images[self.view]
+        if self.config.views.render:  # the episode's view only: the others would double the cost of a step
+            image = self.renderer.render(self.data, self.view)
+            self.last_images = {self.view: image}
         else:
             image = np.zeros((size, size, 3), np.uint8)
         cell = self.layout.cell_center(self.config) if self.layout else np.zeros(3)
