@@ -114,3 +114,16 @@ def test_with_release_at_end_the_last_step_lets_go_and_is_judged_after_the_tile_
         _, _, terminated, truncated, info = env.step(action)
         assert env.unwrapped.suction_on == (k < steps - 1)
     assert terminated and not truncated and info["success"]
+
+
+def test_a_context_pool_replays_the_same_contexts_and_plans_each_once():
+    env = make_env("tile", "task.start=under_cell", "task.context_pool=2", "task.views.episode_view=random")
+    task = env.unwrapped
+    seen: dict[tuple, np.ndarray] = {}
+    for seed in range(6):
+        obs, _ = env.reset(seed=seed)
+        key = (tuple(task.layout.cell_center(task.config).round(6)), task.view)
+        if key in seen:
+            assert np.array_equal(seen[key], obs["image"])  # the same context, the same start, the same frame
+        seen[key] = obs["image"]
+    assert len(task._planned) == 2 and {view for _, view in seen} == {"iso", "bottom"}

@@ -70,6 +70,8 @@ class ViewsConfig:
                                  "half that in z (m)")
     aim_jitter: float = setting(0.08, "jitter of the point it looks at, uniform per axis (m)")
     render: bool = setting(True, "false: skip rendering, the images stay black")
+    episode_view: str = setting("first", "the view an episode is seen through when the reset names none: first (of "
+                                         "names) or random (one of names per episode)")
 
 
 @dataclass(kw_only=True)
@@ -110,6 +112,9 @@ class TileTaskConfig(TaskConfig):
                                      "action says until the episode's last step, which lets go, backs the arm off "
                                      "downward while the tile settles for success.still_time, and is judged then (a "
                                      "fixed-length learned segment with no release to discover)")
+    context_pool: int = setting(0, "0: every episode a fresh context; N: each episode draws one of N fixed contexts "
+                                   "(seeds 1000000 + 0..N-1), whose start is planned once and kept, so that later "
+                                   "resets plan nothing (for training; evaluations draw fresh contexts)")
     max_steps: int = setting(400, "steps before an episode is truncated")
     control_dt: float = setting(0.05, "seconds of simulation per env step")
     grid: GridConfig = field(default_factory=GridConfig)

@@ -15,6 +15,7 @@ Observation (Dict): ``image`` (one view, uint8 SxSx3; the episode's view, see ``
 
 from __future__ import annotations
 
+import copy
 import itertools
 import math
 from collections.abc import Callable
@@ -39,6 +40,7 @@ from skillforge.tasks.tile.scene import TILE, Layout, World, build_world, sample
 _PROPRIO = 11
 _PRIVILEGED = 9
 GRIP_TURNS = (0.0, np.pi / 2, -np.pi / 2, np.pi)
+POOL_SEED = 1_000_000  # pooled contexts are drawn from seeds POOL_SEED + 0 .. context_pool - 1
 UNDER_CELL_TRIES = 5  # contexts drawn for a task.start=under_cell episode until the expert's carry can be planned
 START_TRIES = 2  # start postures planned from before the first is kept anyway (the carry is in joint space)
 
@@ -75,6 +77,7 @@ class TileEnv(RobotTaskEnv):
         self._expert = None
         self._demonstrator = None
         self._context_frame: dict[str, np.ndarray] | None = None
+        self._planned: dict[tuple, tuple[np.ndarray, Any]] = {}  # a pooled context's start posture and expert
 
     def _hand_name(self) -> str:
         spec = self.robot.load_spec()
@@ -97,7 +100,9 @@ class TileEnv(RobotTaskEnv):
     # ---- an episode --------------------------------------------------------------------------
     def reset_task(self, rng: np.random.Generator) -> None:
         options = self.reset_options
-        self.view = options.get("view", self.config.views.names[0])
+        names = self.config.views.names
+        chosen = names[int(rng.integers(len(names)))] if self.config.views.episode_view == "random" else names[0]
+        self.view = options.get("view", chosen)
         if self.view not in self.config.views.names:
             raise ConfigError(f"view {self.view!r} is not one of task.views.names ({', '.join(self.config.views.names)})")
         under_cell = self.config.start == "under_cell"
@@ -106,7 +111,9 @@ class TileEnv(RobotTaskEnv):
                 mujoco.mj_resetData(self.model, self.data)
                 self.set_arm_qpos(self.robot.home_qpos)
                 self.start_gripper_open()
-            self._set_context(rng, options)
+            pooled = int(rng.integers(self.config.context_pool)) if self.config.context_pool else None
+            context_rng = np.random.default_rng(POOL_SEED + pooled) if pooled is not None else rng
+            self._set_context(context_rng, options, pooled)
             if not under_cell:
                 return
             if self._expert is None:
@@ -118,7 +125,8 @@ class TileEnv(RobotTaskEnv):
         self._context_frame = self.observe()  # the context's first frame: the tile still on its cart
         self._start_under_cell()
 
-    def _set_context(self, rng: np.random.Generator, options: dict[str, Any]) -> None:
+    def _set_context(self, rng: np.random.Generator, options: dict[str, Any], pooled: int | None = None) -> None:
+        """Draw a context from ``rng`` and plan the arm's start in it; a pooled context's plan is made once."""
         self.layout = sample_layout(self.config, rng, options.get("target"))
         self.world.place(self.model, self.data, self.layout, rng)
         view_cameras(self.model, self.config, rng)
@@ -128,7 +136,17 @@ class TileEnv(RobotTaskEnv):
         self.released_at, self.still_s = None, 0.0
         self._expert = None
         self._context_frame = None
-        self._start_arm()
+        key = (pooled, repr(options.get("target")))
+        if pooled is not None and key in self._planned:
+            q_start, expert = self._planned[key]
+            self.set_arm_qpos(q_start)
+            self._expert = copy.copy(expert) if expert is not None else None
+            if self._expert is not None:
+                self._expert.skip_to(0)
+        else:
+            self._start_arm()
+            if pooled is not None:
+                self._planned[key] = (self.arm_qpos(), copy.copy(self._expert) if self._expert else None)
         mujoco.mj_forward(self.model, self.data)
         self.simulate(max(1, round(0.2 / self.model.opt.timestep)))  # the tile settles on the rails
         self.controller.reset(self.arm_qpos())
@@ -389,6 +407,10 @@ def check_config(config: TileTaskConfig) -> None:
     if config.tile.size >= config.grid.pitch - config.grid.web_thickness:
         problems.append(f"task.tile.size={config.tile.size} must fit between the webs "
                         f"({config.grid.pitch - config.grid.web_thickness:.3f} m)")
+    if config.views.episode_view not in ("first", "random"):
+        problems.append(f"task.views.episode_view={config.views.episode_view!r} is unknown; choose first or random")
+    if config.context_pool < 0:
+        problems.append(f"task.context_pool={config.context_pool} must be >= 0")
     if config.release not in RELEASES:
         problems.append(f"task.release={config.release!r} is unknown; choose {' or '.join(RELEASES)}")
     if config.start not in START_POINTS:
