@@ -12,7 +12,10 @@ select:
 task:
   start: under_cell
   release: at_end
-  max_steps: 60
+  max_steps: 80
+  context_pool: 128
+  views:
+    episode_view: random
   actions:
     move_scale: 0.035
     turn_scale: 0.1
@@ -23,7 +26,7 @@ reward:
 learner:
   max_iterations: 500
   max_wall_time_s: 7200
-  rollout_steps: 480
+  rollout_steps: 640
   save_every: 25
   eval_episodes: 2
   actor:

@@ -145,3 +145,14 @@ def test_tile_oracle_adds_progress_installed_and_success():
     assert reward(idle) == pytest.approx(0.2)
     assert reward({**idle, "progress": 0.9, "installed": True}) == pytest.approx(1.4)
     assert reward({"progress": 1.0, "installed": True, "success": True}) == pytest.approx(6.5)
+
+
+def test_a_context_seen_again_reuses_its_translated_goal(demo):
+    first, frames = demo
+    reward = TrackingReward(LfdConfig(translator=SHIPPED))
+    reward.start_episode(first, 10)
+    goal = reward.goal
+    reward.start_episode(frames[3], 10)
+    assert reward.goal is not goal
+    reward.start_episode(first.copy(), 10)
+    assert reward.goal is goal

@@ -8,6 +8,7 @@ number of frames before the average: frame j of the goal is every demonstration 
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,6 +20,8 @@ from skillforge.plugins.learners.context_translation.checkpoint import load_tran
 from skillforge.plugins.learners.context_translation.images import frames_to_tensor
 from skillforge.plugins.learners.context_translation.model import ContextTranslator
 from skillforge.plugins.learners.context_translation.sequences import DemoSequences, from_payload
+
+GOAL_CACHE = 512  # goals kept per reward (about 0.7 MB each with the image term)
 
 
 @dataclass(frozen=True)
@@ -92,13 +95,25 @@ class TranslatedDemos:
         self.goal_frames = frames
         index = np.stack([resample_indices(s, frames, frames) for s in starts])  # (N, K)
         picked = np.take_along_axis(self.sequences.frames, index[:, :, None, None, None], axis=1)
+        self._cache: dict[tuple[bytes, bool], Goal] = {}
         with torch.no_grad():  # En_s(O^s) does not depend on the context: encoded once, not every episode
             self._z_sources = self.model.encoder(frames_to_tensor(picked.reshape(-1, *picked.shape[2:]), device))[0]
 
-    @torch.no_grad()
     def goal(self, first_frame: np.ndarray, images: bool = True) -> Goal:
         """Every demonstration frame in the context of ``first_frame`` (uint8 H x W x 3), averaged over demos; the
-        decoded frames only with ``images`` (eq. 9 needs them, eq. 8 not, and decoding is most of the cost)."""
+        decoded frames only with ``images`` (eq. 9 needs them, eq. 8 not, and decoding is most of the cost). The
+        last ``GOAL_CACHE`` goals are kept: a context seen again (a training pool's) costs nothing."""
+        key = (hashlib.blake2b(np.ascontiguousarray(first_frame).tobytes(), digest_size=16).digest(), images)
+        goal = self._cache.pop(key, None)
+        if goal is None:
+            goal = self._translate(first_frame, images)
+            if len(self._cache) >= GOAL_CACHE:
+                self._cache.pop(next(iter(self._cache)))
+        self._cache[key] = goal  # most recent last
+        return goal
+
+    @torch.no_grad()
+    def _translate(self, first_frame: np.ndarray, images: bool) -> Goal:
         model, batch = self.model, len(self._z_sources)
         z_context, maps = model.encode_context(frames_to_tensor(first_frame[None], self.device))
         z_trans = model.translator(self._z_sources, z_context.expand(batch, -1))  # T(z_s, z_t)
