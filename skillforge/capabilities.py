@@ -133,6 +133,16 @@ class Demonstrates(Protocol):
     def demonstrate(self, frames: int, viewing_size: int, rng: np.random.Generator) -> Demonstration: ...
 
 
+@runtime_checkable
+class Retreats(Protocol):
+    """Which way is away from what the tool just handled, when that is not up (a tile pressed up into a ceiling).
+
+    Called by: the ``retreat`` skill, once when it begins. Returns: a world unit vector.
+    """
+
+    def retreat_direction(self) -> np.ndarray: ...
+
+
 CAPABILITIES: dict[str, tuple[type, str]] = {
     "expert": (ExpertTask, "learner=scripted and learner=dagger"),
     "evaluation_cases": (EvaluationCases, "skillforge eval tables per case and group"),
@@ -140,6 +150,7 @@ CAPABILITIES: dict[str, tuple[type, str]] = {
     "approach_yaws": (ApproachYaws, "move_to(above=) and place(at=) turn the jaw by themselves"),
     "image_view": (ImageView, "policies checked against the view they were trained on"),
     "demonstrates": (Demonstrates, "skillforge demos: demonstration videos by a demonstrator other than the robot"),
+    "retreats": (Retreats, "retreat moves away along the task's own direction instead of up"),
 }
 
 

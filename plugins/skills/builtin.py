@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from skillforge.capabilities import ApproachYaws, ImageView
+from skillforge.capabilities import ApproachYaws, ImageView, Retreats
 from skillforge.errors import SkillError
 from skillforge.hooks import hookimpl
 from skillforge.skills.base import Outcome, Skill, SkillConfig, SkillResult, as_vector
@@ -179,14 +179,19 @@ class Place(Skill):
 
 @dataclass(kw_only=True)
 class RetreatConfig(LiftConfig):
-    height: float = field(default=0.15, metadata={"help": "metres to move the TCP up"})
+    height: float = field(default=0.15, metadata={"help": "metres to move the TCP away (up, or the task's way)"})
     require_object: bool = field(default=False, metadata={"help": "fail if the jaws are (or become) empty"})
 
 
 class Retreat(Lift):
-    """Move straight up, away from what was just handled: a lift that needs nothing in the jaws."""
+    """Move straight away from what was just handled: up, or the task's own way (``Retreats``); a lift that needs
+    nothing in the jaws."""
 
     name = "retreat"
+
+    def begin(self, ex):
+        away = ex.task.retreat_direction() if isinstance(ex.task, Retreats) else np.array([0.0, 0.0, 1.0])
+        self.target = ex.tcp() + self.config.height * np.asarray(away, dtype=float)
 
 
 @dataclass(kw_only=True)
@@ -309,7 +314,8 @@ def skillforge_register_skills(registrar) -> None:
     registrar.add("close_gripper", CloseGripper, GripperConfig, "close the jaws on what is between them")
     registrar.add("lift", Lift, LiftConfig, "raise the TCP by height= metres, holding on", positional=("height",))
     registrar.add("place", Place, PlaceConfig, "carry over at= a named thing, descend and release", positional=("at",))
-    registrar.add("retreat", Retreat, RetreatConfig, "move straight up by height=", positional=("height",))
+    registrar.add("retreat", Retreat, RetreatConfig, "move straight away (up, or the task's way) by height=",
+                  positional=("height",))
     registrar.add("wait", Wait, WaitConfig, "hold still for seconds= of simulated time", positional=("seconds",))
     registrar.add("policy", PolicySkill, PolicyConfig, "a trained policy in the task's action space",
                   positional=("checkpoint",))

@@ -43,6 +43,23 @@ class SkillExecutor:
             self.env.record_step(action, float(reward), False, False, self.last_info)
         self.steps += 1
 
+    def act(self, action: np.ndarray) -> None:
+        """One control period with an action of the task's own space that is not an episode step (a scripted
+        skill's, the task's expert's): the task's step count and time limit do not move; traced like ``control``."""
+        space = self.task.action_space
+        action = np.asarray(action, dtype=float)
+        if action.shape != space.shape or not np.all(np.isfinite(action)):
+            raise SkillError(f"act(): action {action.tolist()} must be {space.shape[0]} finite numbers")
+        action = np.clip(action, space.low, space.high)
+        self.task.apply_action(action)
+        self.last_obs = self.task.observe()
+        quantities = self.task.last_quantities = self.task.quantities()
+        reward = self.task.reward(quantities, self.last_obs)
+        self.last_info = {"success": bool(quantities["success"]), "quantities": quantities}
+        if isinstance(self.env, TracedEnv):
+            self.env.record_step(action, float(reward), False, False, self.last_info)
+        self.steps += 1
+
     def env_step(self, action: np.ndarray):
         """One step of the task's own action space (what a learned policy outputs)."""
         obs, reward, terminated, truncated, info = self.env.step(action)

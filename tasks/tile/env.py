@@ -30,6 +30,7 @@ from skillforge.controller import PoseController
 from skillforge.demos.recording import Demonstration
 from skillforge.env import RobotTaskEnv
 from skillforge.errors import ConfigError
+from skillforge.reward import ObservationReward
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, SceneBuilder
 from skillforge.tasks.tile.config import RELEASES, START_POINTS, TileTaskConfig
 from skillforge.tasks.tile.expert import GRIP as GRIP_OFFSET
@@ -77,6 +78,7 @@ class TileEnv(RobotTaskEnv):
         self._expert = None
         self._demonstrator = None
         self._context_frame: dict[str, np.ndarray] | None = None
+        self.in_segment = False  # in the learned part of the skill (task.release=at_end applies there only)
         self._planned: dict[tuple, tuple[np.ndarray, Any]] = {}  # a pooled context's start posture and expert
 
     def _hand_name(self) -> str:
@@ -106,6 +108,7 @@ class TileEnv(RobotTaskEnv):
         if self.view not in self.config.views.names:
             raise ConfigError(f"view {self.view!r} is not one of task.views.names ({', '.join(self.config.views.names)})")
         under_cell = self.config.start == "under_cell"
+        self.in_segment = False
         for attempt in range(UNDER_CELL_TRIES if under_cell else 1):
             if attempt:  # the carry of the last context cannot be planned: another one, from a fresh state
                 mujoco.mj_resetData(self.model, self.data)
@@ -124,6 +127,7 @@ class TileEnv(RobotTaskEnv):
                 break
         self._context_frame = self.observe()  # the context's first frame: the tile still on its cart
         self._start_under_cell()
+        self.in_segment = True
 
     def _set_context(self, rng: np.random.Generator, options: dict[str, Any], pooled: int | None = None) -> None:
         """Draw a context from ``rng`` and plan the arm's start in it; a pooled context's plan is made once."""
@@ -178,7 +182,41 @@ class TileEnv(RobotTaskEnv):
 
     def context_observation(self, first_observation: Any) -> Any:
         """The tile on its cart, also when the episode starts under the cell: what the demonstrations start from."""
-        return self._context_frame if self._context_frame is not None else first_observation
+        if self._context_frame is None:
+            self._context_frame = first_observation
+        return self._context_frame
+
+    def begin_segment(self) -> None:
+        """The learned part of the skill starts now (a pick skill calls this under the cell): the step count and
+        ``max_steps`` start again, ``task.release=at_end`` counts from here, and a reward learned from video starts
+        its episode here, from the context's first frame."""
+        self.step_count = 0
+        self.in_segment = True
+        self.controller.reset(self.arm_qpos())
+        if isinstance(self.reward_fn, ObservationReward):
+            self.reward_fn.start_episode(self.context_observation(self.observe()), self.max_episode_steps)
+
+    def retreat_direction(self) -> np.ndarray:
+        """Retreats: away from a tile just set on the flanges is down."""
+        return np.array([0.0, 0.0, -1.0])
+
+    def control_step(self, target_pos: np.ndarray, yaw: float | None = None, gripper_closed: bool | None = None,
+                     max_step: float = 0.03) -> None:
+        """SkillControl: the tool toward ``target_pos`` keeping its orientation (it points up at the tile);
+        ``gripper_closed`` is the cup (True: on). ``yaw`` is ignored."""
+        if np.linalg.norm(self.controller.target_pos - self.tcp_pos()) > 0.05:  # something else moved the arm
+            self.controller.reset(self.arm_qpos())
+        delta = np.asarray(target_pos, dtype=float) - self.controller.target_pos
+        distance = float(np.linalg.norm(delta))
+        if distance > max_step:
+            delta *= max_step / distance
+        self.set_arm_targets(self.controller.command(self.arm_qpos(), delta, np.zeros(3)))
+        if gripper_closed is True and not self.suction_on:
+            self._engage()
+        elif gripper_closed is False and self.suction_on:
+            self._release()
+        self.simulate()
+        self._track_stillness()
 
     def _start_arm(self) -> None:
         """The arm ready under the tile on the cart, the tool pointing up (a teleport: resets only). IK is seeded
@@ -244,7 +282,7 @@ class TileEnv(RobotTaskEnv):
         a = self.config.actions
         q = self.controller.command(self.arm_qpos(), action[:3] * a.move_scale, action[3:6] * a.turn_scale)
         self.set_arm_targets(q)
-        at_end = self.config.release == "at_end"
+        at_end = self.config.release == "at_end" and self.in_segment
         want = self.suction_on if at_end else bool(action[6] > 0.0)  # at_end: the cup keeps what it has
         if want and not self.suction_on:
             self._engage()
@@ -365,13 +403,18 @@ class TileEnv(RobotTaskEnv):
                 "privileged": np.clip(privileged, -10, 10).astype(np.float32)}
 
     # ---- capabilities (skillforge.capabilities) ----------------------------------------------
-    def expert_action(self) -> np.ndarray:
-        """ExpertTask: pick from below, tilt, thread up through the cell, level, turn back, lower, let go."""
+    @property
+    def scripted_expert(self):
+        """The episode's scripted expert (``tasks/tile/expert.py``), planned on first use."""
         from skillforge.tasks.tile.expert import TileExpert
 
         if self._expert is None:
             self._expert = TileExpert(self)
-        return self._expert.action()
+        return self._expert
+
+    def expert_action(self) -> np.ndarray:
+        """ExpertTask: pick from below, tilt, thread up through the cell, level, turn back, lower, let go."""
+        return self.scripted_expert.action()
 
     def demonstrate(self, frames: int, viewing_size: int, rng: np.random.Generator) -> Demonstration:
         """Demonstrates: a person's hands install the tile while the robot stands by (tasks/tile/demonstrator.py)."""
