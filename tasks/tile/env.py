@@ -16,7 +16,6 @@ Observation (Dict): ``image`` (one view, uint8 SxSx3; the episode's view, see ``
 from __future__ import annotations
 
 import copy
-import itertools
 import math
 from collections.abc import Callable
 from typing import Any
@@ -33,17 +32,14 @@ from skillforge.errors import ConfigError
 from skillforge.reward import ObservationReward
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, SceneBuilder
 from skillforge.tasks.tile.config import RELEASES, START_POINTS, TileTaskConfig
-from skillforge.tasks.tile.expert import GRIP as GRIP_OFFSET
-from skillforge.tasks.tile.expert import near_yaw, thread_axis_yaw, tool_rotation
 from skillforge.tasks.tile.look import Look, view_cameras
 from skillforge.tasks.tile.scene import TILE, Layout, World, build_world, sample_layout
+from skillforge.tasks.tile.start import plan_start, start_under_cell
 
 _PROPRIO = 11
 _PRIVILEGED = 9
-GRIP_TURNS = (0.0, np.pi / 2, -np.pi / 2, np.pi)
 POOL_SEED = 1_000_000  # pooled contexts are drawn from seeds POOL_SEED + 0 .. context_pool - 1
 UNDER_CELL_TRIES = 5  # contexts drawn for a task.start=under_cell episode until the expert's carry can be planned
-START_TRIES = 2  # start postures planned from before the first is kept anyway (the carry is in joint space)
 
 
 class TileEnv(RobotTaskEnv):
@@ -122,11 +118,11 @@ class TileEnv(RobotTaskEnv):
             if self._expert is None:
                 from skillforge.tasks.tile.expert import TileExpert
 
-                self._expert = TileExpert(self)  # from the posture _start_arm fell back to
+                self._expert = TileExpert(self)  # from the posture plan_start fell back to
             if self._expert.complete:
                 break
         self._context_frame = self.observe()  # the context's first frame: the tile still on its cart
-        self._start_under_cell()
+        start_under_cell(self)
         self.in_segment = True
 
     def _set_context(self, rng: np.random.Generator, options: dict[str, Any], pooled: int | None = None) -> None:
@@ -148,37 +144,12 @@ class TileEnv(RobotTaskEnv):
             if self._expert is not None:
                 self._expert.skip_to(0)
         else:
-            self._start_arm()
+            plan_start(self)
             if pooled is not None:
                 self._planned[key] = (self.arm_qpos(), copy.copy(self._expert) if self._expert else None)
         mujoco.mj_forward(self.model, self.data)
         self.simulate(max(1, round(0.2 / self.model.opt.timestep)))  # the tile settles on the rails
         self.controller.reset(self.arm_qpos())
-
-    def _start_under_cell(self) -> None:
-        """Teleport to where the expert's carry ends: the arm holding the tile tilted under the target cell (the
-        pick and the carry are IK skills; what follows is the part a policy learns). The expert goes on from there."""
-        expert = self._expert
-        end = expert.carry_end() if expert is not None and expert.complete else -1
-        if end < 0:
-            raise ConfigError(f"task.start=under_cell: no planned carry reaches the target cell at "
-                              f"{self.layout.cell_center(self.config).round(3).tolist()} "
-                              f"({expert.failed_at if expert else 'no plan'}); use another seed or task.start=cart")
-        point = expert.path[end]
-        self.set_arm_qpos(point.q)
-        tile_pos = point.pos + expert.offset * point.rot[:, 2] + GRIP_OFFSET * point.rot[:, 1]
-        adr, dof = self.world.tile_joint.qposadr[0], self.world.tile_joint.dofadr[0]
-        quat = np.empty(4)
-        mujoco.mju_mat2Quat(quat, point.rot.ravel())
-        self.data.qpos[adr:adr + 3], self.data.qpos[adr + 3:adr + 7] = tile_pos, quat
-        self.data.qvel[dof:dof + 6] = 0.0
-        mujoco.mj_forward(self.model, self.data)
-        if not self._engage():
-            raise ConfigError("task.start=under_cell: the cup does not reach the tile at the carry's end; "
-                              "this is a bug in the tile task, please report it with the seed")
-        self.simulate(max(1, round(0.1 / self.model.opt.timestep)))  # the weld takes the load
-        self.controller.reset(self.arm_qpos())
-        expert.skip_to(end + 1)
 
     def context_observation(self, first_observation: Any) -> Any:
         """The tile on its cart, also when the episode starts under the cell: what the demonstrations start from."""
@@ -217,43 +188,6 @@ class TileEnv(RobotTaskEnv):
             self._release()
         self.simulate()
         self._track_stillness()
-
-    def _start_arm(self) -> None:
-        """The arm ready under the tile on the cart, the tool pointing up (a teleport: resets only). IK is seeded
-        from a few postures; the first that touches nothing but the tile and from which the expert's whole path
-        stays inside the joint ranges is taken (the first collision-free one if none does)."""
-        from skillforge.tasks.tile.expert import TileExpert
-
-        layout, tool = self.layout, self.robot.description.tool
-        square = near_yaw(layout.tile_yaw, thread_axis_yaw(layout.cell_center(self.config)[:2]))
-        fallback = None
-        for grip in GRIP_TURNS:  # which way round the tool holds the tile: each puts the wrist elsewhere
-            rot = tool_rotation(square + grip)
-            ready = layout.tile_start - (tool.pad_reach + self.config.tile.thickness / 2 + 0.10) * rot[:, 2]
-            toward = float(np.arctan2(ready[1], ready[0]))
-            tried = 0
-            for q2, q4, q6, q7 in itertools.product((0.6, 0.0, 1.0), (-2.0, -1.2, 1.2), (1.2, -1.2), (0.0, -1.5, 1.5)):
-                seed = np.array([toward, q2, 0.0, q4, 0.0, q6, q7])
-                result = self.robot.ik.solve(seed, ready - self.robot.base_pos, rot, restarts=0)
-                if not result.converged or self._arm_collides(result.q_arm):
-                    continue
-                self.set_arm_qpos(result.q_arm)
-                self.controller.reset(result.q_arm)
-                expert = TileExpert(self)
-                if expert.complete:
-                    self._expert = expert
-                    return
-                fallback = fallback if fallback is not None else result.q_arm
-                tried += 1
-                if tried == START_TRIES:
-                    break
-        if fallback is None:
-            raise ConfigError(f"the arm cannot reach under the tile on the cart at {layout.tile_start.round(3).tolist()} without "
-                              "touching the scene; move task.stand.center or task.stand.height")
-        self.set_arm_qpos(fallback)
-
-    def _arm_collides(self, q: np.ndarray) -> bool:
-        return bool(self.pose_collides(q))
 
     def pose_collides(self, q: np.ndarray, tile: tuple[np.ndarray, np.ndarray] | None = None) -> str:
         """What the arm at ``q`` (and the tile, if its pose is given: held) would touch besides each other, as
