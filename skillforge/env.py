@@ -260,17 +260,21 @@ class RobotTaskEnv(gymnasium.Env):
                      max_step: float = 0.03) -> None:
         """One control period toward a world-frame TCP target (at most ``max_step`` metres of target motion)."""
         controller = self.skill_controller
-        if np.linalg.norm(controller.target_pos - self.tcp_pos()) > 0.05:  # something else moved the arm
-            controller.reset(self.arm_qpos())
-        delta = np.asarray(target_pos, dtype=float) - controller.target_pos
-        distance = float(np.linalg.norm(delta))
-        if distance > max_step:
-            delta *= max_step / distance
+        delta = self.skill_delta(controller, target_pos, max_step)
         dyaw = 0.0 if yaw is None else float(np.clip(wrap_angle(yaw - controller.target_yaw), -0.3, 0.3))
         self.set_arm_targets(controller.command(self.arm_qpos(), delta, dyaw))
         if gripper_closed is not None:
             self.set_gripper(gripper_closed)
         self.simulate()
+
+    def skill_delta(self, controller: Any, target_pos: np.ndarray, max_step: float) -> np.ndarray:
+        """The move of ``controller``'s target toward ``target_pos`` for one control period (at most ``max_step``
+        metres), after putting the target back on the TCP if something else moved the arm."""
+        if np.linalg.norm(controller.target_pos - self.tcp_pos()) > 0.05:
+            controller.reset(self.arm_qpos())
+        delta = np.asarray(target_pos, dtype=float) - controller.target_pos
+        distance = float(np.linalg.norm(delta))
+        return delta * (max_step / distance) if distance > max_step else delta
 
     def gripper_opening(self) -> float:
         """Mean finger joint position: the gripper's current opening in actuator units."""

@@ -175,12 +175,7 @@ class TileEnv(RobotTaskEnv):
                      max_step: float = 0.03) -> None:
         """SkillControl: the tool toward ``target_pos`` keeping its orientation (it points up at the tile);
         ``gripper_closed`` is the cup (True: on). ``yaw`` is ignored."""
-        if np.linalg.norm(self.controller.target_pos - self.tcp_pos()) > 0.05:  # something else moved the arm
-            self.controller.reset(self.arm_qpos())
-        delta = np.asarray(target_pos, dtype=float) - self.controller.target_pos
-        distance = float(np.linalg.norm(delta))
-        if distance > max_step:
-            delta *= max_step / distance
+        delta = self.skill_delta(self.controller, target_pos, max_step)
         self.set_arm_targets(self.controller.command(self.arm_qpos(), delta, np.zeros(3)))
         if gripper_closed is True and not self.suction_on:
             self._engage()

@@ -126,9 +126,9 @@ class TranslatedDemos:
         return Goal(features=z_trans.view(n, k, -1).mean(0), images=decoded)
 
     @torch.no_grad()
-    def encode(self, frame: np.ndarray) -> torch.Tensor:
-        """En_s(O^l_t): the robot's frame's features ``(F,)``."""
-        return self.model.encoder(frames_to_tensor(frame[None], self.device))[0][0]
+    def encode(self, image: torch.Tensor) -> torch.Tensor:
+        """En_s(O^l_t): the features ``(F,)`` of the robot's frame, as the networks take it ``(3, H, W)``."""
+        return self.model.encoder(image[None])[0][0]
 
 
 def _first(sequences: DemoSequences, count: int) -> DemoSequences:

@@ -26,6 +26,7 @@ import numpy as np
 import torch
 
 from skillforge.errors import ConfigError
+from skillforge.plugins.learners.context_translation.images import frames_to_tensor
 from skillforge.plugins.rewards.lfd.config import TrackingRewardConfig, check_reward_config
 from skillforge.plugins.rewards.lfd.goal import Goal, TranslatedDemos
 
@@ -56,12 +57,12 @@ class TrackingReward:
         k = self.goal_index(step)
         c = self.config
         total, terms = 0.0, {}
+        image = frames_to_tensor(frame, self.demos.device)  # (3, H, W) in [-1, 1], once for both terms
         if c.feature_weight:
-            z = self.demos.encode(frame)
+            z = self.demos.encode(image)
             terms["feature"] = -float(torch.mean((z - self.goal.features[k]) ** 2))  # eq. (8)
             total += c.feature_weight * terms["feature"]
         if c.image_weight:
-            image = torch.from_numpy(frame).to(self.goal.images.device).movedim(-1, 0).float().div_(127.5).sub_(1.0)
             terms["image"] = -float(torch.mean((image - self.goal.images[k]) ** 2))  # eq. (9)
             total += c.image_weight * terms["image"]  # eq. (10): R_f + ω R_i
         self.last_terms = terms
