@@ -14,9 +14,9 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
-from skillforge.tracing.reader import read_scalars, read_skill_spans  # noqa: E402
+from skillforge.tracing.reader import read_scalars, read_skill_spans
 
 
 def plot(trace: Path, out: Path) -> Path:

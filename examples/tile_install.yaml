@@ -1,8 +1,10 @@
 # The learned part of ceiling-tile installation, trained with rsl-rl's PPO from the reward learned from video
 # (eq. 10) alone: each episode starts with the tile held tilted under the target cell (the pick and the carry are
-# IK skills), the policy moves it for max_steps steps, the cup lets go on the last one and the tile settles; the
-# env's success flag is logged, never fed to the learner. The actor sees proprioception (the tool's pose relative
-# to the target cell, the time); the reward sees the camera.
+# IK skills); the policy threads it up through the opening, levels it and brings it over its cell for max_steps
+# steps; the segment's end seats a tile within task.seat's region of its seat (centred, squared and lowered onto
+# the flanges, as a compliant wrist would), lets go and lets it settle. The env's success flag is logged, never
+# fed to the learner. The actor sees proprioception (the tool's pose relative to the target cell, the time); the
+# reward sees the camera.
 #   .venv/bin/skillforge run config=examples/tile_install.yaml
 #   .venv/bin/skillforge run config=examples/tile_install.yaml reward=tile_oracle      # the ground-truth yardstick
 select:
@@ -11,9 +13,9 @@ select:
   reward: lfd
 task:
   start: under_cell
-  release: at_end
+  release: seat
   max_steps: 80
-  context_pool: 128
+  context_pool: 48
   views:
     episode_view: random
   actions:
@@ -22,9 +24,10 @@ task:
 reward:
   translator: pretrained:tile-translator
   from_stroke: thread
-  image_weight: 0.1
+  image_weight: 0.005
+  difference: true
 learner:
-  max_iterations: 500
+  max_iterations: 2000
   max_wall_time_s: 7200
   rollout_steps: 640
   save_every: 25
@@ -32,4 +35,4 @@ learner:
   actor:
     observations: [proprio]
     hidden_dims: [128, 128]
-    init_std: 0.5
+    init_std: 0.3

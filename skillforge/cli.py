@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from skillforge.errors import SkillforgeError
+from skillforge.errors import Interrupted, SkillforgeError
 from skillforge.registry import KINDS
 
 KIND_PLURALS = {f"{kind}s": kind for kind in KINDS}
@@ -299,8 +299,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SkillforgeError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except Interrupted as exc:
+        print(f"interrupted: {exc}", file=sys.stderr)
+        return 130
     except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
+        print("interrupted at once: nothing was saved since the last checkpoint", file=sys.stderr)
         return 130
 
 

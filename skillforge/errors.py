@@ -49,3 +49,13 @@ class SkillError(SkillforgeError):
 
 class DatasetError(SkillforgeError):
     """A demonstration dataset that is missing, truncated, corrupt or of another format version."""
+
+
+class Interrupted(KeyboardInterrupt):
+    """A run stopped by Ctrl-C or SIGTERM after it saved what it had; the message says how to go on.
+
+    ``summary`` holds the learner's numbers up to the stop, which the run's summary.json keeps."""
+
+    def __init__(self, message: str, summary: dict | None = None) -> None:
+        super().__init__(message)
+        self.summary = dict(summary or {})

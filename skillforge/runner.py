@@ -17,6 +17,7 @@ from typing import Any
 
 from skillforge.config import ResolvedConfig
 from skillforge.env_factory import EnvFactory, build_env
+from skillforge.errors import Interrupted
 from skillforge.learner import LearnerContext, PreparesBeforeRun
 from skillforge.plugin_manager import Plugins
 from skillforge.runs import RunContext, create_run_dir
@@ -74,6 +75,10 @@ class Run:
                                  env_factory=self.env_factory, seed=self.resolved.seed, plugins=self.plugins)
             summary.update(self.learner.run(ctx))
             summary["status"] = "completed"
+        except Interrupted as exc:  # stopped on request, its checkpoint written: the summary says how to go on
+            summary.update(exc.summary)
+            summary["status"], summary["error"] = "interrupted", str(exc)
+            raise
         except BaseException as exc:
             summary["status"] = "interrupted" if isinstance(exc, KeyboardInterrupt) else "failed"
             summary["error"] = f"{type(exc).__name__}: {exc}"

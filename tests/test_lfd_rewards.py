@@ -156,3 +156,19 @@ def test_a_context_seen_again_reuses_its_translated_goal(demo):
     assert reward.goal is not goal
     reward.start_episode(first.copy(), 10)
     assert reward.goal is goal
+
+
+def test_the_difference_form_rewards_each_change_and_its_return_telescopes(demo):
+    """reward.difference: step t gets score(t) - score(t-1), the first 0; so the return is last minus first and an
+    offset common to every score of an episode (a context's look) cancels."""
+    first, frames = demo
+    plain = TrackingReward(LfdConfig(translator=SHIPPED, image_weight=0.005))
+    changes = TrackingReward(LfdConfig(translator=SHIPPED, image_weight=0.005, difference=True))
+    for reward in (plain, changes):
+        reward.start_episode(first, len(frames))
+    scores = [plain.score({}, f, k + 1) for k, f in enumerate(frames)]
+    steps = [changes.score({}, f, k + 1) for k, f in enumerate(frames)]
+    assert steps[0] == 0.0 and steps[1:] == pytest.approx(np.diff(scores), abs=1e-7)
+    assert sum(steps) == pytest.approx(scores[-1] - scores[0], abs=1e-6) and scores[-1] > scores[0]
+    changes.start_episode(first, len(frames))  # a new episode starts without the last one's score
+    assert changes.score({}, frames[0], 1) == 0.0

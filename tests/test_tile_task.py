@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -127,3 +129,28 @@ def test_a_context_pool_replays_the_same_contexts_and_plans_each_once():
             assert np.array_equal(seen[key], obs["image"])  # the same context, the same start, the same frame
         seen[key] = obs["image"]
     assert len(task._planned) == 2 and {view for _, view in seen} == {"iso", "bottom"}
+
+
+def test_with_release_seat_a_tile_held_within_its_seat_region_is_seated_and_one_outside_is_not():
+    """task.release=seat: the expert brings the tile over its cell 8 mm off (which at_end leaves on the webs, see
+    benchmarks/tile_tolerance.py) and holds it there; the segment's end centres, squares and lowers it."""
+    env = make_env("tile", "task.start=under_cell", "task.release=seat", "task.max_steps=90", "task.views.render=false")
+    task = env.unwrapped
+    env.reset(seed=5)
+    assert not task.seat_reachable()  # held under the grid: nothing to seat yet
+    expert = task.scripted_expert
+    over = max(i for i, p in enumerate(expert.path) if p.phase == "over_cell")
+    expert.path = [dataclasses.replace(p, pos=p.pos + np.array([0.008, 0.0, 0.0])) if k > over - 5 else p
+                   for k, p in enumerate(expert.path[:over + 1])]
+    for _ in range(90):
+        _, _, terminated, truncated, info = env.step(task.expert_action())
+        if terminated or truncated:
+            break
+    assert info["success"] and info["quantities"]["seated"]
+
+    env.reset(seed=5)  # the same context, the tile never raised: let go where it is, it falls
+    for _ in range(90):
+        _, _, terminated, truncated, info = env.step(np.zeros(7, np.float32))
+        if terminated or truncated:
+            break
+    assert not info["success"] and not info["quantities"]["seated"]

@@ -100,7 +100,23 @@ class ActionsConfig:
 
 
 START_POINTS = ("cart", "under_cell")
-RELEASES = ("action", "at_end")
+RELEASES = ("action", "at_end", "seat")
+
+
+@dataclass(kw_only=True)
+class SeatConfig:
+    """``task.release=seat``: where a held tile must be at the segment's end for the arm to seat it.
+
+    Models the compliant lowering an installer's hands (or a force-controlled wrist) do last: a tile already
+    through the opening, above its cell, level and nearly square is centred, squared and lowered onto its
+    flanges. The fit between the webs is +-2 mm and a fraction of a degree (benchmarks/tile_tolerance.py), far
+    under what a 48 px camera resolves; the capture region is what the learned motion must reach."""
+
+    max_offset: float = setting(0.03, "the tile centre's horizontal distance from the cell centre (m)")
+    max_tilt_deg: float = setting(5.0, "the tile's tilt from level (deg)")
+    max_yaw_deg: float = setting(5.0, "its turn from square to the grid (deg)")
+    max_height: float = setting(0.10, "its underside at most this far above the webs' top (m), and not under the "
+                                      "flanges' top")
 
 
 @dataclass(kw_only=True)
@@ -111,7 +127,9 @@ class TileTaskConfig(TaskConfig):
     release: str = setting("action", "action: the cup follows the action's last entry; at_end: it holds whatever the "
                                      "action says until the episode's last step, which lets go, backs the arm off "
                                      "downward while the tile settles for success.still_time, and is judged then (a "
-                                     "fixed-length learned segment with no release to discover)")
+                                     "fixed-length learned segment with no release to discover); seat: as at_end, "
+                                     "but a tile held within task.seat's region of its seat is first centred, "
+                                     "squared and lowered onto the flanges")
     context_pool: int = setting(0, "0: every episode a fresh context; N: each episode draws one of N fixed contexts "
                                    "(seeds 1000000 + 0..N-1), whose start is planned once and kept, so that later "
                                    "resets plan nothing (for training; evaluations draw fresh contexts)")
@@ -124,4 +142,5 @@ class TileTaskConfig(TaskConfig):
     views: ViewsConfig = field(default_factory=ViewsConfig)
     suction: SuctionConfig = field(default_factory=SuctionConfig)
     success: SuccessConfig = field(default_factory=SuccessConfig)
+    seat: SeatConfig = field(default_factory=SeatConfig)
     actions: ActionsConfig = field(default_factory=ActionsConfig)

@@ -23,6 +23,7 @@ from typing import Any
 import gymnasium
 import mujoco
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from skillforge.capabilities import EvalCase, EvalPlan
 from skillforge.controller import PoseController
@@ -32,8 +33,9 @@ from skillforge.errors import ConfigError
 from skillforge.reward import ObservationReward
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, SceneBuilder
 from skillforge.tasks.tile.config import RELEASES, START_POINTS, TileTaskConfig
+from skillforge.tasks.tile.expert import near_yaw
 from skillforge.tasks.tile.look import Look, view_cameras
-from skillforge.tasks.tile.scene import TILE, Layout, World, build_world, sample_layout
+from skillforge.tasks.tile.scene import CEILING, TILE, Layout, World, build_world, sample_layout
 from skillforge.tasks.tile.start import plan_start, start_under_cell
 
 _PROPRIO = 11
@@ -75,6 +77,8 @@ class TileEnv(RobotTaskEnv):
         self._demonstrator = None
         self._context_frame: dict[str, np.ndarray] | None = None
         self.in_segment = False  # in the learned part of the skill (task.release=at_end applies there only)
+        self.seated = False  # task.release=seat: whether the arm found the held tile in reach of its seat
+        self._grid_geoms: set[int] | None = None
         self._planned: dict[tuple, tuple[np.ndarray, Any]] = {}  # a pooled context's start posture and expert
 
     def _hand_name(self) -> str:
@@ -104,7 +108,7 @@ class TileEnv(RobotTaskEnv):
         if self.view not in self.config.views.names:
             raise ConfigError(f"view {self.view!r} is not one of task.views.names ({', '.join(self.config.views.names)})")
         under_cell = self.config.start == "under_cell"
-        self.in_segment = False
+        self.in_segment, self.seated = False, False
         for attempt in range(UNDER_CELL_TRIES if under_cell else 1):
             if attempt:  # the carry of the last context cannot be planned: another one, from a fresh state
                 mujoco.mj_resetData(self.model, self.data)
@@ -209,27 +213,104 @@ class TileEnv(RobotTaskEnv):
 
     def apply_action(self, action: np.ndarray) -> None:
         a = self.config.actions
+        at_end = self.config.release in ("at_end", "seat") and self.in_segment
+        last = at_end and self.step_count + 1 >= self.config.max_steps
+        if self.seated:  # task.release=seat seated the tile before the segment's end: the arm waits below it
+            self.set_arm_targets(self.controller.command(self.arm_qpos(), np.zeros(3), np.zeros(3)))
+            self.simulate()
+            self._track_stillness()
+            return
         q = self.controller.command(self.arm_qpos(), action[:3] * a.move_scale, action[3:6] * a.turn_scale)
         self.set_arm_targets(q)
-        at_end = self.config.release == "at_end" and self.in_segment
         want = self.suction_on if at_end else bool(action[6] > 0.0)  # at_end: the cup keeps what it has
         if want and not self.suction_on:
             self._engage()
         elif not want and self.suction_on:
             self._release()
         self.simulate()
+        seating = self.config.release == "seat" and self.in_segment and self.suction_on
+        if seating and (last or self._tile_touches_grid()) and self.seat_reachable():
+            self.seated = self._seat()  # the held tile met its seat's region (at the end, or touching the grid)
+            self._let_go_and_settle()
+            return
         if self.suction_on and self._suction_force() > self.config.suction.max_force:
             self._release()  # the cup tore off: the tile falls
         self._track_stillness()
-        if at_end and self.step_count + 1 >= self.config.max_steps:
+        if last:
             self._let_go_and_settle()
+
+    def _tile_touches_grid(self) -> bool:
+        """The tile is in contact with the ceiling's grid (its T-bars; not the installed tiles)."""
+        if self._grid_geoms is None:
+            m, root = self.model, self.model.body(CEILING).id
+            self._grid_geoms = {g for g in range(m.ngeom) if m.body_rootid[m.geom_bodyid[g]] == root
+                                and g not in self.world.installed.values()}
+        tile = self.world.tile_geom
+        return any((c.geom1 == tile and c.geom2 in self._grid_geoms) or (c.geom2 == tile and c.geom1 in self._grid_geoms)
+                   for c in self.data.contact[:self.data.ncon])
+
+    def seat_reachable(self) -> bool:
+        """The held tile is inside ``task.seat``'s region: through the opening, above its cell, level, nearly square."""
+        cfg, seat = self.config, self.config.seat
+        cell = self.layout.cell_center(cfg)
+        tile_pos, tile_rot = self.world.tile_pose(self.data)
+        tilt = math.degrees(math.acos(float(np.clip(tile_rot[2, 2], -1.0, 1.0))))
+        yaw = math.atan2(tile_rot[1, 0], tile_rot[0, 0])
+        off_square = math.degrees(abs(yaw - near_yaw(self.layout.grid_yaw, yaw)))  # a square tile: every 90 deg
+        underside = float(tile_pos[2] - cfg.tile.thickness / 2 - cell[2])  # above the flanges' top
+        return (self.suction_on and float(np.linalg.norm(tile_pos[:2] - cell[:2])) < seat.max_offset
+                and tilt < seat.max_tilt_deg and off_square < seat.max_yaw_deg
+                and -0.005 < underside < cfg.grid.web_height + seat.max_height)
+
+    def _seat(self) -> bool:
+        """``task.release=seat``: a tile inside the seat region is centred over its cell, squared, and lowered onto
+        the flanges by the arm (the tool keeps its grip on the tile, so its target follows the tile's); False and
+        nothing done when it is outside."""
+        if not self.seat_reachable():
+            return False
+        cfg = self.config
+        cell = self.layout.cell_center(cfg)
+        tile_pos, tile_rot = self.world.tile_pose(self.data)
+        yaw = near_yaw(self.layout.grid_yaw, math.atan2(tile_rot[1, 0], tile_rot[0, 0]))
+        square = Rotation.from_euler("z", yaw).as_matrix()
+        grip_pos, grip_rot = self.tcp_pos(), self.data.site_xmat[self.tcp_site_id].reshape(3, 3)
+        in_tile = tile_rot.T @ (grip_pos - tile_pos), tile_rot.T @ grip_rot  # the tool in the tile's frame
+        rest_z = cell[2] + cfg.tile.thickness / 2 + 0.001
+        clear_z = max(tile_pos[2], rest_z + cfg.grid.web_height + 0.01)  # up off the webs first, then over the cell
+        for center, turn in (([tile_pos[0], tile_pos[1], clear_z], tile_rot), ([cell[0], cell[1], clear_z], square),
+                             ([cell[0], cell[1], rest_z + 0.02], square), ([cell[0], cell[1], rest_z], square)):
+            self._drive_tool(np.asarray(center) + turn @ in_tile[0], turn @ in_tile[1])
+        return True
+
+    def _drive_tool(self, pos: np.ndarray, rot: np.ndarray, periods: int = 40) -> None:
+        """Move the controller's target to the tool pose ``pos``/``rot`` at half the action's speed, then let the
+        arm catch up for a few periods."""
+        a, ctrl = self.config.actions, self.controller
+        for _ in range(periods):
+            dpos = pos - ctrl.target_pos
+            drot = Rotation.from_matrix(rot @ ctrl.target_rot.T).as_rotvec()
+            if np.linalg.norm(dpos) < 5e-4 and np.linalg.norm(drot) < 2e-3:
+                break
+            dpos *= min(1.0, 0.5 * a.move_scale / max(np.linalg.norm(dpos), 1e-12))
+            drot *= min(1.0, 0.5 * a.turn_scale / max(np.linalg.norm(drot), 1e-12))
+            self.set_arm_targets(ctrl.command(self.arm_qpos(), dpos, drot))
+            self.simulate()
+        for _ in range(20):  # until the arm is there, not only its target
+            if np.linalg.norm(self.tcp_pos() - pos) < 5e-4:
+                break
+            self.set_arm_targets(ctrl.command(self.arm_qpos(), np.zeros(3), np.zeros(3)))
+            self.simulate()
 
     def _let_go_and_settle(self) -> None:
         """The end of a fixed-length segment: the cup lets go, the arm backs off downward (as the expert's retreat
-        does) while the tile settles for the success time, and the step is judged after that."""
+        does) while the tile settles for the success time (up to three times it, for a tile still moving), and the
+        step is judged after that."""
         self._release()
-        periods = int(np.ceil(self.config.success.still_time / self.control_dt + 1e-9)) + 2
-        for _ in range(periods):
+        still_time = self.config.success.still_time
+        periods = int(np.ceil(still_time / self.control_dt + 1e-9)) + 2
+        for k in range(3 * periods):
+            if k >= periods and (self.still_s >= still_time + 1e-9 or not self._installed()[0]):
+                break
             self.set_arm_targets(self.controller.command(self.arm_qpos(), np.array([0.0, 0.0, -0.01]), np.zeros(3)))
             self.simulate()
             self._track_stillness()
@@ -306,7 +387,7 @@ class TileEnv(RobotTaskEnv):
         success = installed and released and self.still_s >= self.config.success.still_time - 1e-9
         return {"success": bool(success), "installed": bool(installed), "released": bool(released),
                 "still_s": self.still_s, "held": bool(self.suction_on), "tile_above_grid": above,
-                "progress": self._progress(measures, above), **measures}
+                "progress": self._progress(measures, above), "seated": bool(self.seated), **measures}
 
     def _progress(self, measures: dict[str, float], above: bool) -> float:
         """A dense oracle in [0, 1] for comparison rewards: nearness to resting level and centred on the flanges."""

@@ -134,6 +134,7 @@ class TileExpert:
         self.complete = False  # the whole path stays inside the joint ranges
         self.path = self._plan()
         self.index, self.waited = 0, 0
+        self.arrival = (2e-3, 1e-2)  # (m, rad): a waypoint is reached when the controller's target is this near it
 
     # ---- planning -----------------------------------------------------------------------------
     def tool_for_tile(self, center: np.ndarray, rot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -294,7 +295,7 @@ class TileExpert:
         ctrl = env.controller
         dpos = point.pos - ctrl.target_pos
         drot = Rotation.from_matrix(point.rot @ ctrl.target_rot.T).as_rotvec()
-        arrived = np.linalg.norm(dpos) < 2e-3 and np.linalg.norm(drot) < 1e-2
+        arrived = np.linalg.norm(dpos) < self.arrival[0] and np.linalg.norm(drot) < self.arrival[1]
         if arrived:
             if self.waited >= point.hold and self.index + 1 < len(self.path):
                 self.index, self.waited = self.index + 1, 0

@@ -9,11 +9,10 @@ import gymnasium
 import mujoco
 import numpy as np
 
+from brick_course.config import BrickCourseConfig
 from skillforge.env import RobotTaskEnv
 from skillforge.geometry import wrap_angle, yaw_of_quaternion
 from skillforge.scene import CameraConfig, SceneBuilder
-
-from brick_course.config import BrickCourseConfig
 
 PALLET_HEIGHT = 0.10
 FOUNDATION_HEIGHT = 0.10

@@ -24,7 +24,8 @@ import torch
 from tqdm import tqdm
 
 from skillforge.env import RobotTaskEnv
-from skillforge.errors import CheckpointError, ConfigError
+from skillforge.errors import CheckpointError, ConfigError, Interrupted
+from skillforge.interrupts import StopRequests
 from skillforge.learner import LearnerContext
 from skillforge.plugins.learners.policies import curves
 from skillforge.plugins.learners.policies.checkpoint import read_checkpoint, resolve_checkpoint, write_checkpoint
@@ -46,6 +47,10 @@ EVAL_SEED_OFFSET = 10_000  # evaluation episodes use seeds no training env start
 
 class BudgetReached(Exception):
     """Raised from ``end_iteration`` to leave the learner's loop after the last iteration of the budget."""
+
+
+class StopRequested(Exception):
+    """Raised from ``end_iteration`` to leave the learner's loop after Ctrl-C or SIGTERM, the checkpoint written."""
 
 
 class TrainingSession:
@@ -71,6 +76,7 @@ class TrainingSession:
         self.resumed: dict[str, Any] | None = None
         self.progress: tqdm | None = None
         self.envs: TrainingEnvs | None = None
+        self.stops = StopRequests("this iteration")
 
     # ---- what a learner provides ------------------------------------------------------------
     @property
@@ -153,17 +159,23 @@ class TrainingSession:
         torch.set_num_threads(1)  # while collecting, the cores belong to the env workers (torch and llvmpipe fight)
         envs = self.envs = self.make_envs()
         stop_reason = "interrupted"
-        trained = False
+        trained = stopped = False
         try:
             self.progress = tqdm(total=self.config.max_iterations, initial=self.start_iteration, unit="it",
                                  desc=self.learner_name, file=sys.stderr, dynamic_ncols=True,
                                  disable=not (self.main and self.config.progress))
-            try:
-                stop_reason = self.train(envs)
-            except BudgetReached:
-                stop_reason = "max_wall_time_s"
+            with self.stops:
+                try:
+                    stop_reason = self.train(envs)
+                except BudgetReached:
+                    stop_reason = "max_wall_time_s"
+                except StopRequested:
+                    stopped = True
             trained = True
-            return self.summary(stop_reason)
+            summary = self.summary(stop_reason)
+            if stopped:
+                raise Interrupted(self._resume_hint(), summary)
+            return summary
         finally:
             failing = not trained
             if failing:
@@ -195,7 +207,8 @@ class TrainingSession:
         episodes = summarize(all_reduce_sum(self.envs.stats.drain(), self.device))
         elapsed = time.monotonic() - self.started
         over_budget = self.config.max_wall_time_s is not None and elapsed >= self.config.max_wall_time_s
-        stop = broadcast_flag(over_budget, self.device)
+        interrupted = broadcast_flag(self.stops.requested is not None, self.device)
+        stop = broadcast_flag(over_budget, self.device) or interrupted
         last = stop or done == self.config.max_iterations
         row: dict[str, Any] = {
             "iteration": done, "steps": self.env_steps,
@@ -204,18 +217,28 @@ class TrainingSession:
         }
         if self.main:
             if done % self.config.save_every == 0 or last:
-                self._checkpoint(done, row)
+                self._checkpoint(done, row, evaluate=not interrupted)
             self.ctx.run.log_metrics(row)
             curves.append(self.history, row)
             self.last_row = row
             if self.progress is not None:
                 self.progress.update(1)
                 self.progress.set_postfix_str(_postfix(row, self.config.max_wall_time_s), refresh=False)
+        if interrupted:
+            raise StopRequested
         if stop and done != self.config.max_iterations:
             raise BudgetReached
 
-    def _checkpoint(self, done: int, row: dict[str, Any]) -> None:
-        if self.config.eval_episodes > 0:
+    def _resume_hint(self) -> str:
+        run_dir = self.ctx.run.run_dir
+        done = self.last_row.get("iteration", self.start_iteration)
+        if self.latest_checkpoint is None:
+            return f"stopped before the first iteration ended; nothing to resume in {run_dir}"
+        return (f"stopped after iteration {done} of {self.config.max_iterations}, checkpoint {self.latest_checkpoint}; "
+                f"continue with: skillforge run config={run_dir}/config.yaml resume={run_dir}")
+
+    def _checkpoint(self, done: int, row: dict[str, Any], evaluate: bool = True) -> None:
+        if evaluate and self.config.eval_episodes > 0:
             self.last_eval = self.evaluate(self.config.eval_episodes)
             row.update({f"eval_{k}": v for k, v in self.last_eval.items()})
         meta = {

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -61,6 +62,8 @@ class WorkerEnv:
 
     def __call__(self) -> gymnasium.Env:
         if multiprocessing.parent_process() is not None:  # not in the learner (gymnasium builds one env there)
+            # Ctrl-C reaches the whole process group: the learner decides when to stop, and closes the workers
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
             os.environ["OMP_NUM_THREADS"] = os.environ["MKL_NUM_THREADS"] = "1"
             if "torch" in sys.modules:
                 sys.modules["torch"].set_num_threads(1)

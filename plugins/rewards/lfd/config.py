@@ -27,6 +27,9 @@ class TrackingRewardConfig:
                                    "over_cell, lower, let_go, rest); empty: from its first frame")
     late_weight: float = setting(0.0, "steps later in the episode weigh 1 + late_weight * (their share of it): "
                                       "0 weighs every step alike")
+    difference: bool = setting(False, "reward the change of the score from the step before (the first step: 0): "
+                                      "the return becomes the last frame's score minus the first's, and what a "
+                                      "context adds to every score alike cancels")
     untrained: bool = setting(False, "an untrained translator of the translator file's shape instead of its "
                                      "weights: the 'generic features' baseline")
     seed: int = setting(0, "seed of the untrained translator's weights")

@@ -16,6 +16,10 @@ What ours does where the text is silent, and why:
 - Each episode costs one translation of every demonstration frame at its start (one batch; the demonstrations'
   own encodings are made once, and frames are decoded only for the image term); each step costs one encoding of
   the robot's frame (none for the image term alone).
+- ``difference`` (off by default) rewards the change of that score from the step before instead (the first step
+  gets 0): potential-based shaping, so an episode's return is its last frame's score minus its first's. What a
+  context adds to every score alike (its lighting and colours, how well the translator knows it) then cancels;
+  without it that offset is most of the spread between episodes (docs/lab/tile-rl.md).
 """
 
 from __future__ import annotations
@@ -44,11 +48,13 @@ class TrackingReward:
         self.goal: Goal | None = None
         self.horizon = 1
         self.last_terms: dict[str, float] = {}  # the step's feature and image terms, before weighting
+        self._previous: float | None = None  # the last step's tracking score (reward.difference)
 
     # ---- ObservationReward ----------------------------------------------------------------------
     def start_episode(self, first_observation: Any, max_steps: int) -> None:
         self.goal = self.demos.goal(self._frame(first_observation), images=self.config.image_weight > 0)
         self.horizon = max(1, int(max_steps))
+        self._previous: float | None = None
 
     def score(self, quantities: dict[str, Any], observation: Any, step: int) -> float:
         if self.goal is None:
@@ -66,7 +72,11 @@ class TrackingReward:
             terms["image"] = -float(torch.mean((image - self.goal.images[k]) ** 2))  # eq. (9)
             total += c.image_weight * terms["image"]  # eq. (10): R_f + ω R_i
         self.last_terms = terms
-        return total * (1.0 + c.late_weight * k / max(1, self.goal.frames - 1))
+        value = total * (1.0 + c.late_weight * k / max(1, self.goal.frames - 1))
+        if not c.difference:
+            return value
+        previous, self._previous = self._previous, value
+        return 0.0 if previous is None else value - previous
 
     # ---- helpers --------------------------------------------------------------------------------
     def goal_index(self, step: int) -> int:
