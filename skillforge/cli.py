@@ -24,7 +24,9 @@ def _plugins():
     """The installed plugins, loaded once per command and passed to whatever needs them."""
     from skillforge.plugin_manager import load_plugins
 
-    return load_plugins()
+    plugins = load_plugins()
+    plugins.registry.check_clashes()  # `skillforge plugins` reads the registry itself, to show them
+    return plugins
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -54,10 +56,18 @@ def cmd_eval(args: argparse.Namespace) -> int:
     from skillforge.env_factory import EnvFactory
     from skillforge.errors import ConfigError
     from skillforge.evaluation import EvalConfig, EvaluatesItself, evaluate, load_policy
+    from skillforge.fields import check_ranges
+    from skillforge.plugins.learners.policies.config import check_device
 
     plugins = _plugins()
     eval_keys = {f.name for f in dataclasses.fields(EvalConfig)}
     pairs = parse_overrides(args.overrides)
+    if "run.root" in pairs:  # where evaluations are written, as for runs
+        pairs["root"] = pairs.pop("run.root")
+    refused = [k for k in pairs if k.startswith(("run.", "trace")) or k == "trace"]
+    if refused:
+        raise ConfigError(f"eval takes no {', '.join(refused)}: it runs trials= per case (not run.episodes) and traces "
+                          "the first record= of them (record=0: none); run.root= (or root=) says where it writes")
     eval_overrides = [f"{k.removeprefix('eval.')}={v}" for k, v in pairs.items() if k.removeprefix("eval.") in eval_keys]
     overrides = [f"{k}={v}" for k, v in pairs.items() if k.removeprefix("eval.") not in eval_keys]
     try:
@@ -65,6 +75,10 @@ def cmd_eval(args: argparse.Namespace) -> int:
                                                        OmegaConf.from_dotlist(eval_overrides)))
     except Exception as exc:
         raise ConfigError(f"eval option: {str(exc).splitlines()[0]}") from exc
+    problems = check_ranges(eval_cfg, "eval")
+    if problems:
+        raise ConfigError("; ".join(problems).replace("eval.", ""))
+    check_device(eval_cfg.device, "device")
     # loaded once here: a trained policy carries the config of the run that trained it
     policy = None if args.source == "random" else load_policy(args.source, plugins, device=eval_cfg.device)
     # a policy carries the config of its training run: its task, robot and reward are the default here
@@ -106,6 +120,11 @@ def _options(pairs: dict[str, str], dataclass_type, prefix: str) -> tuple[Any, l
         options = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(dataclass_type), OmegaConf.from_dotlist(ours)))
     except Exception as exc:
         raise ConfigError(f"{prefix} option: {str(exc).splitlines()[0]}") from exc
+    from skillforge.fields import check_ranges
+
+    problems = check_ranges(options, prefix)
+    if problems:
+        raise ConfigError("; ".join(problems))
     return options, rest
 
 
@@ -187,7 +206,9 @@ def cmd_list(args: argparse.Namespace) -> int:
 
 
 def cmd_plugins(args: argparse.Namespace) -> int:
-    registry = _plugins().registry
+    from skillforge.plugin_manager import load_plugins
+
+    registry = load_plugins().registry
     rows = []
     for plugin in registry.plugins:
         provides = [f"{s.kind}:{s.name}" for s in registry.registered_by(plugin.name)]
@@ -211,12 +232,18 @@ def cmd_view(args: argparse.Namespace) -> int:
     trace = resolve_run_dir(args.run) / "trace.rrd"
     if not trace.is_file():
         raise SkillforgeError(f"{trace} not found; the run was made with trace=false or did not finish")
-    viewer = shutil.which("rerun")
-    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) or viewer is None:
-        print(f"no display here: copy {trace} to a machine with a display and run `rerun {trace.name}` "
-              f"(pip install rerun-sdk==0.41.*), or serve it in a browser: `rerun --web-viewer --bind 127.0.0.1 {trace}`")
+    viewer = shutil.which("rerun") or str(Path(sys.executable).with_name("rerun"))
+    if not Path(viewer).is_file():
+        raise SkillforgeError("the rerun viewer is not installed here; pip install rerun-sdk==0.41.*")
+    bind = ["--bind", args.bind]  # what the viewer serves listens here only, unless the user says otherwise
+    if args.web:
+        print(f"serving the web viewer on http://{args.bind}:{args.port} (Ctrl-C stops it)", flush=True)
+        return subprocess.call([viewer, "--web-viewer", "--web-viewer-port", str(args.port), *bind, str(trace)])
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        print(f"no display here: `skillforge view {args.run} --web` serves it to a browser on {args.bind}, or copy "
+              f"{trace} to a machine with a display and run `rerun {trace.name}` (pip install rerun-sdk==0.41.*)")
         return 0
-    return subprocess.call([viewer, str(trace)])
+    return subprocess.call([viewer, *bind, str(trace)])
 
 
 def cmd_inspect(args: argparse.Namespace) -> int:
@@ -271,6 +298,10 @@ def build_parser() -> argparse.ArgumentParser:
     plugins.set_defaults(func=cmd_plugins)
     view = sub.add_parser("view", help="open a run's trace.rrd in the Rerun viewer")
     view.add_argument("run")
+    view.add_argument("--web", action="store_true", help="serve the web viewer (no display needed) and print its URL")
+    view.add_argument("--bind", default="127.0.0.1", help="address the viewer's servers listen on (default: this "
+                                                          "machine only)")
+    view.add_argument("--port", type=int, default=9090, help="the web viewer's HTTP port")
     view.set_defaults(func=cmd_view)
     new = sub.add_parser("new", help="scaffold a plugin package: skillforge new task NAME [--dir DIR]")
     new.add_argument("kind", choices=["task"], help="what to scaffold")

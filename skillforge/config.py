@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import math
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,6 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import ConfigKeyError, OmegaConfBaseException, ValidationError
 
 from skillforge.errors import ConfigError
+from skillforge.fields import check_ranges, valid
 from skillforge.registry import ComponentSpec, Registry
 from skillforge.runs import TraceConfig
 
@@ -35,7 +37,7 @@ class RunSection:
     """Where a run writes and how long it lasts (for learners that count episodes)."""
 
     root: str = field(default="runs", metadata={"help": "folder that holds run directories"})
-    episodes: int = field(default=3, metadata={"help": "episodes to run (learners without their own budget)"})
+    episodes: int = field(default=3, metadata=valid("episodes to run (learners without their own budget)", at_least=1))
 
 
 @dataclass(kw_only=True)
@@ -96,7 +98,9 @@ def load_config_file(path: str) -> dict[str, Any]:
     if not file.is_file():
         raise ConfigError(f"config file {file} not found; pass config=<run dir>/config.yaml")
     try:
-        data = yaml.safe_load(file.read_text())
+        data = yaml.safe_load(file.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"config file {file} is not UTF-8 text (byte {exc.start}); save it as UTF-8") from exc
     except yaml.YAMLError as exc:
         raise ConfigError(f"config file {file} is not valid YAML: {str(exc).splitlines()[0]}") from exc
     if not isinstance(data, dict) or not isinstance(data.get("select"), dict):
@@ -292,12 +296,23 @@ def compose(registry: Registry, overrides: list[str], base_config: dict[str, Any
             raise ConfigError(f"preset does not fit the selected components: {str(exc).splitlines()[0]}") from exc
     for key, value in cli.items():
         base = _merge_override(base, key, value, docs)
-    try:
-        seed = int(base.seed)
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"override seed={base.seed}: expected int") from exc
+    seed = parse_seed(base.seed)
     sections = {name: OmegaConf.to_object(base[name]) for name in classes}
+    problems = [p for name, section in sections.items() for p in check_ranges(section, name)]
+    if problems:
+        raise ConfigError("; ".join(problems))
     return ResolvedConfig(selection=selection, specs=specs, sections=sections, seed=seed)
+
+
+def parse_seed(value: Any, key: str = "seed") -> int:
+    """A seed is a whole number >= 0 (numpy's and gymnasium's seeding refuse negative ones; 1.5 is no seed)."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        number = float("nan")
+    if not (math.isfinite(number) and number == int(number) and number >= 0) or isinstance(value, bool):
+        raise ConfigError(f"{key}={value} must be a whole number >= 0")
+    return int(number)
 
 
 def describe(resolved: ResolvedConfig) -> str:

@@ -29,6 +29,7 @@ import mujoco
 import numpy as np
 
 from skillforge.errors import ActionError
+from skillforge.fields import valid
 from skillforge.geometry import wrap_angle
 from skillforge.render import CameraRenderer
 from skillforge.reward import ObservationReward, Reward, check_reward_fits
@@ -45,8 +46,8 @@ GRIPPER_TICK_STEPS = 5  # physics steps between moves of a travelling gripper co
 class TaskConfig:
     """Fields every task config has; tasks subclass it."""
 
-    max_steps: int = field(default=50, metadata={"help": "steps before an episode is truncated"})
-    control_dt: float = field(default=0.05, metadata={"help": "seconds of simulation per env step"})
+    max_steps: int = field(default=50, metadata=valid("steps before an episode is truncated", at_least=1))
+    control_dt: float = field(default=0.05, metadata=valid("seconds of simulation per env step", above=0))
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
 
 

@@ -24,6 +24,7 @@ from skillforge.capabilities import EvalCase, EvalPlan, EvaluationCases
 from skillforge.env_factory import EnvFactory
 from skillforge.errors import ConfigError
 from skillforge.eval_report import bar_chart, markdown_table, summarize_outcomes
+from skillforge.fields import valid
 from skillforge.runs import RunContext, TraceConfig, create_run_dir
 
 if TYPE_CHECKING:
@@ -34,15 +35,15 @@ ONE_CASE = EvalPlan(cases=(EvalCase(name="all", group="all"),))
 
 @dataclass(kw_only=True)
 class EvalConfig:
-    trials: int = field(default=100, metadata={"help": "trials per evaluation case (grasp: per object)"})
-    workers: int = field(default=2, metadata={"help": "worker processes (0: all in this process)"})
-    record: int = field(default=1, metadata={"help": "trials per case traced to trace.rrd"})
+    trials: int = field(default=100, metadata=valid("trials per evaluation case (grasp: per object)", at_least=1))
+    workers: int = field(default=2, metadata=valid("worker processes (0: all in this process)", at_least=0))
+    record: int = field(default=1, metadata=valid("trials per case traced to trace.rrd", at_least=0))
     baseline: bool = field(default=True, metadata={"help": "also evaluate a random policy on the same seeds"})
-    seed: int = field(default=10_000, metadata={"help": "seed of trial 0; trial t uses seed + t"})
+    seed: int = field(default=10_000, metadata=valid("seed of trial 0; trial t uses seed + t", at_least=0))
     root: str = field(default="runs", metadata={"help": "folder that holds evaluation directories"})
     device: str = field(default="cpu", metadata={"help": "torch device for the policy"})
-    contexts: int = field(default=20, metadata={"help": "held-out contexts, for a source that evaluates itself on "
-                                                        "contexts rather than trials (a context translator)"})
+    contexts: int = field(default=20, metadata=valid("held-out contexts, for a source that evaluates itself on "
+                                                     "contexts rather than trials (a context translator)", at_least=1))
 
 
 @runtime_checkable

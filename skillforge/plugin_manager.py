@@ -26,6 +26,8 @@ from skillforge.registry import KINDS, PluginInfo, Registrar, Registry
 
 ENTRY_POINT_GROUP = "skillforge"
 BLOCK_ENV = "SKILLFORGE_BLOCK_PLUGINS"
+AUTOLOAD_ENV = "SKILLFORGE_DISABLE_PLUGIN_AUTOLOAD"  # 1: skillforge's own plugins only (as pytest's switch)
+BUILTIN_DISTRIBUTION = "skillforge-robotics"
 
 
 @dataclass(frozen=True)
@@ -63,6 +65,11 @@ def _distribution(ep: EntryPoint) -> str | None:
     return f"{dist.name} {dist.version}" if dist is not None else None
 
 
+def _builtin(ep: EntryPoint) -> bool:
+    dist = getattr(ep, "dist", None)
+    return dist is not None and dist.name.replace("_", "-") == BUILTIN_DISTRIBUTION
+
+
 def _blocked() -> set[str]:
     return {name.strip() for name in os.environ.get(BLOCK_ENV, "").split(",") if name.strip()}
 
@@ -74,13 +81,25 @@ def new_plugin_manager() -> pluggy.PluginManager:
 
 
 def load_entry_points(pm: pluggy.PluginManager) -> list[PluginInfo]:
-    """Import every entry point of the group; failures become PluginInfo with ``error`` set."""
+    """Import every entry point of the group; failures become PluginInfo with ``error`` set.
+
+    With ``SKILLFORGE_DISABLE_PLUGIN_AUTOLOAD=1`` only skillforge's own (built-in) entry points load. Two
+    distributions declaring one entry-point name is a clash: neither replaces the other silently; the built-in (or
+    else the first by distribution name) loads, the other is recorded as broken with both named, and every command
+    but ``skillforge plugins`` refuses to run until the user resolves it."""
     infos: list[PluginInfo] = []
-    seen: set[str] = set()
-    for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
-        if ep.name in seen or ep.name in _blocked():
+    seen: dict[str, str] = {}
+    builtins_only = os.environ.get(AUTOLOAD_ENV, "").strip() not in ("", "0")
+    for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: (e.name, not _builtin(e), _distribution(e) or "")):
+        if ep.name in _blocked() or (builtins_only and not _builtin(ep)):
             continue
-        seen.add(ep.name)
+        if ep.name in seen:
+            clash = (f"plugin name '{ep.name}' is declared by {seen[ep.name]} and by {_distribution(ep) or ep.value}; "
+                     f"uninstall one of them or block it (SKILLFORGE_BLOCK_PLUGINS={ep.name} blocks both)")
+            infos.append(PluginInfo(name=f"{ep.name}@{_distribution(ep) or ep.value}", module=ep.value,
+                                    distribution=_distribution(ep), error=clash, clash=True))
+            continue
+        seen[ep.name] = _distribution(ep) or ep.value
         info = PluginInfo(name=ep.name, module=ep.value, distribution=_distribution(ep))
         try:
             pm.register(ep.load(), name=ep.name)
@@ -116,14 +135,16 @@ def build_registry(pm: pluggy.PluginManager, plugins: list[PluginInfo]) -> Regis
                 continue
             try:
                 impl.function(registrar=Registrar(registry, kind, info))
-            except PluginError:
-                raise  # a name clash is the user's to resolve, not a plugin to skip
+            except PluginError as exc:  # a name clash: the later plugin is set aside, and every command but
+                by_name[info.name] = PluginInfo(name=info.name, module=info.module, distribution=info.distribution,
+                                                error=str(exc), clash=True)  # refuses to run until resolved
             except Exception as exc:  # noqa: BLE001 - reported as the plugin's error
                 by_name[info.name] = PluginInfo(
                     name=info.name, module=info.module, distribution=info.distribution,
                     error=f"registering {kind}s: {_one_line(exc)}",
                 )
     registry.plugins = [by_name[info.name] for info in plugins]
+    registry.clashes = [info.error for info in registry.plugins if info.clash and info.error]
     for info in registry.broken():  # drop what a half-registered plugin left behind
         registry.drop_plugin(info.name)
     return registry

@@ -20,6 +20,7 @@ class PluginInfo:
     module: str
     distribution: str | None = None  # "skillforge-robotics 0.1.0"
     error: str | None = None  # one line, set when import or registration failed
+    clash: bool = False  # the error is a name another plugin claims too: commands refuse to run until resolved
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -45,6 +46,13 @@ class Registry:
     def __init__(self) -> None:
         self._components: dict[str, dict[str, ComponentSpec]] = {kind: {} for kind in KINDS}
         self.plugins: list[PluginInfo] = []
+        self.clashes: list[str] = []  # names claimed twice, one line each: every command but `plugins` refuses them
+
+    def check_clashes(self) -> None:
+        """A name that two plugins claim is the user's to resolve before anything runs."""
+        if self.clashes:
+            raise PluginError(self.clashes[0] + (f" (and {len(self.clashes) - 1} more: skillforge plugins lists them)"
+                                                 if len(self.clashes) > 1 else ""))
 
     def add(self, spec: ComponentSpec) -> None:
         table = self._components[spec.kind]

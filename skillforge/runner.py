@@ -80,7 +80,7 @@ class Run:
             summary["status"], summary["error"] = "interrupted", str(exc)
             raise
         except BaseException as exc:
-            summary["status"] = "interrupted" if isinstance(exc, KeyboardInterrupt) else "failed"
+            summary["status"] = "interrupted" if _caused_by_interrupt(exc) else "failed"
             summary["error"] = f"{type(exc).__name__}: {exc}"
             (run_dir / "error.txt").write_text(traceback.format_exc())
             raise
@@ -110,6 +110,16 @@ class Run:
                 self.learner.run(ctx)
             finally:
                 self._first_env.close()
+
+
+def _caused_by_interrupt(exc: BaseException | None) -> bool:
+    """Ctrl-C or SIGTERM, also when a library turned the KeyboardInterrupt into an error of its own."""
+    seen = 0
+    while exc is not None and seen < 20:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        exc, seen = exc.__cause__ or exc.__context__, seen + 1
+    return False
 
 
 def process_rank() -> int:

@@ -52,15 +52,25 @@ def create_run_dir(root: Path, task: str, learner: str, now: datetime | None = N
     """A new ``<root>/<task>-<learner>/<timestamp>/``; an existing directory is never reused."""
     stamp = (now or datetime.now()).strftime("%Y%m%d-%H%M%S")
     parent = Path(root) / f"{task}-{learner}"
-    parent.mkdir(parents=True, exist_ok=True)
-    for attempt in range(1000):
-        candidate = parent / (stamp if attempt == 0 else f"{stamp}-{attempt}")
-        try:
-            candidate.mkdir()
-        except FileExistsError:
-            continue
-        (candidate / "checkpoints").mkdir()
-        return candidate
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+        for attempt in range(1000):
+            candidate = parent / (stamp if attempt == 0 else f"{stamp}-{attempt}")
+            try:
+                candidate.mkdir()
+            except FileExistsError:
+                continue
+            (candidate / "checkpoints").mkdir()
+            return candidate
+    except (NotADirectoryError, FileExistsError) as exc:
+        raise RunDirectoryError(f"run.root={root} holds a file where a folder must be ({exc.filename}); pass a "
+                                "folder as run.root") from exc
+    except PermissionError as exc:
+        raise RunDirectoryError(f"run.root={root} is not writable ({exc.filename}); pass a folder you can write "
+                                "to as run.root") from exc
+    except OSError as exc:
+        raise RunDirectoryError(f"cannot create a run directory under run.root={root}: {exc.strerror} "
+                                f"({exc.filename})") from exc
     raise RunDirectoryError(f"cannot create a new run directory under {parent}; clean up old runs")
 
 

@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 
 from skillforge.errors import SceneError
+from skillforge.fields import valid
 from skillforge.robot import Robot
 
 ROBOT_PREFIX = "robot/"
@@ -22,9 +23,10 @@ ROBOT_PREFIX = "robot/"
 class PhysicsConfig:
     """Solver settings that hold a grasp honestly: elliptic cones, impratio 10 (docs/DESIGN.md, "Choices")."""
 
-    timestep: float = field(default=0.002, metadata={"help": "physics step (s)"})
-    impratio: float = field(default=10.0, metadata={"help": "friction-to-normal impedance ratio"})
-    noslip_iterations: int = field(default=0, metadata={"help": "extra no-slip solver passes (cuts grasp slip)"})
+    timestep: float = field(default=0.002, metadata=valid("physics step (s)", above=0))
+    impratio: float = field(default=10.0, metadata=valid("friction-to-normal impedance ratio", above=0))
+    noslip_iterations: int = field(default=0, metadata=valid("extra no-slip solver passes (cuts grasp slip)",
+                                                             at_least=0))
 
 
 @dataclass(kw_only=True)
@@ -34,9 +36,9 @@ class CameraConfig:
     name: str = field(default="overview", metadata={"help": "camera name in the scene and the trace"})
     pos: tuple[float, float, float] = field(default=(1.5, -1.1, 1.1), metadata={"help": "camera position (m)"})
     lookat: tuple[float, float, float] = field(default=(0.35, 0.0, 0.4), metadata={"help": "point it looks at (m)"})
-    fovy: float = field(default=50.0, metadata={"help": "vertical field of view (deg)"})
-    width: int = field(default=48, metadata={"help": "image width (px)"})
-    height: int = field(default=48, metadata={"help": "image height (px)"})
+    fovy: float = field(default=50.0, metadata=valid("vertical field of view (deg)", above=0, at_most=179))
+    width: int = field(default=48, metadata=valid("image width (px)", at_least=1))
+    height: int = field(default=48, metadata=valid("image height (px)", at_least=1))
 
 
 def look_at_xyaxes(pos: np.ndarray, lookat: np.ndarray) -> np.ndarray:

@@ -308,7 +308,7 @@ def test_keypoint_actors_train_export_and_load_like_the_flat_cnn(tmp_path, capsy
     from skillforge.plugins.learners.dagger.config import DaggerConfig
     from skillforge.plugins.learners.dagger.learner import DaggerLearner
 
-    with pytest.raises(ConfigError, match="image_encoder=resnet is unknown"):
+    with pytest.raises(ConfigError, match="image_encoder='resnet' is not one of flatten, keypoints"):
         DaggerLearner(DaggerConfig(actor=ActorConfig(image_encoder="resnet")))
 
 

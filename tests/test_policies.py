@@ -186,6 +186,10 @@ def test_export_takes_shipped_policies_by_name_and_refuses_a_directory_target(pp
         resolve_checkpoint("pretrained:grap")
     assert export_main([str(ppo_run), str(tmp_path)]) == 2
     assert list(tmp_path.iterdir()) == []  # no temp file left behind
+    latest = ppo_run / "checkpoints" / "latest.pt"
+    before = latest.read_bytes()
+    assert export_main([str(ppo_run), str(latest)]) == 2  # a policy-only file never replaces a resumable one
+    assert latest.read_bytes() == before
 
 
 def test_a_medoid_ensemble_takes_one_members_action_the_one_nearest_the_others(ppo_run, tmp_path):

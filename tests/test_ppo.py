@@ -55,9 +55,8 @@ def test_a_bad_rollout_or_schedule_fails_before_any_run_directory():
     registry = load_plugins().registry
     for bad in (["learner.rollout_steps=15", "learner.num_envs=2"], ["learner.algorithm.schedule=cosine"],
                 ["learner.actor.image_encoder=resnet"]):
-        cfg = compose(registry, ["task=reach", "learner=ppo", *bad])
-        with pytest.raises(skillforge.ConfigError):
-            PPOLearner(cfg.learner)
+        with pytest.raises(skillforge.ConfigError):  # the ranges when composed, the rollout's multiple when built
+            PPOLearner(compose(registry, ["task=reach", "learner=ppo", *bad]).learner)
 
 
 def test_an_old_flat_ppo_config_is_read_in_todays_sections_and_an_old_warm_start_is_sent_to_dagger():
@@ -196,3 +195,15 @@ def test_resume_says_which_learner_keys_changed(ppo_run, capsys):
                  "trace=false", f"run.root={ppo_run.parents[1]}"]) == 0
     err = capsys.readouterr().err
     assert "resuming with changed learner keys: learner.algorithm.learning_rate 0.0003 -> 0.0001" in err
+
+
+def test_ppo_raises_the_return_on_reach_within_a_few_iterations(tmp_path, capsys):
+    """The learning side, not the plumbing: PPO on the state with the dense reward improves the mean return within
+    8 iterations (-4.5 to about -3.0 on this seed). A sign flip of the reward, or an update that does not reach the
+    actor, leaves it flat or falling."""
+    run = run_cli(capsys, "task=reach", "learner=ppo", "reward=negative_distance", "learner.actor.observations=[state]",
+                  "task.max_steps=20", "learner.rollout_steps=400", "learner.max_iterations=8", "learner.eval_episodes=0",
+                  "learner.progress=false", "trace=false", "learner.actor.hidden_dims=[64,64]",
+                  "learner.critic.hidden_dims=[64,64]", "seed=3", f"run.root={tmp_path}")
+    returns = [r["mean_reward"] for r in metric_rows(run)]
+    assert sum(returns[-3:]) / 3 > returns[0] + 0.5, returns

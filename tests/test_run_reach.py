@@ -147,4 +147,5 @@ def test_sigterm_ends_a_run_like_ctrl_c_and_the_summary_is_written(tmp_path):
     proc.communicate(timeout=60)
     (summary_file,) = tmp_path.glob("reach-scripted/*/summary.json")
     summary = json.loads(summary_file.read_text())
-    assert summary["status"] == "interrupted" and summary["episodes"] >= 1
+    error = summary_file.with_name("error.txt")
+    assert summary["status"] == "interrupted" and summary["episodes"] >= 1, error.read_text() if error.exists() else summary

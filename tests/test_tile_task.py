@@ -94,7 +94,7 @@ def test_an_episode_can_start_with_the_tile_held_under_the_cell_and_the_expert_i
 
 
 def test_an_unknown_start_is_refused():
-    with pytest.raises(ConfigError, match="cart or under_cell"):
+    with pytest.raises(ConfigError, match="task.start=.ceiling. is not one of cart, under_cell"):
         make_env("tile", "task.start=ceiling")
 
 

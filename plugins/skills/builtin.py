@@ -8,6 +8,7 @@ import numpy as np
 
 from skillforge.capabilities import ApproachYaws, ImageView, Retreats
 from skillforge.errors import SkillError
+from skillforge.fields import valid
 from skillforge.hooks import hookimpl
 from skillforge.skills.base import Outcome, Skill, SkillConfig, SkillResult, as_vector
 
@@ -23,9 +24,9 @@ def _target(ex, pos, above: str | None, height: float) -> np.ndarray:
 class MoveToConfig(SkillConfig):
     pos: list[float] | None = field(default=None, metadata={"help": "world TCP target (m); or give above="})
     above: str | None = field(default=None, metadata={"help": "a thing the task can locate (e.g. nearest, bin)"})
-    height: float = field(default=0.10, metadata={"help": "metres above pos/above"})
+    height: float = field(default=0.10, metadata=valid("metres above pos/above", at_least=0))
     yaw: float | None = field(default=None, metadata={"help": "tool yaw (rad); None keeps it (or the task's grasp yaw)"})
-    tolerance: float = field(default=0.01, metadata={"help": "done within this distance (m)"})
+    tolerance: float = field(default=0.01, metadata=valid("done within this distance (m)", above=0))
     yaw_offset: float = field(default=0.0, metadata={"help": "added to the yaw (rad): approach at another pose"})
 
 
@@ -58,7 +59,7 @@ class MoveTo(Skill):
 
 @dataclass(kw_only=True)
 class GripperConfig(SkillConfig):
-    max_steps: int = field(default=12, metadata={"help": "control steps before the skill times out"})
+    max_steps: int = field(default=12, metadata=valid("control steps before the skill times out", at_least=1))
     require_object: bool = field(default=False, metadata={"help": "close: fail when the jaws close on nothing"})
 
 
@@ -105,8 +106,8 @@ class CloseGripper(_Gripper):
 
 @dataclass(kw_only=True)
 class LiftConfig(SkillConfig):
-    height: float = field(default=0.2, metadata={"help": "metres to lift the TCP"})
-    tolerance: float = field(default=0.01, metadata={"help": "done within this distance (m)"})
+    height: float = field(default=0.2, metadata=valid("metres to lift the TCP", above=0))
+    tolerance: float = field(default=0.01, metadata=valid("done within this distance (m)", above=0))
     require_object: bool = field(default=True, metadata={"help": "fail if the jaws are (or become) empty"})
 
 
@@ -133,11 +134,11 @@ class Lift(Skill):
 class PlaceConfig(SkillConfig):
     at: str | None = field(default=None, metadata={"help": "a thing the task can locate (e.g. bin)"})
     pos: list[float] | None = field(default=None, metadata={"help": "or a world point (m)"})
-    height: float = field(default=0.08, metadata={"help": "release height above the point (m)"})
-    clearance: float = field(default=0.25, metadata={"help": "travel height above the point (m)"})
+    height: float = field(default=0.08, metadata=valid("release height above the point (m)", at_least=0))
+    clearance: float = field(default=0.25, metadata=valid("travel height above the point (m)", at_least=0))
     yaw: float | None = field(default=None, metadata={"help": "tool yaw (rad); None: the task's or the current"})
     release: bool = field(default=True, metadata={"help": "open the jaws at the end (false: hold there)"})
-    max_steps: int = field(default=120, metadata={"help": "control steps before the skill times out"})
+    max_steps: int = field(default=120, metadata=valid("control steps before the skill times out", at_least=1))
 
 
 class Place(Skill):
@@ -179,7 +180,7 @@ class Place(Skill):
 
 @dataclass(kw_only=True)
 class RetreatConfig(LiftConfig):
-    height: float = field(default=0.15, metadata={"help": "metres to move the TCP away (up, or the task's way)"})
+    height: float = field(default=0.15, metadata=valid("metres to move the TCP away (up, or the task's way)", above=0))
     require_object: bool = field(default=False, metadata={"help": "fail if the jaws are (or become) empty"})
 
 
@@ -197,7 +198,7 @@ class Retreat(Lift):
 @dataclass(kw_only=True)
 class PolicyConfig(SkillConfig):
     checkpoint: str = field(default="pretrained:grasp", metadata={"help": "run dir, .pt file or pretrained:NAME"})
-    max_steps: int = field(default=40, metadata={"help": "env steps before the skill times out"})
+    max_steps: int = field(default=40, metadata=valid("env steps before the skill times out", at_least=1))
     device: str = field(default="cpu", metadata={"help": "torch device"})
     check_view: bool = field(default=True, metadata={
         "help": "refuse to start when the task's camera or image keys differ from the policy's training run"})
@@ -280,8 +281,8 @@ class PolicySkill(Skill):
 
 @dataclass(kw_only=True)
 class WaitConfig(SkillConfig):
-    seconds: float = field(default=0.5, metadata={"help": "simulated seconds to hold the TCP and gripper where they are"})
-    max_steps: int = field(default=1000, metadata={"help": "control steps before the skill times out"})
+    seconds: float = field(default=0.5, metadata=valid("simulated seconds to hold the TCP and gripper where they are", at_least=0))
+    max_steps: int = field(default=1000, metadata=valid("control steps before the skill times out", at_least=1))
 
 
 class Wait(Skill):

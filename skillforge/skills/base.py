@@ -8,6 +8,8 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
+from skillforge.fields import valid
+
 if TYPE_CHECKING:
     from skillforge.plugin_manager import Plugins
     from skillforge.skills.executor import SkillExecutor
@@ -33,7 +35,7 @@ class SkillResult:
 class SkillConfig:
     """Fields every skill config has; skills subclass it."""
 
-    max_steps: int = field(default=60, metadata={"help": "control steps before the skill times out"})
+    max_steps: int = field(default=60, metadata=valid("control steps before the skill times out", at_least=1))
 
 
 class Skill:

@@ -25,6 +25,7 @@ from omegaconf import OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from skillforge.errors import SkillError, UnknownComponentError
+from skillforge.fields import check_ranges
 from skillforge.skills.composite import CONDITION_OPS, Condition, Fallback, Leaf, Node, RepeatUntil, Retry, Sequence
 
 if TYPE_CHECKING:
@@ -132,6 +133,9 @@ def build_skill(plugins: Plugins, name: str, args: list[Any], kwargs: dict[str, 
         config = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(spec.config_cls), params))
     except OmegaConfBaseException as exc:
         raise SkillError(f"{where}: {name}: {str(exc).splitlines()[0]}") from exc
+    problems = check_ranges(config, name)
+    if problems:
+        raise SkillError(f"{where}: {'; '.join(problems)}")
     skill = spec.factory(config)
     skill.prepare(plugins)
     return skill

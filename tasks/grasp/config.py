@@ -22,22 +22,22 @@ class ObjectsConfig:
 
     set: str = setting("random", "object set: random, random_heldout, tools, tools_all, tools_train, tools_select or "
                               "dir:PATH")
-    count: int = setting(5, "objects from the set dropped into the tray")
-    distractors: int = setting(0, "extra objects from the 'random' set; lifting one does not count as success")
-    mesh_scale: float = setting(1.0, "dir: sets only: mesh file units to metres")
-    density: float = setting(600.0, "dir: sets only: kg/m^3 for files that give no mass")
+    count: int = setting(5, "objects from the set dropped into the tray", at_least=1)
+    distractors: int = setting(0, "extra objects from the 'random' set; lifting one does not count as success", at_least=0)
+    mesh_scale: float = setting(1.0, "dir: sets only: mesh file units to metres", above=0)
+    density: float = setting(600.0, "dir: sets only: kg/m^3 for files that give no mass", above=0)
     family_seed: int = setting(0, "which procedural family the random sets are")
     random_revision: int = setting(1, "the random family's revision: 1 as every result before it, 2 adds bladed objects "
                                    "(thin blades on compact bodies)")
-    pool_size: int = setting(10, "objects compiled into the model at once; each episode draws count of them")
-    pool_episodes: int = setting(5, "episodes before a new pool is drawn from the set and compiled (1: every episode)")
-    settle_time: float = setting(0.3, "seconds the dropped objects settle at reset")
+    pool_size: int = setting(10, "objects compiled into the model at once; each episode draws count of them", at_least=1)
+    pool_episodes: int = setting(5, "episodes before a new pool is drawn from the set and compiled (1: every episode)", at_least=1)
+    settle_time: float = setting(0.3, "seconds the dropped objects settle at reset", at_least=0)
 
 
 @dataclass(kw_only=True)
 class TrayConfig:
     center: tuple[float, float] = setting((0.58, 0.0), "tray centre (m, world xy)")
-    size: tuple[float, float] = setting((0.40, 0.40), "tray inner size (m)")
+    size: tuple[float, float] = setting((0.40, 0.40), "tray inner size (m)", above=0)
     bin: bool = setting(False, "add a bin beside the tray (a place to put what was grasped)")
     bin_pos: tuple[float, float] = setting((0.25, -0.45), "bin centre on the table (m, world xy); outside the default "
                                                       "camera's view")
@@ -47,20 +47,20 @@ class TrayConfig:
 class StartConfig:
     """Where the jaw is when an episode begins."""
 
-    height: float = setting(0.30, "TCP height above the tray floor at reset (m)")
-    spread: float = setting(0.08, "the TCP starts uniformly within this distance of the tray centre in x and y (m)")
+    height: float = setting(0.30, "TCP height above the tray floor at reset (m)", above=0)
+    spread: float = setting(0.08, "the TCP starts uniformly within this distance of the tray centre in x and y (m)", at_least=0)
     yaw_range: float = setting(0.0, "the jaw's yaw at reset is uniform within this of 0 (rad); 0: always 0, as "
                                  "pybullet's Kuka in the paper's env (a student learns the turn far better, "
-                                 "docs/lab/start-yaw-probe.md); 1.5708: anywhere")
+                                 "docs/lab/start-yaw-probe.md); 1.5708: anywhere", at_least=0)
 
 
 @dataclass(kw_only=True)
 class ActionsConfig:
     auto_descend: bool = setting(True, "true: action (dx, dy, dyaw), fixed descent per step; false: (dx, dy, dz, dyaw, "
                                     "close)")
-    move_scale: float = setting(0.05, "metres of TCP motion per unit action")
-    yaw_scale: float = setting(0.25, "radians of gripper yaw per unit action")
-    descend_step: float = setting(0.03, "automatic descent per step (m)")
+    move_scale: float = setting(0.05, "metres of TCP motion per unit action", above=0)
+    yaw_scale: float = setting(0.25, "radians of gripper yaw per unit action", at_least=0)
+    descend_step: float = setting(0.03, "automatic descent per step (m)", above=0)
     grasp_height: float = setting(0.018, "TCP height above the tray floor where the descent stops and the gripper "
                                       "closes (m)")
 
@@ -84,26 +84,26 @@ class LiftConfig:
     """The scripted close-lift-hold inside the step that ends the descent, and what counts as success."""
 
     end_height: float = setting(0.32, "TCP height above the table the lift ends at (m)")
-    success_height: float = setting(0.2, "success: a target object's centre of mass ends this far above the table (m)")
+    success_height: float = setting(0.2, "success: a target object's centre of mass ends this far above the table (m)", above=0)
     close_time: float = setting(0.15, "seconds the gripper squeezes before lifting, after its command has travelled "
-                                   "to closed")
-    duration: float = setting(0.35, "seconds the lift takes (minimum-jerk profile)")
-    hold_time: float = setting(0.15, "seconds held at the top before success is judged")
-    max_slip: float = setting(0.02, "an object moving more than this relative to the TCP during the hold slipped (m)")
+                                   "to closed", at_least=0)
+    duration: float = setting(0.35, "seconds the lift takes (minimum-jerk profile)", above=0)
+    hold_time: float = setting(0.15, "seconds held at the top before success is judged", at_least=0)
+    max_slip: float = setting(0.02, "an object moving more than this relative to the TCP during the hold slipped (m)", above=0)
 
 
 @dataclass(kw_only=True)
 class CamerasConfig:
     """Everything that shapes the images a policy sees (``GraspEnv.view_config``)."""
 
-    image_size: int = setting(48, "camera image height and width (px)")
+    image_size: int = setting(48, "camera image height and width (px)", at_least=1)
     render: bool = setting(True, "false: skip rendering, the images stay black")
-    count: int = setting(1, "views around the tray, stacked along the channels")
+    count: int = setting(1, "views around the tray, stacked along the channels", at_least=1)
     azimuth: float = setting(30.0, "first camera's direction from the tray centre (deg, from world +x); others spread "
                                 "evenly")
     elevation: float = setting(55.0, "camera elevation above the tray (deg)")
-    distance: float = setting(0.85, "camera distance from the tray centre (m)")
-    fovy: float = setting(42.0, "vertical field of view (deg)")
+    distance: float = setting(0.85, "camera distance from the tray centre (m)", above=0)
+    fovy: float = setting(42.0, "vertical field of view (deg)", above=0, at_most=179)
     wrist: bool = setting(False, "also observe a view from the hand down between the fingers ('wrist_image', "
                               "image_size square): it turns with the jaw, so an object's angle in it is the turn still "
                               "needed (the paper's observation is the tray camera alone)")
@@ -118,8 +118,8 @@ class CamerasConfig:
 
 @dataclass(kw_only=True)
 class GraspConfig(TaskConfig):
-    max_steps: int = setting(20, "steps before the gripper closes wherever it is")
-    control_dt: float = setting(0.1, "seconds of simulation per env step")
+    max_steps: int = setting(20, "steps before the gripper closes wherever it is", at_least=1)
+    control_dt: float = setting(0.1, "seconds of simulation per env step", above=0)
     objects: ObjectsConfig = field(default_factory=ObjectsConfig)
     tray: TrayConfig = field(default_factory=TrayConfig)
     start: StartConfig = field(default_factory=StartConfig)

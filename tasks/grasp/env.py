@@ -354,22 +354,21 @@ class GraspEnv(RobotTaskEnv):
         super().close()
 
 
+TRAY_HOLDS = 20  # objects: a 0.4 m tray of 5-15 cm tools, one layer
+
+
 def check_config(config: GraspConfig) -> None:
     """Reject configs the env cannot honour, naming the key."""
     problems = []
-    if config.objects.count < 1:
-        problems.append(f"task.objects.count={config.objects.count} must be >= 1")
-    if config.objects.distractors < 0:
-        problems.append(f"task.objects.distractors={config.objects.distractors} must be >= 0")
-    if config.cameras.count < 1:
-        problems.append(f"task.cameras.count={config.cameras.count} must be >= 1")
+    if config.objects.count + config.objects.distractors > TRAY_HOLDS:
+        problems.append(f"task.objects.count + task.objects.distractors = "
+                        f"{config.objects.count + config.objects.distractors}, but the tray holds at most {TRAY_HOLDS} "
+                        "objects dropped side by side (more pile up and take minutes to settle)")
     if config.cameras.wrist and not (0.0 < config.cameras.wrist_fovy < 180.0 and config.cameras.wrist_back > 0.0):
         problems.append(f"task.cameras.wrist_fovy={config.cameras.wrist_fovy} must be in (0, 180) and "
                         f"task.cameras.wrist_back={config.cameras.wrist_back} > 0")
     if not 8 <= config.cameras.image_size <= 640:
         problems.append(f"task.cameras.image_size={config.cameras.image_size} must be in 8..640")
-    if config.max_steps < 1 or config.objects.pool_episodes < 1:
-        problems.append("task.max_steps and task.objects.pool_episodes must be >= 1")
     if not 0.0 < config.actions.grasp_height < config.start.height:
         problems.append(f"task.actions.grasp_height={config.actions.grasp_height} must be in (0, task.start.height)")
     if config.lift.end_height <= config.lift.success_height:

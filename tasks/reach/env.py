@@ -11,6 +11,7 @@ import numpy as np
 
 from skillforge.controller import CartesianController
 from skillforge.env import RobotTaskEnv
+from skillforge.errors import ConfigError
 from skillforge.scene import CameraConfig, SceneBuilder
 from skillforge.tasks.reach.config import ReachConfig
 
@@ -23,6 +24,10 @@ class ReachEnv(RobotTaskEnv):
     expert_skill = "reach_target"
 
     def __init__(self, config: ReachConfig, robot, reward=None, reward_name: str = "") -> None:
+        low, high = np.asarray(config.target_low), np.asarray(config.target_high)
+        if np.any(low > high):
+            raise ConfigError(f"task.target_low={list(config.target_low)} must not exceed task.target_high="
+                              f"{list(config.target_high)} on any axis (they are the target box's corners)")
         self.target = np.zeros(3)
         super().__init__(config, robot, reward, reward_name)
         self.target_mocap = self.model.body("target").mocapid[0]

@@ -29,9 +29,9 @@ class GridConfig:
 
 @dataclass(kw_only=True)
 class TileConfig:
-    size: float = setting(0.60, "tile side (m): wider than the opening between the flanges, so it goes in tilted")
-    thickness: float = setting(0.016, "tile thickness (m)")
-    mass: float = setting(1.2, "tile mass (kg)")
+    size: float = setting(0.60, "tile side (m): wider than the opening between the flanges, so it goes in tilted", above=0)
+    thickness: float = setting(0.016, "tile thickness (m)", above=0)
+    mass: float = setting(1.2, "tile mass (kg)", above=0)
 
 
 @dataclass(kw_only=True)
@@ -65,38 +65,38 @@ class ViewsConfig:
 
     names: tuple[str, ...] = setting(("iso", "bottom"), "views rendered: iso (from below and aside), bottom "
                                                        "(from underneath)")
-    image_size: int = setting(48, "image height and width (px) of the observation and the demonstrations")
+    image_size: int = setting(48, "image height and width (px) of the observation and the demonstrations", at_least=1)
     jitter: float = setting(0.2, "camera position jitter per episode about its spot on the deck, uniform in x and y, "
-                                 "half that in z (m)")
+                                 "half that in z (m)", at_least=0)
     aim_jitter: float = setting(0.08, "jitter of the point it looks at, uniform per axis (m)")
     render: bool = setting(True, "false: skip rendering, the images stay black")
     episode_view: str = setting("first", "the view an episode is seen through when the reset names none: first (of "
-                                         "names) or random (one of names per episode)")
+                                         "names) or random (one of names per episode)", choices=('first', 'random'))
 
 
 @dataclass(kw_only=True)
 class SuctionConfig:
     """A vacuum cup between the finger pads: a weld that engages on contact and lets go above its force."""
 
-    reach: float = setting(0.01, "the cup engages when the pads are within this of the tile's underside (m)")
-    max_force: float = setting(80.0, "the cup lets go when the weld carries more than this (N)")
+    reach: float = setting(0.01, "the cup engages when the pads are within this of the tile's underside (m)", above=0)
+    max_force: float = setting(80.0, "the cup lets go when the weld carries more than this (N)", above=0)
 
 
 @dataclass(kw_only=True)
 class SuccessConfig:
     """Installed, judged by physics: resting on the four flanges of the target cell, level, centred, still."""
 
-    max_tilt_deg: float = setting(2.0, "the tile's tilt from level (deg)")
-    max_offset: float = setting(0.015, "the tile centre's horizontal distance from the cell centre (m)")
-    max_height_error: float = setting(0.004, "the tile's underside within this of the flanges' top (m)")
-    still_time: float = setting(1.0, "seconds it must stay so after the cup let go")
-    still_speed: float = setting(0.005, "what counts as still (m/s)")
+    max_tilt_deg: float = setting(2.0, "the tile's tilt from level (deg)", above=0)
+    max_offset: float = setting(0.015, "the tile centre's horizontal distance from the cell centre (m)", above=0)
+    max_height_error: float = setting(0.004, "the tile's underside within this of the flanges' top (m)", above=0)
+    still_time: float = setting(1.0, "seconds it must stay so after the cup let go", at_least=0)
+    still_speed: float = setting(0.005, "what counts as still (m/s)", above=0)
 
 
 @dataclass(kw_only=True)
 class ActionsConfig:
-    move_scale: float = setting(0.02, "metres of tool motion per unit action (world frame)")
-    turn_scale: float = setting(0.06, "radians of tool rotation per unit action (rotation vector, world frame)")
+    move_scale: float = setting(0.02, "metres of tool motion per unit action (world frame)", above=0)
+    turn_scale: float = setting(0.06, "radians of tool rotation per unit action (rotation vector, world frame)", above=0)
 
 
 START_POINTS = ("cart", "under_cell")
@@ -112,29 +112,29 @@ class SeatConfig:
     flanges. The fit between the webs is +-2 mm and a fraction of a degree (benchmarks/tile_tolerance.py), far
     under what a 48 px camera resolves; the capture region is what the learned motion must reach."""
 
-    max_offset: float = setting(0.03, "the tile centre's horizontal distance from the cell centre (m)")
-    max_tilt_deg: float = setting(5.0, "the tile's tilt from level (deg)")
-    max_yaw_deg: float = setting(5.0, "its turn from square to the grid (deg)")
+    max_offset: float = setting(0.03, "the tile centre's horizontal distance from the cell centre (m)", above=0)
+    max_tilt_deg: float = setting(5.0, "the tile's tilt from level (deg)", above=0)
+    max_yaw_deg: float = setting(5.0, "its turn from square to the grid (deg)", above=0)
     max_height: float = setting(0.10, "its underside at most this far above the webs' top (m), and not under the "
-                                      "flanges' top")
+                                      "flanges' top", above=0)
 
 
 @dataclass(kw_only=True)
 class TileTaskConfig(TaskConfig):
     start: str = setting("cart", "cart: each episode starts with the tile on its cart (the whole skill); under_cell: "
                                  "with the tile held tilted under the target cell, where the expert's carry ends "
-                                 "(the part a policy learns; the context's first frame is still the cart's)")
+                                 "(the part a policy learns; the context's first frame is still the cart's)", choices=START_POINTS)
     release: str = setting("action", "action: the cup follows the action's last entry; at_end: it holds whatever the "
                                      "action says until the episode's last step, which lets go, backs the arm off "
                                      "downward while the tile settles for success.still_time, and is judged then (a "
                                      "fixed-length learned segment with no release to discover); seat: as at_end, "
                                      "but a tile held within task.seat's region of its seat is first centred, "
-                                     "squared and lowered onto the flanges")
+                                     "squared and lowered onto the flanges", choices=RELEASES)
     context_pool: int = setting(0, "0: every episode a fresh context; N: each episode draws one of N fixed contexts "
                                    "(seeds 1000000 + 0..N-1), whose start is planned once and kept, so that later "
-                                   "resets plan nothing (for training; evaluations draw fresh contexts)")
-    max_steps: int = setting(400, "steps before an episode is truncated")
-    control_dt: float = setting(0.05, "seconds of simulation per env step")
+                                   "resets plan nothing (for training; evaluations draw fresh contexts)", at_least=0)
+    max_steps: int = setting(400, "steps before an episode is truncated", at_least=1)
+    control_dt: float = setting(0.05, "seconds of simulation per env step", above=0)
     grid: GridConfig = field(default_factory=GridConfig)
     tile: TileConfig = field(default_factory=TileConfig)
     stand: StandConfig = field(default_factory=StandConfig)

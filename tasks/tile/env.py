@@ -32,7 +32,7 @@ from skillforge.env import RobotTaskEnv
 from skillforge.errors import ConfigError
 from skillforge.reward import ObservationReward
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, SceneBuilder
-from skillforge.tasks.tile.config import RELEASES, START_POINTS, TileTaskConfig
+from skillforge.tasks.tile.config import TileTaskConfig
 from skillforge.tasks.tile.expert import near_yaw
 from skillforge.tasks.tile.look import Look, view_cameras
 from skillforge.tasks.tile.scene import CEILING, TILE, Layout, World, build_world, sample_layout
@@ -460,14 +460,6 @@ def check_config(config: TileTaskConfig) -> None:
     if config.tile.size >= config.grid.pitch - config.grid.web_thickness:
         problems.append(f"task.tile.size={config.tile.size} must fit between the webs "
                         f"({config.grid.pitch - config.grid.web_thickness:.3f} m)")
-    if config.views.episode_view not in ("first", "random"):
-        problems.append(f"task.views.episode_view={config.views.episode_view!r} is unknown; choose first or random")
-    if config.context_pool < 0:
-        problems.append(f"task.context_pool={config.context_pool} must be >= 0")
-    if config.release not in RELEASES:
-        problems.append(f"task.release={config.release!r} is unknown; choose {' or '.join(RELEASES)}")
-    if config.start not in START_POINTS:
-        problems.append(f"task.start={config.start!r} is unknown; choose {' or '.join(START_POINTS)}")
     if not config.views.names or len(set(config.views.names)) != len(config.views.names):
         problems.append("task.views.names must name each view once")
     unknown = [v for v in config.views.names if v not in ("iso", "bottom", "side")]

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import io
 import os
+import re
 from pathlib import Path
 from typing import Any
 
@@ -53,6 +54,9 @@ def write_checkpoint(checkpoint_dir: Path, state: dict[str, Any], iteration: int
 def write_policy_file(target: Path, payload: dict[str, Any]) -> Path:
     if target.is_dir():
         raise CheckpointError(f"{target} is a directory; give the .pt file to write")
+    if target.parent.name == "checkpoints" and (target.name == LATEST or re.fullmatch(r"model_\d+\.pt", target.name)):
+        raise CheckpointError(f"{target} is a run's resumable checkpoint, which a policy-only file would replace; "
+                              "export to another file (e.g. policy.pt)")
     buffer = io.BytesIO()
     torch.save(payload, buffer)
     target.parent.mkdir(parents=True, exist_ok=True)

@@ -25,6 +25,7 @@ def resolve_device(device: str, local_rank: int) -> str:
     return f"cuda:{local_rank}" if device == "cuda" else device
 
 
+
 def start_process_group(device: str) -> bool:
     """Join torchrun's process group (gloo on CPU, NCCL on GPUs) if there is one to join and it is not yet
     joined; True when this call started it (and so must end it)."""

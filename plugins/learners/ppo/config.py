@@ -30,25 +30,25 @@ SCHEDULES = ("fixed", "adaptive")
 class AlgorithmConfig:
     """rsl-rl's ``algorithm`` section (PPO)."""
 
-    gamma: float = setting(0.99, "discount factor γ")
-    lam: float = setting(0.95, "GAE λ")
-    learning_rate: float = setting(3e-4, "Adam learning rate")
-    schedule: str = setting("fixed", "learning-rate schedule: fixed | adaptive (KL-driven)")
-    desired_kl: float = setting(0.01, "KL target of the adaptive schedule")
-    clip_param: float = setting(0.2, "PPO clip ε")
-    num_epochs: int = setting(5, "passes over each rollout (rsl-rl's num_learning_epochs)")
+    gamma: float = setting(0.99, "discount factor γ", above=0, at_most=1)
+    lam: float = setting(0.95, "GAE λ", at_least=0, at_most=1)
+    learning_rate: float = setting(3e-4, "Adam learning rate", above=0)
+    schedule: str = setting("fixed", "learning-rate schedule: fixed | adaptive (KL-driven)", choices=SCHEDULES)
+    desired_kl: float = setting(0.01, "KL target of the adaptive schedule", above=0)
+    clip_param: float = setting(0.2, "PPO clip ε", above=0)
+    num_epochs: int = setting(5, "passes over each rollout (rsl-rl's num_learning_epochs)", at_least=1)
     minibatch_size: int = setting(256, "samples per gradient step, rounded so the rollout splits evenly "
-                                    "(rsl-rl's num_mini_batches = rollout_steps / minibatch_size)")
-    entropy_coef: float = setting(0.005, "entropy bonus weight")
-    value_loss_coef: float = setting(1.0, "value loss weight")
-    max_grad_norm: float = setting(1.0, "gradient norm clip")
+                                    "(rsl-rl's num_mini_batches = rollout_steps / minibatch_size)", at_least=1)
+    entropy_coef: float = setting(0.005, "entropy bonus weight", at_least=0)
+    value_loss_coef: float = setting(1.0, "value loss weight", at_least=0)
+    max_grad_norm: float = setting(1.0, "gradient norm clip", above=0)
 
 
 @dataclass(kw_only=True)
 class CriticConfig:
     """rsl-rl's ``critic`` section; its image encoder is laid out as the actor's (``learner.actor.cnn_*``)."""
 
-    hidden_dims: list[int] = setting([256, 128], "MLP layers after the encoder")
+    hidden_dims: list[int] = setting([256, 128], "MLP layers after the encoder", at_least=1)
     share_cnn: bool = setting(False, "actor and critic share one CNN encoder (the grasping paper's Fig. 2)")
     privileged: bool = setting(True, "the critic also sees the 'privileged' observation group when there is one "
                                   "(an asymmetric critic)")
@@ -69,15 +69,6 @@ def check_config(config: PPOConfig) -> None:
     """One-line errors before anything is built."""
     check_session(config)
     check_actor(config.actor)
-    alg = config.algorithm
-    if alg.schedule not in SCHEDULES:
-        raise ConfigError(f"learner.algorithm.schedule={alg.schedule} is unknown; choose {' or '.join(SCHEDULES)}")
-    if alg.num_epochs < 1 or alg.minibatch_size < 1:
-        raise ConfigError("learner.algorithm.num_epochs and learner.algorithm.minibatch_size must be at least 1")
-    if not (0.0 < alg.gamma <= 1.0 and 0.0 <= alg.lam <= 1.0):
-        raise ConfigError(f"learner.algorithm.gamma={alg.gamma} must be in (0, 1] and lam={alg.lam} in [0, 1]")
-    if not alg.learning_rate > 0:
-        raise ConfigError(f"learner.algorithm.learning_rate={alg.learning_rate} must be > 0")
 
 
 def num_mini_batches(config: PPOConfig) -> int:
