@@ -74,6 +74,9 @@ class RobotTaskEnv(gymnasium.Env):
         self.substeps = max(1, round(config.control_dt / self.model.opt.timestep))
         self.traced_bodies = self._traced_bodies()
         self.step_count = 0
+        self.faults: dict[str, int] = {}  # episodes ended by a fault, by reason (non-finite action, diverged physics)
+        self._warnings_at_reset = 0
+        self._last_observation: Any = None
         self.last_images: dict[str, np.ndarray] = {}  # what observe() rendered last; tracers reuse it
         self.last_quantities: dict[str, Any] = {}  # what quantities() returned at the last step or control period
         self.reset_options: dict[str, Any] = {}  # the options of the last reset (an evaluation case's, say)
@@ -223,7 +226,7 @@ class RobotTaskEnv(gymnasium.Env):
         self.reset_task(self.np_random)
         mujoco.mj_forward(self.model, self.data)
         self.step_count = 0
-        observation = self.observe()
+        observation = self.episode_started(self.observe())
         if isinstance(self.reward_fn, ObservationReward):
             self.reward_fn.start_episode(self.context_observation(observation), self.max_episode_steps)
         return observation, {}
@@ -232,17 +235,43 @@ class RobotTaskEnv(gymnasium.Env):
         action = np.asarray(action, dtype=float)
         if action.shape != self.action_space.shape:
             raise ActionError(f"action has shape {action.shape}; task '{self.task_name}' expects {self.action_space.shape}")
-        if not np.all(np.isfinite(action)):
-            raise ActionError(f"action {action.tolist()} is not finite; check the policy's output for NaN")
+        if not np.all(np.isfinite(action)):  # a diverged policy: this episode fails, the training goes on
+            return self._end_on_fault("non-finite action")
         self.apply_action(np.clip(action, self.action_space.low, self.action_space.high))
         self.step_count += 1
+        if self._physics_diverged():
+            return self._end_on_fault("physics diverged")
         quantities = self.last_quantities = self.quantities()
-        observation = self.observe()  # before the reward: a reward may read it
+        observation = self._last_observation = self.observe()  # before the reward: a reward may read it
         reward = self.reward(quantities, observation)
         terminated = bool(quantities["success"])
         truncated = self.step_count >= self.config.max_steps and not terminated
-        info = {"success": bool(quantities["success"]), "quantities": quantities}
+        info = {"success": bool(quantities["success"]), "quantities": quantities, "fault": ""}
         return observation, float(reward), terminated, truncated, info
+
+    def episode_started(self, observation: Any) -> Any:
+        """What a reset must call with its first observation (a task that overrides ``reset`` too): MuJoCo's
+        warnings so far are the reset's, and a step that faults returns this observation."""
+        self._warnings_at_reset = self._instability_warnings()
+        self._last_observation = observation
+        return observation
+
+    def _instability_warnings(self) -> int:
+        """MuJoCo's count of bad accelerations, velocities and positions (it resets an unstable state itself)."""
+        w = mujoco.mjtWarning
+        return int(sum(self.data.warning[k].number for k in (w.mjWARN_BADQACC, w.mjWARN_BADQVEL, w.mjWARN_BADQPOS)))
+
+    def _physics_diverged(self) -> bool:
+        """MuJoCo warned (bad accelerations, a reset of the state) or the state is no longer finite."""
+        warned = self._instability_warnings() > self._warnings_at_reset
+        return warned or not (np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(self.data.qvel)))
+
+    def _end_on_fault(self, reason: str):
+        """End the episode as a failure, named in ``info["fault"]`` (learners count it), with the last observation
+        that was valid: nothing is simulated or rewarded."""
+        self.faults[reason] = self.faults.get(reason, 0) + 1
+        info = {"success": False, "quantities": dict(self.last_quantities), "fault": reason}
+        return self._last_observation, 0.0, True, False, info
 
     # ---- skill-level control: what composed skills drive, beside the task's own action space ----
     @property

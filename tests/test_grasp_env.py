@@ -293,10 +293,14 @@ def test_rollouts_are_deterministic_for_a_seed():
     second_env.close()
 
 
-def test_nan_action_is_an_action_error(env):
+def test_a_nan_action_ends_the_episode_as_a_counted_fault_and_the_env_goes_on(env):
+    first, _ = env.reset(seed=8)
+    obs, reward, terminated, truncated, info = env.step(np.array([np.nan, 0.0, 0.0], dtype=np.float32))
+    assert terminated and not truncated and reward == 0.0 and not info["success"]
+    assert info["fault"] == "non-finite action" and env.unwrapped.faults["non-finite action"] >= 1
+    np.testing.assert_array_equal(obs["image"], first["image"])  # nothing was simulated
     env.reset(seed=8)
-    with pytest.raises(skillforge.ActionError, match="not finite"):
-        env.step(np.array([np.nan, 0.0, 0.0], dtype=np.float32))
+    assert env.step(np.zeros(3, np.float32))[4]["fault"] == ""
 
 
 def test_manual_descent_has_a_five_d_action_and_closing_lifts():

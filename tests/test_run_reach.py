@@ -95,11 +95,20 @@ def test_reach_is_a_gymnasium_env():
     env.close()
 
 
-def test_nan_action_is_a_clear_error():
+def test_a_nan_action_ends_the_episode_as_a_fault():
     env = gymnasium.make("skillforge/Reach-v0")
     env.reset(seed=0)
-    with pytest.raises(skillforge.ActionError, match="not finite"):
-        env.step(np.array([np.nan, 0, 0, 0], dtype=np.float32))
+    _, _, terminated, _, info = env.step(np.array([np.nan, 0, 0, 0], dtype=np.float32))
+    assert terminated and info["fault"] == "non-finite action" and not info["success"]
+    env.close()
+
+
+def test_diverging_physics_ends_the_episode_as_a_fault():
+    env = gymnasium.make("skillforge/Reach-v0")
+    env.reset(seed=0)
+    env.unwrapped.data.qvel[:] = 1e12  # what an unstable contact does within a few steps
+    _, _, terminated, _, info = env.step(np.zeros(4, np.float32))
+    assert terminated and info["fault"] == "physics diverged" and env.unwrapped.faults == {"physics diverged": 1}
     env.close()
 
 

@@ -152,7 +152,7 @@ class GraspEnv(RobotTaskEnv):
         self._rest_z = np.array([data.xipos[self.slots.body_ids[s], 2] for s in self.target_slots])
         self.step_count, self.outcome = 0, None
         self._first_image = None  # the next observation is the episode's first
-        return self.observe(), {"objects": [self.slots.objects[s].name for s in self.active_slots]}
+        return self.episode_started(self.observe()), {"objects": [self.slots.objects[s].name for s in self.active_slots]}
 
     @property
     def active_slots(self) -> list[int]:
@@ -220,8 +220,8 @@ class GraspEnv(RobotTaskEnv):
 
     def step(self, action):
         """The base step, except that an episode ends (terminated) with its one grasp attempt."""
-        obs, reward, _, _, info = super().step(action)
-        terminated = self.outcome is not None
+        obs, reward, faulted, _, info = super().step(action)
+        terminated = self.outcome is not None or faulted
         truncated = self.step_count >= self.config.max_steps and not terminated
         return obs, reward, terminated, truncated, info
 

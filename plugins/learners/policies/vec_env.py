@@ -24,15 +24,17 @@ SUCCESS_KEY = "/episode/success_rate"  # extras["log"] key: rsl-rl writes "/"-ke
 
 @dataclass
 class EpisodeStats:
-    """Episodes finished since the last ``drain``: count, successes, return and length sums."""
+    """Episodes finished since the last ``drain``: count, successes, return and length sums, and how many ended on
+    a fault (a non-finite action, diverged physics: ``info["fault"]``)."""
 
-    values: np.ndarray = field(default_factory=lambda: np.zeros(4))
+    values: np.ndarray = field(default_factory=lambda: np.zeros(5))
 
-    def add(self, returns: np.ndarray, lengths: np.ndarray, successes: np.ndarray) -> None:
-        self.values += (len(returns), float(np.sum(successes)), float(np.sum(returns)), float(np.sum(lengths)))
+    def add(self, returns: np.ndarray, lengths: np.ndarray, successes: np.ndarray, faults: int = 0) -> None:
+        self.values += (len(returns), float(np.sum(successes)), float(np.sum(returns)), float(np.sum(lengths)),
+                        faults)
 
     def drain(self) -> np.ndarray:
-        values, self.values = self.values, np.zeros(4)
+        values, self.values = self.values, np.zeros(5)
         return values
 
 
@@ -41,9 +43,9 @@ def summarize(values: np.ndarray) -> dict[str, float | int]:
     n = int(values[0])
     if n == 0:
         return {"episodes": 0, "success_rate": float("nan"), "mean_reward": float("nan"),
-                "mean_episode_length": float("nan")}
+                "mean_episode_length": float("nan"), "faults": 0}
     return {"episodes": n, "success_rate": float(values[1] / n), "mean_reward": float(values[2] / n),
-            "mean_episode_length": float(values[3] / n)}
+            "mean_episode_length": float(values[3] / n), "faults": int(values[4])}
 
 
 class TrainingEnvs(VecEnv):
@@ -90,7 +92,7 @@ class TrainingEnvs(VecEnv):
         extras: dict[str, Any] = {"time_outs": torch.from_numpy(truncated & ~terminated).to(self.device)}
         if done.any():
             success = _final_success(info, terminated)[done]
-            self.stats.add(self._returns[done], self.episode_length_buf.numpy()[done], success)
+            self.stats.add(self._returns[done], self.episode_length_buf.numpy()[done], success, _faults(info, done))
             extras["log"] = {SUCCESS_KEY: torch.as_tensor(success, dtype=torch.float32)}
             self._returns[done] = 0.0
             self.episode_length_buf[torch.from_numpy(done)] = 0
@@ -101,6 +103,14 @@ class TrainingEnvs(VecEnv):
     def close(self, terminate: bool = False) -> None:
         """``terminate`` kills the workers instead of waiting for a step they may be in."""
         self.envs.close(terminate=terminate)
+
+
+def _faults(info: dict[str, Any], done: np.ndarray) -> int:
+    """How many of the episodes that just ended were ended by a fault (a non-empty ``info["fault"]``)."""
+    final = info.get("final_info", {})
+    if "fault" not in final:
+        return 0
+    return int(sum(bool(f) for f, d in zip(np.asarray(final["fault"], dtype=object), done, strict=True) if d))
 
 
 def _final_success(info: dict[str, Any], terminated: np.ndarray) -> np.ndarray:
