@@ -4,7 +4,8 @@
 # steps; the segment's end seats a tile within task.seat's region of its seat (centred, squared and lowered onto
 # the flanges, as a compliant wrist would), lets go and lets it settle. The env's success flag is logged, never
 # fed to the learner. The actor sees proprioception (the tool's pose relative to the target cell, the time); the
-# reward sees the camera.
+# reward sees the camera. Actions move and turn the tool along its own axes, so that one motion of the held tile is
+# one action sequence in every context.
 #   .venv/bin/skillforge run config=examples/tile_install.yaml
 #   .venv/bin/skillforge run config=examples/tile_install.yaml reward=tile_oracle      # the ground-truth yardstick
 select:
@@ -21,6 +22,7 @@ task:
   actions:
     move_scale: 0.035
     turn_scale: 0.1
+    frame: tool
 reward:
   translator: pretrained:tile-translator
   from_stroke: thread

@@ -154,3 +154,21 @@ def test_with_release_seat_a_tile_held_within_its_seat_region_is_seated_and_one_
         if terminated or truncated:
             break
     assert not info["success"] and not info["quantities"]["seated"]
+
+
+def test_tool_frame_actions_move_and_turn_along_the_tools_own_axes_and_the_expert_speaks_them():
+    env = make_env("tile", "task.actions.frame=tool", "task.views.render=false")
+    task = env.unwrapped
+    env.reset(seed=2)
+    rot = task.controller.target_rot
+    action = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0], np.float32)
+    dpos, drot = task.action_delta(action)
+    a = task.config.actions
+    np.testing.assert_allclose(dpos, a.move_scale * rot[:, 0])  # +x of the tool, wherever it points
+    np.testing.assert_allclose(drot, a.turn_scale * rot[:, 2])  # a turn about the tool's own z
+    world = make_env("tile", "task.views.render=false")
+    world.reset(seed=2)
+    expert_world = world.unwrapped.expert_action()
+    expert_tool = task.expert_action()  # the same command, in the tool's axes
+    np.testing.assert_allclose(task.action_delta(expert_tool)[0], world.unwrapped.action_delta(expert_world)[0],
+                               atol=1e-6)

@@ -95,8 +95,11 @@ class SuccessConfig:
 
 @dataclass(kw_only=True)
 class ActionsConfig:
-    move_scale: float = setting(0.02, "metres of tool motion per unit action (world frame)", above=0)
-    turn_scale: float = setting(0.06, "radians of tool rotation per unit action (rotation vector, world frame)", above=0)
+    move_scale: float = setting(0.02, "metres of tool motion per unit action", above=0)
+    turn_scale: float = setting(0.06, "radians of tool rotation per unit action (a rotation vector)", above=0)
+    frame: str = setting("world", "the frame of the motion and the rotation: world, or tool (the tool's own axes, "
+                                  "z out of the cup: the same motion of the held tile is the same action in every "
+                                  "context)", choices=("world", "tool"))
 
 
 START_POINTS = ("cart", "under_cell")

@@ -212,7 +212,6 @@ class TileEnv(RobotTaskEnv):
         return hit
 
     def apply_action(self, action: np.ndarray) -> None:
-        a = self.config.actions
         at_end = self.config.release in ("at_end", "seat") and self.in_segment
         last = at_end and self.step_count + 1 >= self.config.max_steps
         if self.seated:  # task.release=seat seated the tile before the segment's end: the arm waits below it
@@ -220,7 +219,7 @@ class TileEnv(RobotTaskEnv):
             self.simulate()
             self._track_stillness()
             return
-        q = self.controller.command(self.arm_qpos(), action[:3] * a.move_scale, action[3:6] * a.turn_scale)
+        q = self.controller.command(self.arm_qpos(), *self.action_delta(action))
         self.set_arm_targets(q)
         want = self.suction_on if at_end else bool(action[6] > 0.0)  # at_end: the cup keeps what it has
         if want and not self.suction_on:
@@ -238,6 +237,15 @@ class TileEnv(RobotTaskEnv):
         self._track_stillness()
         if last:
             self._let_go_and_settle()
+
+    def action_delta(self, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The world-frame move and rotation vector of an action (``task.actions.frame`` says which axes it uses)."""
+        a = self.config.actions
+        dpos, drot = action[:3] * a.move_scale, action[3:6] * a.turn_scale
+        if a.frame == "tool":  # about and along the commanded tool's own axes
+            rot = self.controller.target_rot
+            dpos, drot = rot @ dpos, rot @ drot
+        return dpos, drot
 
     def _tile_touches_grid(self) -> bool:
         """The tile is in contact with the ceiling's grid (its T-bars; not the installed tiles)."""

@@ -305,6 +305,8 @@ class TileExpert:
             else:
                 self.waited += 1
         speed = 0.5 if point.slow else 1.0
+        if a.frame == "tool":  # the env turns tool-frame actions into world ones with the same rotation
+            dpos, drot = ctrl.target_rot.T @ dpos, ctrl.target_rot.T @ drot
         largest = max(np.max(np.abs(dpos)) / a.move_scale, np.max(np.abs(drot)) / a.turn_scale, 1e-9)
         scale = min(1.0, speed / largest)
         return np.array([*(dpos / a.move_scale * scale), *(drot / a.turn_scale * scale),
