@@ -68,3 +68,20 @@ def test_the_autoload_switch_loads_skillforges_own_plugins_only(monkeypatch):
     monkeypatch.setenv("SKILLFORGE_DISABLE_PLUGIN_AUTOLOAD", "1")
     registry = load_plugins().registry
     assert "x" not in registry.names("task") and "reach" in registry.names("task")
+
+
+class Crashing:
+    @pluggy.HookimplMarker("skillforge")
+    def skillforge_episode_start(self, run, event):
+        raise ZeroDivisionError("the plugin's own bug")
+
+
+def test_a_plugin_that_raises_in_a_hook_is_named_with_the_hook_in_one_line():
+    from skillforge.hooks import Hooks
+
+    pm = new_plugin_manager()
+    pm.register(Crashing(), name="crashy")
+    with pytest.raises(PluginError, match=r"^plugin 'crashy' raised in hook skillforge_episode_start: "
+                                          r"ZeroDivisionError: the plugin's own bug$") as caught:
+        Hooks(pm).episode_start(run=None, event=None)
+    assert isinstance(caught.value.__cause__, ZeroDivisionError)  # the original is chained, for the traceback
