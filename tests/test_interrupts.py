@@ -11,6 +11,7 @@ import sys
 import time
 
 import pytest
+import torch
 from conftest import TINY_PPO, metric_rows
 
 from skillforge.interrupts import StopRequests
@@ -70,3 +71,49 @@ def test_a_stopped_ppo_run_keeps_a_checkpoint_and_says_how_to_continue(tmp_path,
     assert again.returncode == 0, again.stderr
     runs = sorted(p for p in tmp_path.glob("*/*") if p != run_dir)
     assert len(runs) == 1 and [r["iteration"] for r in metric_rows(runs[0])] == [done + 1], again.stderr
+
+
+def test_a_resumed_ppo_run_goes_on_exactly_as_the_uninterrupted_one(tmp_path, capsys):
+    """4 iterations straight against 2, then a resume for 2 more: the same metrics and the same weights, because
+    the checkpoint holds the optimizer, the normalizer, torch's RNG and each env worker's episode so far."""
+    from conftest import run_cli
+
+    common = [*TINY_PPO, "learner.save_every=2", "learner.eval_episodes=0", "trace=false"]
+    straight = run_cli(capsys, *common, "learner.max_iterations=4", f"run.root={tmp_path / 'a'}")
+    first = run_cli(capsys, *common, "learner.max_iterations=2", f"run.root={tmp_path / 'b'}")
+    resumed = run_cli(capsys, *common, "learner.max_iterations=4", f"resume={first}", f"run.root={tmp_path / 'b'}")
+    keys = ("steps", "episodes", "success_rate", "mean_reward", "mean_episode_length", "losses", "action_std")
+    tail = [{k: r[k] for k in keys} for r in metric_rows(straight)[2:]]
+    assert tail == [{k: r[k] for k in keys} for r in metric_rows(resumed)]
+    a = read_checkpoint(straight / "checkpoints" / "latest.pt")["actor_state_dict"]
+    b = read_checkpoint(resumed / "checkpoints" / "latest.pt")["actor_state_dict"]
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+
+
+@pytest.mark.parametrize("task", ["grasp", "tile"])
+def test_a_worker_env_rebuilt_from_its_snapshot_is_where_the_original_was(task):
+    """The resume's env half on the tasks with state beyond the RNG: the grasp task's object pool (drawn every
+    few episodes) and the tile task's pooled contexts. A fresh env restored from a snapshot taken mid-episode,
+    several episodes in, shows the same frame and steps on identically."""
+    import numpy as np
+
+    from skillforge.plugins.learners.policies.workers import Replayable
+    from skillforge.testing import make_env
+
+    overrides = {"grasp": ["task.objects.pool_episodes=3", "task.max_steps=4"],
+                 "tile": ["task.start=under_cell", "task.release=seat", "task.context_pool=2", "task.max_steps=3"]}
+    original = Replayable(make_env(task, *overrides[task]), 0)
+    rng = np.random.default_rng(0)
+    original.reset(seed=7)
+    for _ in range(6):  # into a later episode, the grasp pool reused, as the vector env's autoreset does
+        _, _, terminated, truncated, _ = original.step(rng.uniform(-1, 1, original.action_space.shape).astype(np.float32))
+        if terminated or truncated:
+            original.reset()
+    snapshot = original.snapshot()
+    copy = Replayable(make_env(task, *overrides[task]), 0)
+    obs, _ = copy.restore({0: snapshot})
+    here = original.unwrapped.observe()
+    assert all(np.array_equal(obs[k], here[k]) for k in here)
+    action = rng.uniform(-1, 1, original.action_space.shape).astype(np.float32)
+    a, b = original.step(action), copy.step(action)
+    assert all(np.array_equal(a[0][k], b[0][k]) for k in a[0]) and a[1:4] == b[1:4]

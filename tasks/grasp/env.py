@@ -106,6 +106,24 @@ class GraspEnv(RobotTaskEnv):
         for slot, obj in enumerate(self.pool.objects):
             add_object_slot(builder.spec, slot, obj, self.tray)
 
+    def resume_state(self) -> dict[str, Any]:
+        """What an episode starts from besides the RNG: the compiled object pool, by name, and how often it served
+        (``Replayable`` keeps it at each reset; a resumed run rebuilds it before replaying the episode)."""
+        pool = self.pool
+        if not pool.objects:
+            return {}
+        return {"targets": [o.name for o in pool.objects[:pool.n_targets]],
+                "distractors": [o.name for o in pool.objects[pool.n_targets:]],
+                "named": list(pool.named) if pool.named else None, "episodes": pool.episodes}
+
+    def restore_resume_state(self, state: dict[str, Any]) -> None:
+        if not state:
+            return
+        targets = [self.source.targets.get(n) for n in state["targets"]]
+        distractors = [self.source.distractors.get(n) for n in state["distractors"]]
+        named = tuple(state["named"]) if state["named"] else None
+        self._compile_pool(ObjectPool([*targets, *distractors], len(targets), named, int(state["episodes"])))
+
     def _compile_pool(self, pool: ObjectPool) -> None:
         self.pool = pool
         builder = SceneBuilder(None, physics=self.config.physics)

@@ -247,8 +247,20 @@ class TrainingSession:
             "spaces": self.spaces, "view": self.view(), "env_steps": self.env_steps, "world_size": self.world,
             "history": _with_row(self.history, row), "provenance": provenance(),
         }
-        path = write_checkpoint(self.ctx.run.checkpoint_dir, self.training_state(), done, meta)
+        assert self.envs is not None
+        state = {**self.training_state(), "run_state": {"envs": self.envs.state(), "torch_rng": torch.get_rng_state()}}
+        path = write_checkpoint(self.ctx.run.checkpoint_dir, state, done, meta)
         self.latest_checkpoint = str(path)
+
+    def restore_run_state(self) -> None:
+        """On a resume, right before the learner's loop: the envs and torch's RNG as the checkpoint left them, so
+        that the resumed run goes on exactly as the interrupted one would have (a checkpoint without them, from
+        before they were saved, resumes with fresh episodes)."""
+        saved = (self.resumed or {}).get("run_state")
+        if saved is None or self.envs is None:
+            return
+        self.envs.restore(saved["envs"])
+        torch.set_rng_state(saved["torch_rng"])
 
     def view(self) -> dict[str, Any] | None:
         """What the task says shapes its images (``ImageView``), kept in the file for the policy's users."""

@@ -100,6 +100,25 @@ class TrainingEnvs(VecEnv):
         rewards_t = torch.as_tensor(rewards, dtype=torch.float32, device=self.device)
         return self._obs, rewards_t, torch.from_numpy(done).to(self.device, torch.long), extras
 
+    def state(self) -> dict[str, Any]:
+        """What a resume needs to continue these envs exactly: each worker's episode so far (``Replayable``),
+        the running returns and lengths, and the episode statistics not yet drained. Plain data."""
+        return {"workers": [dict(s) for s in self.envs.call("snapshot")], "returns": self._returns.tolist(),
+                "lengths": self.episode_length_buf.tolist(), "stats": self.stats.values.tolist()}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Put every worker back where ``state`` was (by replaying its episode) and the counters with it."""
+        snapshots = {int(s["index"]): s for s in state["workers"]}
+        results = self.envs.call("restore", snapshots)
+        obs = {key: np.stack([np.asarray(r[0][key]) for r in results]) for key in results[0][0]}
+        info: dict[str, Any] = {}
+        if EXPERT_KEY in results[0][1]:
+            info[EXPERT_KEY] = np.stack([np.asarray(r[1][EXPERT_KEY]) for r in results])
+        self._take(obs, info)
+        self._returns = np.asarray(state["returns"], dtype=np.float64)
+        self.episode_length_buf = torch.as_tensor(state["lengths"], dtype=torch.long)
+        self.stats.values = np.asarray(state["stats"], dtype=np.float64)
+
     def close(self, terminate: bool = False) -> None:
         """``terminate`` kills the workers instead of waiting for a step they may be in."""
         self.envs.close(terminate=terminate)

@@ -14,8 +14,10 @@ import signal
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import gymnasium
+import numpy as np
 from gymnasium.vector import AsyncVectorEnv, AutoresetMode, SyncVectorEnv
 
 EXPERT_KEY = "expert_action"  # info key of the expert's action for the observation returned with it
@@ -49,6 +51,52 @@ class ExpertLabels(gymnasium.Wrapper):
         return obs, reward, terminated, truncated, self._labelled(info)
 
 
+class Replayable(gymnasium.Wrapper):
+    """Remembers how the current episode began (its seed, or the env's RNG state before the reset) and the actions
+    since, so that a resumed run rebuilds the very same state: the physics is deterministic, so a reset from the
+    same RNG state and the same actions replayed land where the interrupted run was. Plain data only: the
+    snapshot goes into a ``weights_only`` checkpoint."""
+
+    def __init__(self, env: gymnasium.Env, index: int) -> None:
+        super().__init__(env)
+        self.index = index
+        self._start: dict[str, Any] = {}
+        self._actions: list[list[float]] = []
+
+    def reset(self, **kwargs):
+        seed = kwargs.get("seed")
+        rng = None if seed is not None or self.env.unwrapped._np_random is None else \
+            self.env.unwrapped.np_random.bit_generator.state
+        task = self.env.unwrapped
+        self._start = {"seed": seed, "rng": rng,  # and what the task carries from episode to episode, if anything
+                       "task": task.resume_state() if hasattr(task, "resume_state") else None}
+        self._actions = []
+        return self.env.reset(**kwargs)
+
+    def step(self, action):
+        self._actions.append([float(x) for x in np.asarray(action, dtype=np.float64).ravel()])
+        return self.env.step(action)
+
+    def snapshot(self) -> dict[str, Any]:
+        return {"index": self.index, "start": dict(self._start), "actions": [list(a) for a in self._actions]}
+
+    def restore(self, snapshots: dict[int, dict[str, Any]]):
+        """Rebuild the episode of ``snapshots[self.index]``; returns its observation and info now."""
+        mine = snapshots[self.index]
+        start, shape = mine["start"], self.env.action_space.shape
+        if start.get("task") is not None:
+            self.env.unwrapped.restore_resume_state(start["task"])
+        if start["seed"] is not None:
+            obs, info = self.reset(seed=start["seed"])
+        else:
+            if start["rng"] is not None:
+                self.env.unwrapped.np_random.bit_generator.state = start["rng"]
+            obs, info = self.reset()
+        for action in mine["actions"]:
+            obs, _, _, _, info = self.step(np.asarray(action, dtype=np.float32).reshape(shape))
+        return obs, info
+
+
 @dataclass(frozen=True)
 class WorkerEnv:
     """Builds env ``index`` in a worker process, with torch and OpenMP held to one thread there.
@@ -68,7 +116,7 @@ class WorkerEnv:
             if "torch" in sys.modules:
                 sys.modules["torch"].set_num_threads(1)
         env = self.factory(self.index)
-        return ExpertLabels(env) if self.expert_labels else env
+        return Replayable(ExpertLabels(env) if self.expert_labels else env, self.index)
 
 
 def make_vector_env(factory: Callable[[int], gymnasium.Env], indices: list[int], *, subprocess: bool = True,

@@ -67,6 +67,7 @@ class PPOTraining(TrainingSession):
             if self.main:
                 print(f"actor from learner.init={self.config.init}, std {self.config.actor.init_std}", file=sys.stderr)
         runner.current_learning_iteration = self.start_iteration
+        self.restore_run_state()
         runner.learn(self.config.max_iterations - self.start_iteration)
         return "max_iterations"
 
