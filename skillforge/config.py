@@ -231,15 +231,19 @@ def _type_name(hint: Any) -> str:
 
 
 def _merge_override(cfg: DictConfig, key: str, value: str, docs: dict[str, tuple[str, Any, str]]) -> DictConfig:
+    shown = value if value.isprintable() and value.strip() == value and value else repr(value)
     try:
         return OmegaConf.merge(cfg, OmegaConf.from_dotlist([f"{key}={value}"]))  # type: ignore[return-value]
     except ConfigKeyError as exc:
         raise ConfigError(_unknown_key_message(key, docs)) from exc
     except ValidationError as exc:
         expected = docs.get(key, ("a value of the right type",))[0]
-        raise ConfigError(f"override {key}={value}: expected {expected}, got {value!r}") from exc
-    except OmegaConfBaseException as exc:
-        raise ConfigError(f"override {key}={value}: {str(exc).splitlines()[0]}") from exc
+        what = "an empty value" if not value.strip() else f"{value!r}"
+        raise ConfigError(f"override {key}={shown}: expected {expected}, got {what}") from exc
+    except (OmegaConfBaseException, yaml.YAMLError, ValueError, TypeError, OverflowError) as exc:
+        first = str(exc).strip().splitlines()
+        raise ConfigError(f"override {key}={shown} is not a value skillforge can read "
+                          f"({first[0] if first else type(exc).__name__}); quote it or fix its brackets") from exc
 
 
 def _unknown_key_message(key: str, docs: dict[str, tuple[str, Any, str]]) -> str:
@@ -297,7 +301,12 @@ def compose(registry: Registry, overrides: list[str], base_config: dict[str, Any
     for key, value in cli.items():
         base = _merge_override(base, key, value, docs)
     seed = parse_seed(base.seed)
-    sections = {name: OmegaConf.to_object(base[name]) for name in classes}
+    try:
+        sections = {name: OmegaConf.to_object(base[name]) for name in classes}
+    except OmegaConfBaseException as exc:  # ${...} interpolations that point nowhere, say
+        first = str(exc).strip().splitlines()
+        raise ConfigError(f"the config does not resolve: {first[0] if first else type(exc).__name__} (a value "
+                          "written ${...} is an OmegaConf interpolation; quote it to mean the text)") from exc
     problems = [p for name, section in sections.items() for p in check_ranges(section, name)]
     if problems:
         raise ConfigError("; ".join(problems))

@@ -94,7 +94,8 @@ class Registry:
         close = difflib.get_close_matches(name, table, n=1)
         hint = f"did you mean '{close[0]}'? " if close else ""
         broken = "".join(f"; plugin '{p.name}' failed to load: {p.error}" for p in self.broken())
-        raise UnknownComponentError(f"unknown {kind} '{name}': {hint}available: {known}{broken}")
+        shown = f"'{name}'" if str(name).isprintable() else repr(name)
+        raise UnknownComponentError(f"unknown {kind} {shown}: {hint}available: {known}{broken}")
 
 
 class Registrar:

@@ -55,7 +55,11 @@ def _quote_path(match: re.Match) -> str:
 def load_skill_file(path: Path, plugins: Plugins) -> Node:
     if not path.is_file():
         raise SkillError(f"skill file {path} not found; pass skills=EXPRESSION or an existing YAML file")
-    data = yaml.safe_load(path.read_text())
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        first = str(exc).strip().splitlines()
+        raise SkillError(f"skill file {path} is not valid YAML text: {first[0] if first else type(exc).__name__}") from exc
     data = data.get("skills", data) if isinstance(data, dict) and "skills" in data else data
     return parse_skills(data, plugins) if isinstance(data, str) else from_tree(data, plugins)
 
@@ -70,9 +74,19 @@ def from_tree(data: Any, plugins: Plugins, where: str = "skills") -> Node:
     if not isinstance(data, dict) or len(data) != 1:
         raise SkillError(f"{where}: expected a skill name or a one-key mapping, got {data!r}")
     (key, value), = data.items()
+    if not isinstance(key, str):
+        raise SkillError(f"{where}: {key!r} is no skill name; a mapping's key names a skill or sequence, fallback, "
+                         "retry, repeat_until")
     if key in ("sequence", "fallback"):
+        if value is not None and not isinstance(value, list):
+            raise SkillError(f"{where}.{key}: expected a list of skills, got {value!r}")
         children = [from_tree(d, plugins, f"{where}.{key}[{i}]") for i, d in enumerate(value or [])]
         return Sequence(children) if key == "sequence" else Fallback(children)
+    if key in ("retry", "repeat_until"):
+        needed = ("do",) if key == "retry" else ("do", "until")
+        if not isinstance(value, dict) or any(k not in value for k in needed):
+            example = "{retry: {do: lift, n: 3}}" if key == "retry" else "{repeat_until: {do: retreat, until: in_bin}}"
+            raise SkillError(f"{where}.{key}: needs {' and '.join(needed)}, e.g. {example}; got {value!r}")
     if key == "retry":
         return Retry(from_tree(value["do"], plugins, f"{where}.retry.do"), _count(value.get("n", 3), "n", where))
     if key == "repeat_until":
@@ -81,6 +95,9 @@ def from_tree(data: Any, plugins: Plugins, where: str = "skills") -> Node:
         return RepeatUntil(from_tree(value["do"], plugins, f"{where}.repeat_until.do"),
                            condition or from_tree(until, plugins, f"{where}.repeat_until.until"),
                            _count(value.get("max", 5), "max", where))
+    if value is not None and not isinstance(value, dict):
+        raise SkillError(f"{where}.{key}: expected its parameters as a mapping (e.g. {{{key}: {{max_steps: 20}}}}), "
+                         f"got {value!r}")
     return Leaf(build_skill(plugins, key, [], dict(value or {}), where))
 
 
