@@ -26,7 +26,7 @@ from skillforge.plugins.learners.dagger.config import from_warm_start
 from skillforge.plugins.learners.policies.checkpoint import FORMAT, FORMAT_VERSION, load_file, plain, write_policy_file
 from skillforge.plugins.learners.policies.export import EVALUATION_KEYS
 from skillforge.plugins.learners.policies.networks import comparable
-from skillforge.plugins.learners.policies.provenance import provenance
+from skillforge.provenance import provenance
 
 
 def todays_config(plugins: Plugins, old: dict[str, Any]) -> dict[str, Any]:

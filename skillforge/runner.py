@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import sys
 import tempfile
 import time
 import traceback
@@ -20,6 +21,7 @@ from skillforge.env_factory import EnvFactory, build_env
 from skillforge.errors import Interrupted
 from skillforge.learner import LearnerContext, PreparesBeforeRun
 from skillforge.plugin_manager import Plugins
+from skillforge.provenance import provenance
 from skillforge.runs import RunContext, create_run_dir
 from skillforge.tracing.traced_env import TracedEnv
 
@@ -27,8 +29,11 @@ from skillforge.tracing.traced_env import TracedEnv
 def write_atomic(path: Path, text: str) -> None:
     """Write via a temporary file and rename, so a crash never leaves half a file."""
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 class Run:
@@ -57,7 +62,8 @@ class Run:
             return None
         sel = self.resolved.selection
         run_dir = create_run_dir(Path(root or self.resolved.run.root), sel["task"], sel["learner"])
-        write_atomic(run_dir / "config.yaml", self.resolved.to_yaml())
+        write_atomic(run_dir / "config.yaml", self.resolved.to_yaml())  # with the seed: what repeats the run
+        write_atomic(run_dir / "provenance.json", json.dumps({**provenance(), "argv": sys.argv}, indent=2) + "\n")
         trace = self.resolved.trace
         run = RunContext(run_dir=run_dir, config=self.resolved.to_dict(), trace=trace, hooks=self.plugins.hooks)
         tracer = None
@@ -96,7 +102,10 @@ class Run:
             finally:
                 if tracer is not None:
                     self.plugins.manager.unregister(tracer)
-                write_atomic(run_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+                try:
+                    write_atomic(run_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+                except OSError as exc:  # the disk that failed the run may fail this too: keep the run's own error
+                    print(f"summary.json not written: {exc.strerror or exc}", file=sys.stderr)
         return run_dir
 
 

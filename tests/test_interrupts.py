@@ -117,3 +117,25 @@ def test_a_worker_env_rebuilt_from_its_snapshot_is_where_the_original_was(task):
     action = rng.uniform(-1, 1, original.action_space.shape).astype(np.float32)
     a, b = original.step(action), copy.step(action)
     assert all(np.array_equal(a[0][k], b[0][k]) for k in a[0]) and a[1:4] == b[1:4]
+
+
+def test_a_full_disk_stops_the_run_in_one_line_and_leaves_no_half_written_file(tmp_path):
+    """The disk cannot take a checkpoint (a file-size limit on the run's process: the kernel's own EFBIG, as a
+    full disk's ENOSPC): the run stops with one line naming the directory, writes its summary, and leaves no
+    half-written file (checkpoints are written to a temporary name and renamed, so earlier ones stay whole)."""
+    import json
+    import resource
+
+    def limit_file_size():  # this tiny run's checkpoints are ~2.2 MB, its other files far smaller
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (1_000_000, 1_000_000))
+
+    run = subprocess.run([sys.executable, "-m", "skillforge.cli", "run", *TINY_PPO, "learner.max_iterations=4",
+                          "learner.save_every=1", "learner.eval_episodes=0", "trace=false", f"run.root={tmp_path}"],
+                         capture_output=True, text=True, timeout=300, preexec_fn=limit_file_size, check=False)
+    assert run.returncode == 2, run.stderr
+    line = run.stderr.strip().splitlines()[-1]
+    assert line.startswith("error: could not write the checkpoint of iteration 1") and "File too large" in line, line
+    (run_dir,) = tmp_path.glob("reach-ppo/*")
+    assert json.loads((run_dir / "summary.json").read_text())["status"] == "failed"
+    assert not list(run_dir.rglob(".*tmp-*")) and not list((run_dir / "checkpoints").iterdir())

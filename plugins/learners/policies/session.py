@@ -38,9 +38,9 @@ from skillforge.plugins.learners.policies.distributed import (
 )
 from skillforge.plugins.learners.policies.networks import comparable
 from skillforge.plugins.learners.policies.observations import ObservationLayout, describe_spaces, space_mismatch
-from skillforge.plugins.learners.policies.provenance import provenance
 from skillforge.plugins.learners.policies.vec_env import TrainingEnvs, summarize
 from skillforge.plugins.learners.policies.workers import make_vector_env
+from skillforge.provenance import provenance
 
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes use seeds no training env starts from
 
@@ -249,7 +249,13 @@ class TrainingSession:
         }
         assert self.envs is not None
         state = {**self.training_state(), "run_state": {"envs": self.envs.state(), "torch_rng": torch.get_rng_state()}}
-        path = write_checkpoint(self.ctx.run.checkpoint_dir, state, done, meta)
+        try:
+            path = write_checkpoint(self.ctx.run.checkpoint_dir, state, done, meta)
+        except OSError as exc:  # disk full, a quota, a directory gone: stop cleanly, keep what was written
+            kept = f"the last one written is kept: {self.latest_checkpoint}" if self.latest_checkpoint else \
+                "none was written before"
+            raise CheckpointError(f"could not write the checkpoint of iteration {done} to "
+                                  f"{self.ctx.run.checkpoint_dir}: {exc.strerror or exc}; {kept}") from exc
         self.latest_checkpoint = str(path)
 
     def restore_run_state(self) -> None:

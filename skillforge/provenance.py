@@ -1,4 +1,4 @@
-"""Where a policy file came from: the project's version and commit, and the versions it ran on."""
+"""Where a run or a policy file came from: the project's version and commit, and the versions it ran on."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
-_PACKAGES = ("skillforge-robotics", "torch", "rsl-rl-lib", "mujoco", "gymnasium")
+_PACKAGES = ("skillforge-robotics", "torch", "rsl-rl-lib", "mujoco", "gymnasium", "pin", "mink", "numpy", "rerun-sdk")
 
 
 def _version(package: str) -> str:
@@ -32,6 +32,6 @@ def source_commit() -> str:
 
 
 def provenance() -> dict[str, Any]:
-    """Plain data for a checkpoint: package versions, the commit, Python and the platform."""
+    """Plain data for a run directory and a checkpoint: package versions, the commit, Python and the platform."""
     return {"versions": {package: _version(package) for package in _PACKAGES}, "commit": source_commit(),
             "python": platform.python_version(), "platform": platform.platform()}
