@@ -139,3 +139,24 @@ def test_a_full_disk_stops_the_run_in_one_line_and_leaves_no_half_written_file(t
     (run_dir,) = tmp_path.glob("reach-ppo/*")
     assert json.loads((run_dir / "summary.json").read_text())["status"] == "failed"
     assert not list(run_dir.rglob(".*tmp-*")) and not list((run_dir / "checkpoints").iterdir())
+
+
+def test_a_stopped_translator_run_keeps_its_best_weights_and_says_how_to_judge_them(tmp_path):
+    proc = _start(["task=tile", "learner=context_translation", "learner.demos_n=3", "learner.demos_validation=1",
+                   "learner.train.steps=100000", "learner.validate_every=2", "learner.train.log_every=2",
+                   "learner.eval_contexts=2", "learner.workers=0", "learner.progress=false", "trace=false"], tmp_path)
+    deadline = time.monotonic() + 240
+    while not list(tmp_path.glob("*/*/checkpoints/translator.pt")) and time.monotonic() < deadline:
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.5)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    line = err.strip().splitlines()[-1]
+    assert line.startswith("interrupted: stopped after training step") and "skillforge eval" in line, err
+    (run_dir,) = tmp_path.glob("tile-context_translation/*")
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["status"] == "interrupted" and summary["steps"] < 100000
+    from skillforge.plugins.learners.context_translation.checkpoint import read_translator_file
+
+    assert read_translator_file(run_dir / "checkpoints" / "translator.pt")["step"] >= 2

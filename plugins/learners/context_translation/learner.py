@@ -14,7 +14,8 @@ from pathlib import Path
 from typing import Any
 
 from skillforge.capabilities import Demonstrates
-from skillforge.errors import ConfigError, DatasetError
+from skillforge.errors import ConfigError, DatasetError, Interrupted
+from skillforge.interrupts import StopRequests
 from skillforge.learner import LearnerContext
 from skillforge.plugins.learners.context_translation.learner_config import (
     LearnerConfig,
@@ -103,13 +104,21 @@ class ContextTranslationLearner:
         if cfg.reward_demos:
             payload[SEQUENCES_KEY] = to_payload(pick_sequences(dataset, train_ids, views, cfg.reward_demos))
         # the best validated weights are on disk from the first validation on: an interrupted run keeps them
-        result = train(videos, demo_index, config, seed=ctx.seed, progress=cfg.progress, checkpoint_path=path,
-                       on_log=on_log, validate=validate, validate_every=cfg.validate_every, checkpoint_extra=payload)
+        with StopRequests("this training step") as stops:
+            result = train(videos, demo_index, config, seed=ctx.seed, progress=cfg.progress, checkpoint_path=path,
+                           on_log=on_log, validate=validate, validate_every=cfg.validate_every,
+                           checkpoint_extra=payload, stops=stops)
         payload.update(best_step=result.best_step, validation=result.validation)
         save_translator(path, result.model, config, step=result.best_step, history=result.history, extra=payload)
         summary: dict[str, Any] = {"checkpoint": str(path), "dataset": str(dataset.root), "best_step": result.best_step,
                                    "train_seconds": round(result.seconds, 1), "train_demos": len(train_ids),
-                                   "validation_success_rate": max(v["score"] for v in result.validation)}
+                                   "validation_success_rate": max((v["score"] for v in result.validation),
+                                                                  default=None)}
+        if result.stopped_at is not None:  # the best weights so far are on disk; judging them is left to the user
+            summary.update(stop_reason="interrupted", steps=result.stopped_at)
+            raise Interrupted(f"stopped after training step {result.stopped_at} of {config.train.steps}; the best "
+                              f"translator so far (step {result.best_step}) is {path}, not yet judged: skillforge "
+                              f"eval {path} (a translator's training does not resume; train again to go on)", summary)
         if cfg.eval_contexts:
             held_out = open_dataset(self._film(ctx, task, "eval", views))
             targets = [targets_of(held_out, list(held_out.ids), v) for v in views]

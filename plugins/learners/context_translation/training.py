@@ -19,6 +19,7 @@ import torch
 from tqdm import tqdm
 
 from skillforge.errors import ConfigError
+from skillforge.interrupts import StopRequests
 from skillforge.plugins.learners.context_translation.checkpoint import save_translator
 from skillforge.plugins.learners.context_translation.config import ContextTranslationConfig, LossConfig, check_config
 from skillforge.plugins.learners.context_translation.images import frames_to_tensor, tensor_to_frames
@@ -43,12 +44,14 @@ class TrainResult:
     checkpoint_path: Path | None
     best_step: int  # the step whose weights ``model`` holds (the last one without validation)
     validation: list[dict[str, float]]  # rows of step and what validate returned
+    stopped_at: int | None = None  # the step after which a Ctrl-C or SIGTERM stopped it (``stops``)
 
 
 def train(videos: np.ndarray, demo_ids: np.ndarray, config: ContextTranslationConfig, *, seed: int,
           progress: bool = True, checkpoint_path: str | Path | None = None,
           on_log: LogCallback | None = None, validate: ValidateFn | None = None,
-          validate_every: int = 250, checkpoint_extra: dict | None = None) -> TrainResult:
+          validate_every: int = 250, checkpoint_extra: dict | None = None,
+          stops: StopRequests | None = None) -> TrainResult:
     """Train a ``ContextTranslator`` on uint8 ``videos`` ``(N, T, H, W, 3)`` of demonstrations ``demo_ids``.
 
     With ``validate`` the model is scored every ``validate_every`` steps and at the end; the weights kept (in the
@@ -71,6 +74,7 @@ def train(videos: np.ndarray, demo_ids: np.ndarray, config: ContextTranslationCo
     history: list[dict[str, float]] = []
     validation: list[dict[str, float]] = []
     best: tuple[float, int, dict[str, torch.Tensor]] | None = None  # score, step, weights
+    stopped_at: int | None = None
     with torch.random.fork_rng(devices=[device.index or 0] if device.type == "cuda" else []):
         torch.manual_seed(seed)
         model = ContextTranslator(config.model).to(device).train()
@@ -104,12 +108,19 @@ def train(videos: np.ndarray, demo_ids: np.ndarray, config: ContextTranslationCo
                 elif validate is None and path is not None and (step % settings.checkpoint_every == 0
                                                                 or step == settings.steps):
                     save_translator(path, model, config, step=step, history=history, extra=checkpoint_extra)
+                if stops is not None and stops.requested is not None:  # Ctrl-C: leave after this whole step
+                    stopped_at = step
+                    if best is None and path is not None:  # nothing validated yet: keep what there is
+                        save_translator(path, model, config, step=step, history=history, extra=checkpoint_extra)
+                    break
         best_step = settings.steps
         if best is not None:
             model.load_state_dict(best[2])
             best_step = best[1]
+    if stopped_at is not None and best is None:
+        best_step = stopped_at
     return TrainResult(model=model.eval(), config=config, history=history, seconds=time.perf_counter() - start,
-                       checkpoint_path=path, best_step=best_step, validation=validation)
+                       checkpoint_path=path, best_step=best_step, validation=validation, stopped_at=stopped_at)
 
 
 def translate(model: ContextTranslator, source_video: np.ndarray, target_first_frame: np.ndarray, *,
