@@ -238,8 +238,10 @@ def _merge_override(cfg: DictConfig, key: str, value: str, docs: dict[str, tuple
         raise ConfigError(_unknown_key_message(key, docs)) from exc
     except ValidationError as exc:
         expected = docs.get(key, ("a value of the right type",))[0]
-        what = "an empty value" if not value.strip() else f"{value!r}"
-        raise ConfigError(f"override {key}={shown}: expected {expected}, got {what}") from exc
+        if not value.strip():
+            raise ConfigError(f"override {key}= has no value; give it one ({expected}, e.g. "
+                              f"{key}={docs.get(key, ('', ''))[1]!r})") from exc
+        raise ConfigError(f"override {key}={shown}: expected {expected}, got {value!r}") from exc
     except (OmegaConfBaseException, yaml.YAMLError, ValueError, TypeError, OverflowError) as exc:
         first = str(exc).strip().splitlines()
         raise ConfigError(f"override {key}={shown} is not a value skillforge can read "

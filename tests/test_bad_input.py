@@ -24,6 +24,7 @@ CASES = [
     (["run", "task=grasp", "learner=skills", "skills=lift(-5)"], "lift.height=-5.0 must be > 0"),
     (["run", "task=grasp", "learner=skills", "skills=retry(lift, n=0)"], "n=0 must be a whole number >= 1"),
     (["run", "task=tile", "learner=scripted", "task.release=drop"], "task.release='drop' is not one of"),
+    (["run", "task=grasp", "learner=scripted", "task.objects.set="], "task.objects.set= has no value; give it one"),
     (["eval", "pretrained:grasp", "trials=0"], "trials=0 must be >= 1"),
     (["eval", "pretrained:grasp", "run.episodes=3"], "eval takes no run.episodes"),
 ]
@@ -37,6 +38,14 @@ def test_bad_input_is_refused_in_one_line_and_writes_nothing(argv, message, tmp_
     err = capsys.readouterr().err
     assert err.startswith("error: ") and err.count("\n") == 1 and message in err, err
     assert not (tmp_path / "runs").exists() and list(tmp_path.iterdir()) == []
+
+
+def test_a_mesh_file_that_is_no_mesh_is_refused_saying_so(tmp_path, capsys):
+    (tmp_path / "thing.obj").write_bytes(b"garbage\x00\xff not a mesh\n")
+    assert main(["run", "task=grasp", "learner=scripted", f"task.objects.set=dir:{tmp_path}",
+                 f"run.root={tmp_path / 'runs'}"]) == 2
+    err = capsys.readouterr().err
+    assert "neither a binary mesh trimesh reads nor UTF-8 text" in err and "charset" not in err
 
 
 def test_a_run_root_that_is_a_file_and_a_config_file_that_is_not_text_are_refused(tmp_path, capsys):

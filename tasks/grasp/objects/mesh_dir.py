@@ -102,6 +102,9 @@ def _mesh_parts(path: Path, mesh_scale: float) -> tuple[list[GeomPart], float]:
 
     try:
         mesh = trimesh.load(str(path), force="mesh")
+    except ImportError as exc:  # trimesh reaches for a text-encoding detector on bytes that are not UTF-8
+        raise SceneError(f"{path} does not load as a mesh: it is neither a binary mesh trimesh reads nor UTF-8 "
+                         "text; re-export it as a triangle mesh (.obj, .stl, .ply)") from exc
     except Exception as exc:
         raise SceneError(f"{path} does not load as a mesh ({str(exc).splitlines()[0] if str(exc) else exc!r}); "
                          "re-export it as a triangle mesh") from exc
