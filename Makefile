@@ -7,12 +7,13 @@ export MUJOCO_GL ?= egl
 
 .PHONY: install demo test lint bench clean-venv
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml constraints.txt
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV) || python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	@# The CPU build of torch 2.13.0 where the machine has it; a bare `torch` may pull a multi-GB CUDA build.
 	$(PY) -m pip install -q torch==2.13.0 || echo "torch==2.13.0 not available here; pip will choose a torch>=2.4"
-	$(PY) -m pip install -q -e '.[dev]'
+	@# constraints.txt: the dependency versions the tests and the shipped tables were measured with
+	$(PY) -m pip install -q -e '.[dev]' -c constraints.txt
 	@touch $(STAMP)
 
 install: $(STAMP)

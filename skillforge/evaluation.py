@@ -144,12 +144,12 @@ def evaluate(source: str, factory: EnvFactory, cfg: EvalConfig, *, plugins: Plug
     traced = [j for j in jobs if j[0] == source and j[2] - cfg.seed < cfg.record]
     traced_set = set(traced)
     rest = [j for j in jobs if j not in traced_set]
-    outcomes: dict[str, list[list[bool]]] = {s: [[] for _ in plan.cases] for s in sources}
+    by_trial: dict[str, list[dict[int, bool]]] = {s: [{} for _ in plan.cases] for s in sources}
     started = time.perf_counter()
     bar = tqdm(total=len(jobs), desc="trials", unit="trial", disable=not progress)
 
     def record(job: Job, ok: bool) -> None:
-        outcomes[job[0]][job[1]].append(ok)
+        by_trial[job[0]][job[1]][job[2] - cfg.seed] = ok  # workers finish in any order: kept by trial
         bar.update()
 
     run = RunContext(run_dir=out, config=factory.config, trace=TraceConfig(enabled=bool(traced)))
@@ -164,6 +164,7 @@ def evaluate(source: str, factory: EnvFactory, cfg: EvalConfig, *, plugins: Plug
             record(job, run_trial(env, policies[job[0]], job[2], plan.cases[job[1]]))
     bar.close()
     env.close()
+    outcomes = {s: [[cases[t] for t in sorted(cases)] for cases in per_case] for s, per_case in by_trial.items()}
 
     def table(per_case: list[list[bool]]) -> dict[str, Any]:
         return summarize_outcomes({c.name: results for c, results in zip(plan.cases, per_case, strict=True)},
@@ -173,6 +174,7 @@ def evaluate(source: str, factory: EnvFactory, cfg: EvalConfig, *, plugins: Plug
               "group_kind": plan.group_kind, "trials": cfg.trials, "seed": cfg.seed, **table(outcomes[source])}
     if "random" in outcomes and source != "random":
         result["random_baseline"] = table(outcomes["random"])
+    result["trials_by_case"] = {c.name: outcomes[source][k] for k, c in enumerate(plan.cases)}  # trial t: seed + t
     result["wall_time_s"] = round(time.perf_counter() - started, 2)
     result["eval_dir"] = str(out)
     (out / "eval.json").write_text(json.dumps(result, indent=2) + "\n")

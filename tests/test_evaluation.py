@@ -35,11 +35,13 @@ def test_eval_writes_table_json_chart_and_recording(tmp_path, capsys):
 
 
 def test_trials_are_seeded_so_worker_processes_give_the_same_outcomes(tmp_path, capsys):
-    local = _eval(capsys, "random", "task=reach", "trials=4", "workers=0", "record=0", f"root={tmp_path}",
-                  "task.max_steps=30", "task.success_radius=0.15")
-    pooled = _eval(capsys, "random", "task=reach", "trials=4", "workers=2", "record=0", f"root={tmp_path}",
-                   "task.max_steps=30", "task.success_radius=0.15")
-    assert local["per_case"] == pooled["per_case"]
+    local = _eval(capsys, "random", "task=reach", "trials=8", "workers=0", "record=0", "baseline=false",
+                  f"root={tmp_path}", "task.max_steps=20", "task.success_radius=0.09")
+    pooled = _eval(capsys, "random", "task=reach", "trials=8", "workers=2", "record=0", "baseline=false",
+                   f"root={tmp_path}", "task.max_steps=20", "task.success_radius=0.09")
+    trials = local["trials_by_case"]["all"]
+    assert trials == pooled["trials_by_case"]["all"] and len(trials) == 8  # trial by trial, not only the counts
+    assert 0 < sum(trials) < 8, trials  # outcomes that vary by seed: a worker ignoring its seed would show
 
 
 def test_unknown_policy_source_is_a_clear_error(capsys):
@@ -60,8 +62,13 @@ def test_eval_on_the_tools_gives_a_row_per_test_tool_with_its_category(tmp_path,
 
 RESULTS_TABLE = {  # docs/RESULTS.md, pretrained:grasp: successes of 100 seeded trials per tool
     "hammer": 98, "pipe": 100, "scissors": 100, "clamp": 99, "rebar": 100, "cordless_drill": 77}
+# the same seeds replayed on a fresh install of 19 December 2026 (docs/RESULTS.md, "How these were measured"):
+# with exactly these versions the replay must give exactly these counts
+MEASURED_ON = {"mujoco": "4.1.0", "daqp": "0.11.0", "qpsolvers": "4.13.0"}
+FRESH_INSTALL = {"hammer": 98, "pipe": 100, "scissors": 99, "clamp": 100, "rebar": 100, "cordless_drill": 78}
 
 
+@pytest.mark.slow
 def test_the_shipped_checkpoint_reproduces_its_results_table_within_the_intervals(tmp_path, capsys):
     """Each tool's reproduced rate lies in the 95 % Wilson interval of its published count, one trial either side
     always allowed. The trials are seeded, but a dependency release (the simulator, the IK's QP solver) may move
@@ -71,6 +78,10 @@ def test_the_shipped_checkpoint_reproduces_its_results_table_within_the_interval
 
     result = _eval(capsys, "pretrained:grasp", "task.objects=tools", "trials=100", "workers=2", "record=0",
                    "baseline=false", f"root={tmp_path}")
+    from importlib.metadata import version
+
+    if all(version(p) == v for p, v in MEASURED_ON.items()):  # the versions it was measured on: trial for trial
+        assert {t: r["successes"] for t, r in result["per_object"].items()} == FRESH_INSTALL
     for tool, published in RESULTS_TABLE.items():
         lo, hi = wilson_interval(published, 100)
         lo, hi = min(lo, (published - 1) / 100), max(hi, (published + 1) / 100)
