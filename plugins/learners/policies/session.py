@@ -224,7 +224,7 @@ class TrainingSession:
             if self.progress is not None:
                 self.progress.update(1)
                 self.progress.set_postfix_str(_postfix(row, self.config.max_wall_time_s), refresh=False)
-        if interrupted:
+        if interrupted and done != self.config.max_iterations:  # a stop asked during the last one: it is done
             raise StopRequested
         if stop and done != self.config.max_iterations:
             raise BudgetReached
