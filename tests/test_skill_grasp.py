@@ -76,3 +76,15 @@ def test_a_failed_grasp_falls_back_to_a_grasp_at_another_pose(tmp_path, capsys):
     second = [s for s in spans if s["path"].endswith("/fallback/1/sequence")]
     assert len(second) == len(first_failed) >= 1  # the other pose runs exactly when the first attempt failed
     assert any(s["outcome"] == "success" for s in second)
+
+
+def test_a_skills_run_repeats_exactly_for_its_seed(tmp_path, capsys):
+    """The same expression, config and seed on the same machine: the same episodes, step for step."""
+    def episodes(root):
+        run_dir, _ = run(capsys, "task=grasp", "learner=skills", "skills=move_to(above=nearest, height=0.0) > "
+                         "close_gripper > lift(0.1)", "episodes=2", "seed=4", "trace=false", f"run.root={root}")
+        rows = [json.loads(line) for line in (run_dir / "metrics.jsonl").read_text().splitlines()]
+        return [{k: v for k, v in r.items() if "time" not in k and not k.endswith("_s")} for r in rows]
+
+    first = episodes(tmp_path / "a")
+    assert first and first == episodes(tmp_path / "b")
