@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 import pluggy
 
-from skillforge.errors import PluginError
+from skillforge.errors import PluginError, SkillforgeError
 
 if TYPE_CHECKING:
     from skillforge.runs import RunContext
@@ -36,7 +36,7 @@ class Hooks:
         caller = getattr(self._relay, hook)
         try:
             return caller(**kwargs)
-        except (KeyboardInterrupt, PluginError):
+        except (KeyboardInterrupt, SkillforgeError):  # a plugin's own one-line error says it best
             raise
         except Exception as exc:
             culprit = _raising_plugin(caller, exc)
