@@ -24,7 +24,8 @@ VALUES = st.one_of(st.sampled_from(NASTY), st.integers(-10**6, 10**6).map(str), 
                    st.text(alphabet=string.printable, max_size=12))
 KEY = st.one_of(st.sampled_from(KEYS), st.sampled_from(["seed", "task", "learner", "reward", "preset", "config"]),
                 st.text(alphabet=string.ascii_lowercase + "._", min_size=1, max_size=20))
-FUZZ = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+FUZZ = settings(max_examples=150, deadline=None, database=None,  # writes nothing into the checkout
+                suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 
 def _one_line(exc: BaseException) -> None:

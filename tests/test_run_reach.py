@@ -103,7 +103,8 @@ def test_a_nan_action_ends_the_episode_as_a_fault():
     env.close()
 
 
-def test_diverging_physics_ends_the_episode_as_a_fault():
+def test_diverging_physics_ends_the_episode_as_a_fault(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning to MUJOCO_LOG.TXT here
     env = gymnasium.make("skillforge/Reach-v0")
     env.reset(seed=0)
     env.unwrapped.data.qvel[:] = 1e12  # what an unstable contact does within a few steps
