@@ -2,11 +2,13 @@
 project's own error comes out, as one line, and nothing is written. (hypothesis drives the inputs.)"""
 
 import string
+import tempfile
 
 import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from hypothesis.configuration import set_hypothesis_home_dir
 
 from skillforge.config import _section_classes, compose, field_docs, load_config_file
 from skillforge.errors import SkillforgeError
@@ -14,6 +16,7 @@ from skillforge.plugin_manager import load_plugins
 from skillforge.plugins.learners.ppo.learner import PPOLearner
 from skillforge.skills.parser import from_tree, parse_skills
 
+set_hypothesis_home_dir(tempfile.mkdtemp(prefix="hypothesis-"))  # its caches go there, not into the checkout
 PLUGINS = load_plugins()
 BASE = ["task=reach", "learner=ppo"]
 KEYS = sorted(field_docs(_section_classes(compose(PLUGINS.registry, BASE).specs)))
