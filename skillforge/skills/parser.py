@@ -17,6 +17,7 @@ import ast
 import dataclasses
 import difflib
 import re
+import warnings
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -35,13 +36,21 @@ COMBINATORS = ("sequence", "fallback", "retry", "repeat_until")
 _BARE_VALUE = re.compile(r"=\s*([A-Za-z_./~][\w\-./:~]*)")  # quoted only if it holds ':' or '/' (a path, a URI)
 
 
+def _parse(source: str) -> ast.expr:
+    """Python's parser, without its SyntaxWarnings ("invalid decimal literal" for ``0.1lift``): a bad expression
+    gets our one-line error, not a warning on stderr besides."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SyntaxWarning)
+        return ast.parse(source, mode="eval").body
+
+
 def parse_skills(text: str, plugins: Plugins) -> Node:
     """A skill tree from an expression, or from a YAML file when ``text`` names one."""
     if text.strip().endswith((".yaml", ".yml")):
         return load_skill_file(Path(text.strip()), plugins)
     source = _BARE_VALUE.sub(_quote_path, text.strip())
     try:
-        tree = ast.parse(source, mode="eval").body
+        tree = _parse(source)
     except SyntaxError as exc:
         raise SkillError(f"skill expression {text!r}, column {exc.offset}: {exc.msg}") from exc
     return _Builder(text, plugins).node(tree)
@@ -111,7 +120,7 @@ def _count(value: Any, key: str, where: str) -> int:
 def _condition_text(text: str, plugins: Plugins) -> Condition | None:
     """``in_bin`` or ``distance<0.01`` as a :class:`Condition`; None when it names a skill (or is not one)."""
     try:
-        tree = ast.parse(text.strip(), mode="eval").body
+        tree = _parse(text.strip())
     except SyntaxError:
         return None
     return _condition(tree, plugins)
