@@ -269,6 +269,9 @@ def compose(registry: Registry, overrides: list[str], base_config: dict[str, Any
     file_layer: dict[str, Any] = load_config_file(cli.pop("config")) if "config" in cli else dict(base_config or {})
     chosen = dict(file_layer.get("select", {}))
     chosen.update({k: cli.pop(k) for k in SELECTORS if k in cli})
+    for kind, name in chosen.items():
+        if name is not None and not isinstance(name, str):
+            raise ConfigError(f"select.{kind}={name!r} is no component name; give a name (skillforge list {kind}s)")
     preset = load_preset(registry, chosen, cli.pop("preset")) if "preset" in cli else {}
     selection, specs = _select(registry, chosen, need_learner)
     for short, full in shorthands(specs).items():
@@ -302,9 +305,9 @@ def compose(registry: Registry, overrides: list[str], base_config: dict[str, Any
             raise ConfigError(f"preset does not fit the selected components: {str(exc).splitlines()[0]}") from exc
     for key, value in cli.items():
         base = _merge_override(base, key, value, docs)
-    seed = parse_seed(base.seed)
     try:
         sections = {name: OmegaConf.to_object(base[name]) for name in classes}
+        seed = parse_seed(base.seed)
     except OmegaConfBaseException as exc:  # ${...} interpolations that point nowhere, say
         first = str(exc).strip().splitlines()
         raise ConfigError(f"the config does not resolve: {first[0] if first else type(exc).__name__} (a value "

@@ -6,6 +6,9 @@ from __future__ import annotations
 class SkillforgeError(Exception):
     """Base of every error skillforge raises on purpose."""
 
+    def __str__(self) -> str:  # one line, also when it quotes what a user typed with a newline in it
+        return " ".join(super().__str__().splitlines())
+
 
 class PluginError(SkillforgeError):
     """A plugin failed to import or register, or two plugins claim the same name."""
