@@ -303,6 +303,19 @@ def test_a_nan_action_ends_the_episode_as_a_counted_fault_and_the_env_goes_on(en
     assert env.step(np.zeros(3, np.float32))[4]["fault"] == ""
 
 
+def test_an_object_pushed_off_the_tray_ends_the_episode_as_a_counted_fault(env):
+    env.reset(seed=8)
+    task = env.unwrapped
+    slot = task.active_slots[0]
+    adr = task.slots.qpos_adr[slot]
+    task.data.qpos[adr:adr + 3] += [0.6, 0.0, 0.0]  # as if the jaw had swept it over the wall
+    _, _, terminated, _, info = env.step(np.zeros(3, np.float32))
+    assert terminated and not info["success"] and info["fault"] == "object left the tray"
+    assert task.faults["object left the tray"] >= 1
+    env.reset(seed=8)
+    assert env.step(np.zeros(3, np.float32))[4]["fault"] == ""
+
+
 def test_manual_descent_has_a_five_d_action_and_closing_lifts():
     env = make_env("task.objects=tools", "task.actions.auto_descend=false")
     assert env.action_space.shape == (5,)

@@ -223,6 +223,16 @@ class GraspEnv(RobotTaskEnv):
         if close or last_step or (cfg.actions.auto_descend and self._height_above_bottom() <= 0.0):
             self.outcome = close_and_lift(self)
 
+    def _object_left_tray(self) -> bool:
+        """An object of this episode is off the tray: beyond its walls (3 cm of slack) or under the table top."""
+        tray = self.tray
+        half = np.asarray(tray.inner_size) / 2 + tray.wall_thickness + 0.03
+        for slot in self.active_slots:
+            p = self.data.xipos[self.slots.body_ids[slot]]
+            if np.any(np.abs(p[:2] - np.asarray(tray.center)) > half) or p[2] < tray.table_top - 0.05:
+                return True
+        return False
+
     def steps_until_close(self) -> int | None:
         """How many steps, this one included, until the jaw closes on its own (the descent reaching the bottom,
         or the last step); None without the automatic descent, where the policy decides."""
@@ -239,6 +249,10 @@ class GraspEnv(RobotTaskEnv):
     def step(self, action):
         """The base step, except that an episode ends (terminated) with its one grasp attempt."""
         obs, reward, faulted, _, info = super().step(action)
+        if not info["fault"] and self.outcome is None and self._object_left_tray():
+            self.faults[OUT_OF_TRAY] = self.faults.get(OUT_OF_TRAY, 0) + 1  # a failure, counted; training goes on
+            info = {**info, "success": False, "fault": OUT_OF_TRAY}
+            faulted = True
         terminated = self.outcome is not None or faulted
         truncated = self.step_count >= self.config.max_steps and not terminated
         return obs, reward, terminated, truncated, info
@@ -372,6 +386,7 @@ class GraspEnv(RobotTaskEnv):
         super().close()
 
 
+OUT_OF_TRAY = "object left the tray"
 TRAY_HOLDS = 20  # objects: a 0.4 m tray of 5-15 cm tools, one layer
 
 
