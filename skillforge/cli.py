@@ -328,7 +328,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return args.func(args)
     except SkillforgeError as exc:
-        print(f"error: {' '.join(str(exc).split(chr(10)))}", file=sys.stderr)  # one line, whatever it quotes
+        print(f"error: {exc}", file=sys.stderr)  # one line: SkillforgeError prints so
         return 2
     except Interrupted as exc:
         print(f"interrupted: {exc}", file=sys.stderr)

@@ -50,8 +50,18 @@ class RunContext:
 
 def create_run_dir(root: Path, task: str, learner: str, now: datetime | None = None) -> Path:
     """A new ``<root>/<task>-<learner>/<timestamp>/``; an existing directory is never reused."""
+    run_dir = new_stamped_dir(Path(root) / f"{task}-{learner}", "run.root", root, now)
+    try:
+        (run_dir / "checkpoints").mkdir()
+    except OSError as exc:
+        raise RunDirectoryError(f"cannot create {run_dir / 'checkpoints'}: {exc.strerror}") from exc
+    return run_dir
+
+
+def new_stamped_dir(parent: Path, key: str, root: Path | str, now: datetime | None = None) -> Path:
+    """A new ``parent/<timestamp>/`` (``-1``, ``-2``, ... when taken): an existing directory is never reused.
+    What stops it is one line naming ``key`` (the option that said ``root``): a file in the way, no permission."""
     stamp = (now or datetime.now()).strftime("%Y%m%d-%H%M%S")
-    parent = Path(root) / f"{task}-{learner}"
     try:
         parent.mkdir(parents=True, exist_ok=True)
         for attempt in range(1000):
@@ -60,18 +70,17 @@ def create_run_dir(root: Path, task: str, learner: str, now: datetime | None = N
                 candidate.mkdir()
             except FileExistsError:
                 continue
-            (candidate / "checkpoints").mkdir()
             return candidate
     except (NotADirectoryError, FileExistsError) as exc:
-        raise RunDirectoryError(f"run.root={root} holds a file where a folder must be ({exc.filename}); pass a "
-                                "folder as run.root") from exc
+        raise RunDirectoryError(f"{key}={root} holds a file where a folder must be ({exc.filename}); pass a "
+                                f"folder as {key}") from exc
     except PermissionError as exc:
-        raise RunDirectoryError(f"run.root={root} is not writable ({exc.filename}); pass a folder you can write "
-                                "to as run.root") from exc
+        raise RunDirectoryError(f"{key}={root} is not writable ({exc.filename}); pass a folder you can write "
+                                f"to as {key}") from exc
     except OSError as exc:
-        raise RunDirectoryError(f"cannot create a run directory under run.root={root}: {exc.strerror} "
+        raise RunDirectoryError(f"cannot create a directory under {key}={root}: {exc.strerror} "
                                 f"({exc.filename})") from exc
-    raise RunDirectoryError(f"cannot create a new run directory under {parent}; clean up old runs")
+    raise RunDirectoryError(f"cannot create a new directory under {parent}; clean up old ones")
 
 
 def resolve_run_dir(path: str | Path) -> Path:

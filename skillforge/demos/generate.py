@@ -19,8 +19,9 @@ from tqdm import tqdm
 from skillforge.capabilities import Demonstrates
 from skillforge.demos.dataset import write_demo, write_index
 from skillforge.env_factory import EnvFactory
-from skillforge.errors import ConfigError, DatasetError, RunDirectoryError
+from skillforge.errors import ConfigError, DatasetError
 from skillforge.fields import setting
+from skillforge.runs import new_stamped_dir
 
 PURPOSES = {"demos": 0x5EED_DE40, "eval": 0xE7A1_0C7E}  # seed streams that never meet
 RETRIES = 3  # styles a demonstrator may try in one context before the context counts as failed
@@ -49,17 +50,7 @@ def context_seeds(seed: int, count: int, purpose: str) -> list[int]:
 
 def new_dataset_dir(root: Path, task: str, now: datetime | None = None) -> Path:
     """A new ``<root>/demos-<task>/<timestamp>/``; an existing directory is never reused."""
-    stamp = (now or datetime.now()).strftime("%Y%m%d-%H%M%S")
-    parent = Path(root) / f"demos-{task}"
-    parent.mkdir(parents=True, exist_ok=True)
-    for attempt in range(1000):
-        candidate = parent / (stamp if attempt == 0 else f"{stamp}-{attempt}")
-        try:
-            candidate.mkdir()
-        except FileExistsError:
-            continue
-        return candidate
-    raise RunDirectoryError(f"cannot create a new dataset directory under {parent}; clean up old ones")
+    return new_stamped_dir(Path(root) / f"demos-{task}", "run.root", root, now)
 
 
 @dataclass(frozen=True)

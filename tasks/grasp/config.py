@@ -96,7 +96,7 @@ class LiftConfig:
 class CamerasConfig:
     """Everything that shapes the images a policy sees (``GraspEnv.view_config``)."""
 
-    image_size: int = setting(48, "camera image height and width (px)", at_least=1)
+    image_size: int = setting(48, "camera image height and width (px)", at_least=8, at_most=640)
     render: bool = setting(True, "false: skip rendering, the images stay black")
     count: int = setting(1, "views around the tray, stacked along the channels", at_least=1)
     azimuth: float = setting(30.0, "first camera's direction from the tray centre (deg, from world +x); others spread "

@@ -28,6 +28,7 @@ import numpy as np
 from skillforge.capabilities import EvalCase, EvalPlan
 from skillforge.env import RobotTaskEnv
 from skillforge.errors import ConfigError, SkillError
+from skillforge.fields import check_ranges
 from skillforge.geometry import top_down_rotation, yaw_of
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, SceneBuilder
 from skillforge.tasks.grasp.cameras import WRIST_CAMERA, SceneLook, TrayRenderer, add_wrist_camera, camera_rigs
@@ -391,8 +392,8 @@ TRAY_HOLDS = 20  # objects: a 0.4 m tray of 5-15 cm tools, one layer
 
 
 def check_config(config: GraspConfig) -> None:
-    """Reject configs the env cannot honour, naming the key."""
-    problems = []
+    """Reject configs the env cannot honour, naming the key (the fields' ranges too, for a config built in code)."""
+    problems = check_ranges(config, "task")
     if config.objects.count + config.objects.distractors > TRAY_HOLDS:
         problems.append(f"task.objects.count + task.objects.distractors = "
                         f"{config.objects.count + config.objects.distractors}, but the tray holds at most {TRAY_HOLDS} "
@@ -400,8 +401,6 @@ def check_config(config: GraspConfig) -> None:
     if config.cameras.wrist and not (0.0 < config.cameras.wrist_fovy < 180.0 and config.cameras.wrist_back > 0.0):
         problems.append(f"task.cameras.wrist_fovy={config.cameras.wrist_fovy} must be in (0, 180) and "
                         f"task.cameras.wrist_back={config.cameras.wrist_back} > 0")
-    if not 8 <= config.cameras.image_size <= 640:
-        problems.append(f"task.cameras.image_size={config.cameras.image_size} must be in 8..640")
     if not 0.0 < config.actions.grasp_height < config.start.height:
         problems.append(f"task.actions.grasp_height={config.actions.grasp_height} must be in (0, task.start.height)")
     if config.lift.end_height <= config.lift.success_height:

@@ -30,6 +30,7 @@ from skillforge.controller import PoseController
 from skillforge.demos.recording import Demonstration
 from skillforge.env import RobotTaskEnv
 from skillforge.errors import ConfigError
+from skillforge.fields import check_ranges
 from skillforge.reward import ObservationReward
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, SceneBuilder
 from skillforge.tasks.tile.config import TileTaskConfig
@@ -229,7 +230,8 @@ class TileEnv(RobotTaskEnv):
         self.simulate()
         seating = self.config.release == "seat" and self.in_segment and self.suction_on
         if seating and (last or self._tile_touches_grid()) and self.seat_reachable():
-            self.seated = self._seat()  # the held tile met its seat's region (at the end, or touching the grid)
+            self._seat()  # the held tile met its seat's region (at the end, or touching the grid)
+            self.seated = True
             self._let_go_and_settle()
             return
         if self.suction_on and self._suction_force() > self.config.suction.max_force:
@@ -270,12 +272,10 @@ class TileEnv(RobotTaskEnv):
                 and tilt < seat.max_tilt_deg and off_square < seat.max_yaw_deg
                 and -0.005 < underside < cfg.grid.web_height + seat.max_height)
 
-    def _seat(self) -> bool:
-        """``task.release=seat``: a tile inside the seat region is centred over its cell, squared, and lowered onto
-        the flanges by the arm (the tool keeps its grip on the tile, so its target follows the tile's); False and
-        nothing done when it is outside."""
-        if not self.seat_reachable():
-            return False
+    def _seat(self) -> None:
+        """``task.release=seat``, for a tile inside the seat region (``seat_reachable``): centred over its cell,
+        squared and lowered onto the flanges by the arm (the tool keeps its grip on the tile, so its target follows
+        the tile's)."""
         cfg = self.config
         cell = self.layout.cell_center(cfg)
         tile_pos, tile_rot = self.world.tile_pose(self.data)
@@ -288,7 +288,6 @@ class TileEnv(RobotTaskEnv):
         for center, turn in (([tile_pos[0], tile_pos[1], clear_z], tile_rot), ([cell[0], cell[1], clear_z], square),
                              ([cell[0], cell[1], rest_z + 0.02], square), ([cell[0], cell[1], rest_z], square)):
             self._drive_tool(np.asarray(center) + turn @ in_tile[0], turn @ in_tile[1])
-        return True
 
     def _drive_tool(self, pos: np.ndarray, rot: np.ndarray, periods: int = 40) -> None:
         """Move the controller's target to the tool pose ``pos``/``rot`` at half the action's speed, then let the
@@ -461,7 +460,8 @@ class TileEnv(RobotTaskEnv):
 
 
 def check_config(config: TileTaskConfig) -> None:
-    problems = []
+    """Reject configs the env cannot honour, naming the key (the fields' ranges too, for a config built in code)."""
+    problems = check_ranges(config, "task")
     if config.tile.size <= config.grid.pitch - config.grid.flange_width:
         problems.append(f"task.tile.size={config.tile.size} must exceed the opening between the flanges "
                         f"({config.grid.pitch - config.grid.flange_width:.3f} m), or the tile would fall through")
