@@ -82,7 +82,7 @@ def cmd_eval(args: argparse.Namespace) -> int:
     # loaded once here: a trained policy carries the config of the run that trained it
     policy = None if args.source == "random" else load_policy(args.source, plugins, device=eval_cfg.device)
     # a policy carries the config of its training run: its task, robot and reward are the default here
-    trained = without_learner(policy.config) if policy is not None and policy.config else None
+    trained = without_learner(policy.config, plugins.registry) if policy is not None and policy.config else None
     resolved = compose(plugins.registry, overrides, base_config=trained, need_learner=False)
     factory = EnvFactory(resolved.to_dict(), plugins=plugins)
     if isinstance(policy, EvaluatesItself):

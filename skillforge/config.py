@@ -8,6 +8,7 @@ name the key, the expected type and the closest valid keys.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import difflib
 import math
@@ -21,7 +22,7 @@ from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import ConfigKeyError, OmegaConfBaseException, ValidationError
 
 from skillforge.errors import ConfigError
-from skillforge.fields import check_ranges, valid
+from skillforge.fields import check_ranges, training_aids, valid
 from skillforge.registry import ComponentSpec, Registry
 from skillforge.runs import TraceConfig
 
@@ -159,10 +160,26 @@ def upgrade_section(spec: ComponentSpec, section: dict[str, Any]) -> dict[str, A
     return upgrade(dict(section)) if upgrade is not None else section
 
 
-def without_learner(config: dict[str, Any]) -> dict[str, Any]:
-    """A resolved config dict with its learner dropped: what evaluation composes a trained policy's task from."""
-    return {**{k: v for k, v in config.items() if k != "learner"},
-            "select": {k: v for k, v in (config.get("select") or {}).items() if k != "learner"}}
+def without_learner(config: dict[str, Any], registry: Registry | None = None) -> dict[str, Any]:
+    """A resolved config dict with its learner dropped: what evaluation composes a trained policy's task from.
+    With ``registry``, the task's training aids (fields declared ``training_only``, such as a fixed pool of
+    contexts) are put back to their defaults too, so that the policy is judged on the task itself."""
+    out = {**{k: v for k, v in config.items() if k != "learner"},
+           "select": {k: v for k, v in (config.get("select") or {}).items() if k != "learner"}}
+    task = out["select"].get("task")
+    if registry is None or not isinstance(task, str) or not isinstance(out.get("task"), dict) \
+            or task not in registry.names("task"):
+        return out
+    section = copy.deepcopy(out["task"])
+    for key, default in training_aids(registry.get("task", task).config_cls).items():
+        *parents, leaf = key.split(".")
+        node = section
+        for parent in parents:
+            node = node.get(parent) if isinstance(node, dict) else None
+        if isinstance(node, dict) and leaf in node:
+            node[leaf] = default
+    out["task"] = section
+    return out
 
 
 def shorthands(specs: dict[str, ComponentSpec | None]) -> dict[str, str]:

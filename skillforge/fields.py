@@ -58,12 +58,28 @@ def valid(help_text: str, *, at_least: float | None = None, above: float | None 
 
 
 def setting(default: Any, help_text: str, *, at_least: float | None = None, above: float | None = None,
-            at_most: float | None = None, choices: tuple[Any, ...] | None = None) -> Any:
-    """A dataclass field with ``default``, its one-line ``help_text`` and its valid range."""
+            at_most: float | None = None, choices: tuple[Any, ...] | None = None, training_only: bool = False) -> Any:
+    """A dataclass field with ``default``, its one-line ``help_text`` and its valid range. ``training_only``: a
+    training aid (a fixed pool of contexts, easier starts) that evaluation puts back to its default, so that a
+    trained policy is judged on the task itself (:func:`training_aids`)."""
     meta = valid(help_text, at_least=at_least, above=above, at_most=at_most, choices=choices)
+    if training_only:
+        meta["training_only"] = True
     if isinstance(default, (list, dict)):
         return field(default_factory=lambda: type(default)(default), metadata=meta)
     return field(default=default, metadata=meta)
+
+
+def training_aids(cls: type, prefix: str = "") -> dict[str, Any]:
+    """The dotted keys of ``cls``'s training-only fields (and those of the dataclasses inside it), with defaults."""
+    aids: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        key = f"{prefix}{f.name}"
+        if f.metadata.get("training_only"):
+            aids[key] = f.default
+        elif f.default_factory is not dataclasses.MISSING and dataclasses.is_dataclass(kind := f.default_factory):
+            aids.update(training_aids(kind, key + "."))
+    return aids
 
 
 def check_ranges(obj: Any, prefix: str) -> list[str]:

@@ -111,3 +111,16 @@ def test_show_prints_a_shipped_policys_card_with_its_learner_provenance_and_tabl
     out = capsys.readouterr().out
     assert "learner: dagger" in out and "members: 6" in out and "commit:" in out
     assert "| cordless_drill | drill | 100 | 77.0% |" in out and "trained with:" in out
+
+
+def test_evaluation_puts_a_tasks_training_aids_back_to_their_defaults(registry):
+    """A policy trained on a fixed pool of contexts and easier starts is judged on fresh contexts from the start."""
+    from skillforge.config import without_learner
+
+    trained = compose(registry, ["task=tile", "learner=ppo", "task.context_pool=48", "task.start_spread=1.0",
+                                 "task.max_steps=80"]).to_dict()
+    judged = compose(registry, [], base_config=without_learner(trained, registry), need_learner=False).to_dict()
+    assert judged["select"]["learner"] is None
+    assert judged["task"]["context_pool"] == 0 and judged["task"]["start_spread"] == 0.0
+    assert judged["task"]["max_steps"] == 80  # the task itself is kept
+    assert without_learner(trained)["task"]["context_pool"] == 48  # without the registry nothing is known

@@ -147,6 +147,19 @@ def test_tile_oracle_adds_progress_installed_and_success():
     assert reward({"progress": 1.0, "installed": True, "success": True}) == pytest.approx(6.5)
 
 
+def test_tile_oracle_by_difference_pays_progress_once_so_lingering_near_the_goal_earns_nothing():
+    reward = TileOracle(TileOracleConfig())
+    assert isinstance(reward, ObservationReward)
+    reward.start_episode(None, 80)
+    steps = [{"progress": p, "installed": False, "success": False} for p in (0.1, 0.4, 0.44, 0.44, 0.44)]
+    returns = sum(reward.score(q, None, k + 1) for k, q in enumerate(steps))
+    assert returns == pytest.approx(0.44 - 0.1)  # the last step's progress minus the first's, however long held
+    reward.start_episode(None, 80)
+    assert reward.score({"progress": 0.9, "installed": True, "success": True}, None, 1) == pytest.approx(5.5)
+    plain = TileOracle(TileOracleConfig(difference=False))
+    assert plain.score(steps[1], None, 1) == pytest.approx(0.4)
+
+
 def test_a_context_seen_again_reuses_its_translated_goal(demo):
     first, frames = demo
     reward = TrackingReward(LfdConfig(translator=SHIPPED))

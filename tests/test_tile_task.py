@@ -156,6 +156,31 @@ def test_with_release_seat_a_tile_held_within_its_seat_region_is_seated_and_one_
     assert not info["success"] and not info["quantities"]["seated"]
 
 
+def test_start_spread_starts_along_the_experts_way_in_and_its_far_end_is_inside_the_seat_region():
+    """task.start_spread: a training episode may start further along the demonstrated way in; at its far end
+    (over the cell) the tile is seated with no action at all, at its near end nothing is."""
+    from skillforge.tasks.tile.start import learned_span, start_under_cell
+
+    env = make_env("tile", "task.start=under_cell", "task.release=seat", "task.max_steps=3", "task.views.render=false",
+                   "task.start_spread=1.0")
+    task = env.unwrapped
+    starts = []
+    for seed in (0, 1, 2):
+        env.reset(seed=seed)
+        first, over = learned_span(task.scripted_expert)
+        assert first < task.scripted_expert.index - 1 <= over  # somewhere along the span, the expert goes on from there
+        starts.append(task.scripted_expert.index)
+    assert len(set(starts)) > 1
+    for along, seated in ((1.0, True), (0.0, False)):
+        env.reset(seed=5)
+        start_under_cell(task, along)
+        for _ in range(3):
+            _, _, terminated, truncated, info = env.step(np.zeros(7, np.float32))
+            if terminated or truncated:
+                break
+        assert info["quantities"]["seated"] is seated and info["success"] is seated
+
+
 def test_tool_frame_actions_move_and_turn_along_the_tools_own_axes_and_the_expert_speaks_them():
     env = make_env("tile", "task.actions.frame=tool", "task.views.render=false")
     task = env.unwrapped

@@ -6,6 +6,11 @@
 cell's flanges (``TileEnv._progress``), ``installed`` whether it rests there within the success tolerances now,
 ``success`` whether it stayed so for the success time after the cup let go. It reads the simulator's state, which
 a robot learning from video never sees: a run with it shows what the learned reward gives away.
+
+``difference`` (on by default) rewards the change of ``progress`` from the step before instead of its value. The
+plain sum was gamed (docs/lab/tile-rl.md): a success ends the episode, so a tile held flat under the grid for 80
+steps at 0.44 a step out-earned installing it; as a difference the episode's progress total is its last step's
+minus its first's, whenever it ends.
 """
 
 from __future__ import annotations
@@ -22,6 +27,9 @@ class TileOracleConfig:
     progress_weight: float = setting(1.0, "per unit of the task's progress oracle (0 far, 1 resting on the flanges)")
     installed_weight: float = setting(0.5, "while the tile rests on the target cell's flanges within tolerance")
     success_bonus: float = setting(5.0, "on the step the installation succeeds (it ends the episode)")
+    difference: bool = setting(True, "reward the change of progress from the step before (the first step: 0), so "
+                                     "that lingering near the goal earns nothing over reaching it; false: progress "
+                                     "itself every step")
 
 
 class TileOracle:
@@ -29,11 +37,28 @@ class TileOracle:
 
     def __init__(self, config: TileOracleConfig) -> None:
         self.config = config
+        self._previous: float | None = None  # the last step's progress (difference)
 
     def __call__(self, quantities: dict[str, Any]) -> float:
+        """The plain form: progress itself, whatever ``difference`` says (it needs the episode's steps)."""
         c = self.config
-        return (c.progress_weight * float(quantities["progress"]) + c.installed_weight * float(quantities["installed"])
-                + c.success_bonus * float(quantities["success"]))
+        return c.progress_weight * float(quantities["progress"]) + self._events(quantities)
+
+    def _events(self, quantities: dict[str, Any]) -> float:
+        c = self.config
+        return c.installed_weight * float(quantities["installed"]) + c.success_bonus * float(quantities["success"])
+
+    # ---- an episode's steps (skillforge.reward.ObservationReward; the observation is not read) ------------------
+    def start_episode(self, first_observation: Any, max_steps: int) -> None:
+        self._previous = None
+
+    def score(self, quantities: dict[str, Any], observation: Any, step: int) -> float:
+        if not self.config.difference:
+            return self(quantities)
+        progress = float(quantities["progress"])
+        previous, self._previous = self._previous, progress
+        change = 0.0 if previous is None else progress - previous
+        return self.config.progress_weight * change + self._events(quantities)
 
 
 @hookimpl

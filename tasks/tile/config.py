@@ -135,7 +135,14 @@ class TileTaskConfig(TaskConfig):
                                      "squared and lowered onto the flanges", choices=RELEASES)
     context_pool: int = setting(0, "0: every episode a fresh context; N: each episode draws one of N fixed contexts "
                                    "(seeds 1000000 + 0..N-1), whose start is planned once and kept, so that later "
-                                   "resets plan nothing (for training; evaluations draw fresh contexts)", at_least=0)
+                                   "resets plan nothing (for training; evaluations draw fresh contexts)", at_least=0,
+                                training_only=True)
+    start_spread: float = setting(0.0, "with start=under_cell, for training: each episode starts a random share in "
+                                       "[0, this] of the way along the scripted expert's learned segment (the tile "
+                                       "held where the demonstrated way in passes: reference-state starts, so the "
+                                       "later motion is practised from the first iteration); 0: at the carry's end. "
+                                       "Evaluations start at the carry's end", at_least=0, at_most=1,
+                                  training_only=True)
     max_steps: int = setting(400, "steps before an episode is truncated", at_least=1)
     control_dt: float = setting(0.05, "seconds of simulation per env step", above=0)
     grid: GridConfig = field(default_factory=GridConfig)

@@ -127,7 +127,8 @@ class TileEnv(RobotTaskEnv):
             if self._expert.complete:
                 break
         self._context_frame = self.observe()  # the context's first frame: the tile still on its cart
-        start_under_cell(self)
+        spread = self.config.start_spread
+        start_under_cell(self, float(rng.uniform(0.0, spread)) if spread > 0 else 0.0)
         self.in_segment = True
 
     def _set_context(self, rng: np.random.Generator, options: dict[str, Any], pooled: int | None = None) -> None:

@@ -58,11 +58,25 @@ def plan_start(env: TileEnv) -> None:
     env.set_arm_qpos(fallback)
 
 
-def start_under_cell(env: TileEnv) -> None:
+def learned_span(expert) -> tuple[int, int]:
+    """The expert path's learned segment: from the carry's last waypoint to its last over the cell (where
+    ``task.release=seat`` takes over), as waypoint indices."""
+    end = expert.carry_end()
+    over = max((k for k, w in enumerate(expert.path) if k > end and w.phase == "over_cell"), default=len(expert.path) - 1)
+    return end, over
+
+
+def start_under_cell(env: TileEnv, along: float = 0.0) -> None:
     """Teleport to where the expert's carry ends: the arm holding the tile tilted under the target cell (the
-    pick and the carry are IK skills; what follows is the part a policy learns). The expert goes on from there."""
+    pick and the carry are IK skills; what follows is the part a policy learns). The expert goes on from there.
+
+    ``along`` in [0, 1] starts that share of the way further along the expert's learned segment instead, the
+    tile held where the demonstrated way in passes (``task.start_spread``'s reference-state starts)."""
     expert = env._expert
     end = expert.carry_end() if expert is not None and expert.complete else -1
+    if end >= 0 and along > 0:
+        first, over = learned_span(expert)
+        end = first + int(round(along * (over - first)))
     if end < 0:
         raise ConfigError(f"task.start=under_cell: no planned carry reaches the target cell at "
                           f"{env.layout.cell_center(env.config).round(3).tolist()} "
