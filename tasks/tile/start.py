@@ -76,7 +76,7 @@ def start_under_cell(env: TileEnv, along: float = 0.0) -> None:
     end = expert.carry_end() if expert is not None and expert.complete else -1
     if end >= 0 and along > 0:
         first, over = learned_span(expert)
-        end = first + int(round(along * (over - first)))
+        end = first + round(along * (over - first))
     if end < 0:
         raise ConfigError(f"task.start=under_cell: no planned carry reaches the target cell at "
                           f"{env.layout.cell_center(env.config).round(3).tolist()} "
