@@ -249,13 +249,39 @@ def test_a_dagger_run_imitates_with_a_falling_expert_share_and_writes_a_policy_p
     assert ppo_rows[0]["phase"] == "ppo" and abs(ppo_rows[0]["action_std"] - 0.2) < 0.05
 
 
-def test_resuming_dagger_says_its_demonstrations_start_empty(tmp_path, capsys):
+def test_a_resumed_dagger_run_goes_on_exactly_as_the_uninterrupted_one(tmp_path, capsys):
+    """4 iterations straight against a run stopped by its budget after 1 and resumed for 3 more (the expert's
+    share and the rate follow max_iterations, so both runs declare 4): the same metrics and weights, because the
+    aggregated demonstrations, the sampling RNG, the optimizer and each worker's episode are kept."""
+    from conftest import metric_rows
+
+    from skillforge.plugins.learners.policies.checkpoint import read_checkpoint
+
+    args = [*REACH, "learner.updates=2", "learner.save_every=2", "learner.max_iterations=4", "trace=false"]
+    runs = []
+    for root, extra in (("a", []), ("b", ["learner.max_wall_time_s=1e-6"])):
+        assert main(["run", *args, *extra, f"run.root={tmp_path / root}"]) == 0
+        runs.append(Path(capsys.readouterr().out.strip().splitlines()[-1]))
+    straight, first = runs
+    assert (first / "checkpoints" / "demonstrations.npz").is_file()
+    assert len(metric_rows(first)) == 1
+    assert main(["run", *args, f"resume={first}", f"run.root={tmp_path / 'b'}"]) == 0
+    resumed = Path(capsys.readouterr().out.strip().splitlines()[-1])
+    keys = ("steps", "episodes", "success_rate", "mean_reward", "losses", "demonstrations")
+    assert [{k: r[k] for k in keys} for r in metric_rows(straight)[1:]] == \
+        [{k: r[k] for k in keys} for r in metric_rows(resumed)]
+    a = read_checkpoint(straight / "checkpoints" / "latest.pt")["actor_state_dict"]
+    b = read_checkpoint(resumed / "checkpoints" / "latest.pt")["actor_state_dict"]
+    assert all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_resuming_dagger_from_an_older_checkpoint_says_its_demonstrations_start_empty(tmp_path, capsys):
     args = [*REACH, "learner.updates=2", "learner.eval_episodes=0", "trace=false", f"run.root={tmp_path}"]
     assert main(["run", *args, "learner.max_iterations=2", "learner.save_every=1"]) == 0
-    first = Path(capsys.readouterr().out.strip().splitlines()[-1])
+    first = Path(capsys.readouterr().out.strip().splitlines()[-1])  # its demonstrations are iteration 2's
     assert main(["run", *args, "learner.max_iterations=2", f"resume={first / 'checkpoints' / 'model_1.pt'}"]) == 0
     err = capsys.readouterr().err
-    assert "resuming DAgger at iteration 1" in err and "iterations 2-2" in err
+    assert "resuming DAgger at iteration 1 without its aggregated demonstrations" in err and "iterations 2-2" in err
     assert main(["run", *args, "learner.max_iterations=2", f"resume={first / 'checkpoints' / 'model_1.pt'}",
                  "learner.actor.hidden_dims=[32]"]) == 2
     assert "was trained with another actor network" in capsys.readouterr().err

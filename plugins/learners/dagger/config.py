@@ -15,6 +15,9 @@ from skillforge.plugins.learners.policies.config import ActorConfig, SessionConf
 class DaggerConfig(SessionConfig):
     max_iterations: int = setting(40, "DAgger iterations: each collects rollout_steps env steps, then fits the actor")
     save_every: int = setting(20, "write checkpoints/model_<iter>.pt every N iterations (and at the end)")
+    save_data: bool = setting(True, "keep the aggregated demonstrations of the latest checkpoint beside it "
+                                    "(checkpoints/demonstrations.npz, about 7 kB a 48 px sample), so that resume= "
+                                    "goes on exactly as the uninterrupted run")
     beta: float = setting(0.5, "share of the expert's own actions executed in the first iteration (falls linearly "
                                "to 0 at the last)")
     updates: int = setting(100, "minibatches of imitation per iteration, drawn from all data so far")

@@ -19,6 +19,9 @@ from __future__ import annotations
 
 import collections
 import math
+import os
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -94,6 +97,41 @@ class DemonstrationSet:
         self.size = min(self.size + count, self.capacity)
         return rows
 
+    def save(self, path: Path, iteration: int) -> None:
+        """The samples so far to ``path`` (an uncompressed ``.npz``, via a temp file and a rename, so that a
+        stop mid-write leaves the last complete one), tagged with the iteration they were collected up to."""
+        arrays = {f"column_{name}": column[:self.size] for name, column in self.columns.items()}
+        arrays.update(labels=self.labels[:self.size], weights=self.weights[:self.size],
+                      counters=np.array([self.size, self._next, iteration], np.int64))
+        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+        try:
+            with open(tmp, "wb") as f:
+                np.savez(f, **arrays)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        finally:
+            tmp.unlink(missing_ok=True)
+
+    def load(self, path: Path, iteration: int) -> bool:
+        """The samples ``save`` wrote, if they are those of ``iteration`` and fit this set; False otherwise."""
+        try:
+            with np.load(path, allow_pickle=False) as saved:
+                size, next_row, saved_iteration = (int(v) for v in saved["counters"])
+                if saved_iteration != iteration or size > self.capacity:
+                    return False
+                columns = {key.removeprefix("column_"): saved[key] for key in saved.files if key.startswith("column_")}
+                if set(columns) != {g.name for g in self.layout.groups}:
+                    return False
+                for name, column in columns.items():
+                    self.columns[name] = np.zeros((self.capacity, *column.shape[1:]), column.dtype)
+                    self.columns[name][:size] = column
+                self.labels[:size], self.weights[:size] = saved["labels"], saved["weights"]
+        except (OSError, KeyError, ValueError):
+            return False
+        self.size, self._next = size, next_row % self.capacity
+        return True
+
     def sample(self, batch: int, rng: np.random.Generator,
                device: str) -> tuple[TensorDict, torch.Tensor, torch.Tensor]:
         """A minibatch: observations (images shifted if asked), labels and the samples' loss weights."""
@@ -136,6 +174,17 @@ class Dagger:
                                      image_shift, shift_groups)
         self.optimizer = torch.optim.Adam([p for p in actor.parameters() if p.requires_grad], lr=learning_rate)
         self.rng = np.random.default_rng(seed)
+
+    def state(self) -> dict[str, Any]:
+        """What an exact resume needs besides the data set and the weights: the sampling RNG and the episodes'
+        latest rows. Plain data."""
+        return {"rng": self.rng.bit_generator.state, "recent_rows": [list(d) for d in self._recent_rows]}
+
+    def restore(self, state: dict[str, Any]) -> None:
+        self.rng.bit_generator.state = state["rng"]
+        for deque, rows in zip(self._recent_rows, state["recent_rows"], strict=True):
+            deque.clear()
+            deque.extend(int(r) for r in rows)
 
     def beta(self, iteration: int) -> float:
         """The expert's share of executed actions: ``beta`` at the first iteration, 0 after the last."""

@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import math
+import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import torch
 
 from skillforge.capabilities import ExpertTask
-from skillforge.errors import ConfigError
+from skillforge.errors import CheckpointError, ConfigError
 from skillforge.learner import LearnerContext
 from skillforge.plugins.learners.dagger.config import DaggerConfig
 from skillforge.plugins.learners.dagger.imitation import Dagger
@@ -18,6 +20,9 @@ from skillforge.plugins.learners.policies.networks import actor_model
 from skillforge.plugins.learners.policies.policy import build_actor
 from skillforge.plugins.learners.policies.session import TrainingSession
 from skillforge.plugins.learners.policies.vec_env import TrainingEnvs
+
+
+DATA_FILE = "demonstrations.npz"  # the aggregated data set of the latest checkpoint, beside it
 
 
 class DaggerTraining(TrainingSession):
@@ -35,14 +40,6 @@ class DaggerTraining(TrainingSession):
         self.dagger: Dagger | None = None
         self.owns_process_group = False
         self.read_resume()
-        if self.resumed is not None and self.start_iteration and self.main:
-            # the aggregated demonstrations (uint8 images, hundreds of MB) are not in a checkpoint
-            import sys
-
-            print(f"resuming DAgger at iteration {self.start_iteration}: its aggregated demonstrations are not "
-                  f"saved, so iterations {self.start_iteration + 1}-{config.max_iterations} imitate a data set "
-                  "collected from empty; for the same result as one uninterrupted run, train it again from the start",
-                  file=sys.stderr)
 
     @property
     def actor(self) -> torch.nn.Module:
@@ -54,7 +51,40 @@ class DaggerTraining(TrainingSession):
 
     def training_state(self) -> dict[str, Any]:
         assert self.dagger is not None
-        return {"actor_state_dict": self.actor.state_dict(), "optimizer_state_dict": self.dagger.optimizer.state_dict()}
+        return {"actor_state_dict": self.actor.state_dict(), "optimizer_state_dict": self.dagger.optimizer.state_dict(),
+                "dagger_state": self.dagger.state()}
+
+    def _checkpoint(self, done: int, row: dict[str, Any], evaluate: bool = True) -> None:
+        """The aggregated demonstrations beside the checkpoint (``checkpoints/demonstrations.npz``, the latest
+        only, written first): with them a resume goes on exactly as the uninterrupted run would."""
+        assert self.dagger is not None
+        if self.config.save_data:
+            directory = self.ctx.run.checkpoint_dir
+            directory.mkdir(parents=True, exist_ok=True)
+            try:
+                self.dagger.data.save(directory / DATA_FILE, done)
+            except OSError as exc:
+                raise CheckpointError(f"could not write DAgger's demonstrations of iteration {done} to {directory}: "
+                                      f"{exc.strerror or exc}; the last checkpoint written is kept: "
+                                      f"{self.latest_checkpoint}") from exc
+        super()._checkpoint(done, row, evaluate)
+
+    def _restore_dagger(self, dagger: Dagger) -> None:
+        """On a resume: the data set, the sampling RNG and the envs as the checkpoint left them, when the
+        checkpoint's demonstrations are beside it; otherwise say what the run goes on without."""
+        assert self.resumed is not None
+        path = Path(self.resumed["skillforge"]["path"]).parent / DATA_FILE
+        state = self.resumed.get("dagger_state")
+        if state is not None and self.world == 1 and dagger.data.load(path, self.start_iteration):
+            dagger.restore(state)
+            self.restore_run_state()
+            return
+        if self.main:
+            print(f"resuming DAgger at iteration {self.start_iteration} without its aggregated demonstrations ({path} "
+                  f"is missing, of another iteration{', or the run has several processes' if self.world > 1 else ''}"
+                  f"), so iterations {self.start_iteration + 1}-{self.config.max_iterations} imitate a data set "
+                  "collected from empty; for the same result as one uninterrupted run, resume from the latest "
+                  "checkpoint or train it again", file=sys.stderr)
 
     def digest_modules(self) -> dict[str, torch.nn.Module]:
         return {} if self._actor is None else {"actor": self._actor}
@@ -71,6 +101,7 @@ class DaggerTraining(TrainingSession):
         if self.resumed is not None:
             actor.load_state_dict(self.resumed["actor_state_dict"], strict=True)
             dagger.optimizer.load_state_dict(self.resumed["optimizer_state_dict"])
+            self._restore_dagger(dagger)
         broadcast_module(actor)  # every rank starts from rank 0's actor, and averages its gradients
         threads = self.update_threads()
         for index in range(self.start_iteration, cfg.max_iterations):
