@@ -21,7 +21,6 @@ from skillforge.plugins.learners.policies.policy import build_actor
 from skillforge.plugins.learners.policies.session import TrainingSession
 from skillforge.plugins.learners.policies.vec_env import TrainingEnvs
 
-
 DATA_FILE = "demonstrations.npz"  # the aggregated data set of the latest checkpoint, beside it
 
 
