@@ -55,3 +55,36 @@ def test_a_run_root_that_is_a_file_and_a_config_file_that_is_not_text_are_refuse
     (tmp_path / "bad.yaml").write_bytes(b"select:\n  task: reach\n\xff\xfe\n")
     assert main(["run", f"config={tmp_path / 'bad.yaml'}"]) == 2
     assert "is not UTF-8 text" in capsys.readouterr().err
+
+
+@pytest.fixture
+def unwritable(tmp_path):
+    """A directory no file can be created in: read-only for a user, immutable (chattr +i) for root, whom
+    permissions do not stop."""
+    import os
+    import shutil
+    import subprocess
+
+    folder = tmp_path / "locked"
+    folder.mkdir()
+    if os.geteuid() != 0:
+        folder.chmod(0o555)
+        yield folder
+        folder.chmod(0o755)
+        return
+    if shutil.which("chattr") is None or subprocess.run(["chattr", "+i", str(folder)], capture_output=True).returncode:
+        pytest.skip("running as root on a file system without chattr +i: nothing here is unwritable")
+    try:
+        yield folder
+    finally:
+        subprocess.run(["chattr", "-i", str(folder)], check=False)
+
+
+@pytest.mark.parametrize("argv", [["run", "task=reach", "learner=scripted", "trace=false"],
+                                  ["eval", "random", "task=reach", "trials=1", "workers=0", "baseline=false"]],
+                         ids=["run", "eval"])
+def test_an_unwritable_run_root_is_refused_in_one_line(argv, unwritable, capsys):
+    assert main([*argv, f"run.root={unwritable / 'runs'}"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and err.count("\n") == 1 and str(unwritable) in err, err
+    assert list(unwritable.iterdir()) == []
