@@ -1,8 +1,9 @@
 # The learned part of ceiling-tile installation, trained with rsl-rl's PPO from the reward learned from video
 # (eq. 10) alone: each episode starts with the tile held tilted under the target cell (the pick and the carry are
 # IK skills); the policy threads it up through the opening, levels it and brings it over its cell for max_steps
-# steps; the segment's end seats a tile within task.seat's region of its seat (centred, squared and lowered onto
-# the flanges, as a compliant wrist would), lets go and lets it settle. The env's success flag is logged, never
+# steps; as soon as the held tile is within task.seat's region of its seat the arm seats it (centred, squared and
+# lowered onto the flanges, as a compliant wrist would), lets go and lets it settle. Training episodes start
+# anywhere along the demonstrated way in (task.start_spread; evaluations start under the cell). The env's success flag is logged, never
 # fed to the learner. The actor sees proprioception (the tool's pose relative to the target cell, the time); the
 # reward sees the camera. Actions move and turn the tool along its own axes, so that one motion of the held tile is
 # one action sequence in every context.
@@ -14,7 +15,10 @@ select:
   reward: lfd
 task:
   start: under_cell
+  start_spread: 1.0
   release: seat
+  seat:
+    when: inside
   max_steps: 80
   context_pool: 48
   views:

@@ -179,6 +179,19 @@ def test_start_spread_starts_along_the_experts_way_in_and_its_far_end_is_inside_
             if terminated or truncated:
                 break
         assert info["quantities"]["seated"] is seated and info["success"] is seated
+        assert task.step_count == 3  # seat.when=end: at the segment's end
+
+
+def test_with_seat_when_inside_a_tile_is_seated_on_the_first_step_it_is_in_the_region():
+    from skillforge.tasks.tile.start import start_under_cell
+
+    env = make_env("tile", "task.start=under_cell", "task.release=seat", "task.seat.when=inside", "task.max_steps=30",
+                   "task.views.render=false")
+    task = env.unwrapped
+    env.reset(seed=5)
+    start_under_cell(task, 1.0)
+    _, _, terminated, _, info = env.step(np.zeros(7, np.float32))
+    assert terminated and info["success"] and info["quantities"]["seated"] and task.step_count == 1
 
 
 def test_tool_frame_actions_move_and_turn_along_the_tools_own_axes_and_the_expert_speaks_them():

@@ -120,6 +120,9 @@ class SeatConfig:
     max_yaw_deg: float = setting(5.0, "its turn from square to the grid (deg)", above=0)
     max_height: float = setting(0.10, "its underside at most this far above the webs' top (m), and not under the "
                                       "flanges' top", above=0)
+    when: str = setting("end", "when a held tile in the region is seated: end (at the segment's end, or when it first "
+                               "touches the grid) or inside (as soon as it is in the region: the segment ends there)",
+                        choices=("end", "inside"))
 
 
 @dataclass(kw_only=True)

@@ -230,7 +230,8 @@ class TileEnv(RobotTaskEnv):
             self._release()
         self.simulate()
         seating = self.config.release == "seat" and self.in_segment and self.suction_on
-        if seating and (last or self._tile_touches_grid()) and self.seat_reachable():
+        trigger = last or self.config.seat.when == "inside" or self._tile_touches_grid()
+        if seating and trigger and self.seat_reachable():
             self._seat()  # the held tile met its seat's region (at the end, or touching the grid)
             self.seated = True
             self._let_go_and_settle()
