@@ -16,6 +16,8 @@ runs one after another (each opens a recording stream and must close it), then o
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import os
 import shutil
@@ -78,7 +80,11 @@ def soak(task: str, episodes: int, steps: int) -> dict:
 
 def soak_traced(runs: int, episodes: int, root: Path) -> list[dict]:
     """Many traced runs in one process, then one long traced run: memory, open files and threads as they go."""
-    from skillforge.cli import main as cli
+    from skillforge.cli import main as run_cli
+
+    def cli(argv: list[str]) -> int:
+        with contextlib.redirect_stdout(io.StringIO()):  # each run prints its directory
+            return run_cli(argv)
 
     rows = []
     argv = ["run", "task=reach", "learner=scripted", "task.max_steps=20", f"run.root={root}"]

@@ -72,7 +72,7 @@ def unwritable(tmp_path):
         yield folder
         folder.chmod(0o755)
         return
-    if shutil.which("chattr") is None or subprocess.run(["chattr", "+i", str(folder)], capture_output=True).returncode:
+    if shutil.which("chattr") is None or subprocess.run(["chattr", "+i", str(folder)], capture_output=True, check=False).returncode:
         pytest.skip("running as root on a file system without chattr +i: nothing here is unwritable")
     try:
         yield folder
