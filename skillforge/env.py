@@ -81,6 +81,7 @@ class RobotTaskEnv(gymnasium.Env):
         self.last_quantities: dict[str, Any] = {}  # what quantities() returned at the last step or control period
         self.reset_options: dict[str, Any] = {}  # the options of the last reset (an evaluation case's, say)
         self._skill_controller: CartesianController | None = None
+        self._state_names: tuple[str, ...] | None = None
 
     # ---- what a task provides -------------------------------------------------------------
     def world_file(self):  # -> Path | None
@@ -158,6 +159,24 @@ class RobotTaskEnv(gymnasium.Env):
     @property
     def max_episode_steps(self) -> int:
         return int(self.config.max_steps)
+
+    @property
+    def action_names(self) -> tuple[str, ...]:
+        """A name per action entry, for plots (a task with its own action space names them)."""
+        return tuple(f"a{i}" for i in range(int(np.prod(self.action_space.shape))))
+
+    @property
+    def robot_state_names(self) -> tuple[str, ...]:
+        """The entries of :meth:`robot_state`: each arm joint, the tool's position, the gripper's opening."""
+        if self._state_names is None:
+            joints = tuple(f"joints/{name}" for name in self.robot.description.arm_joints)
+            self._state_names = (*joints, "tcp/x", "tcp/y", "tcp/z", "gripper")
+        return self._state_names
+
+    def robot_state(self) -> np.ndarray:
+        """What a trace plots of the robot each step: joint positions (rad), TCP position (m), gripper opening."""
+        return np.concatenate([self.data.qpos[self.arm_qpos_adr], self.data.site_xpos[self.tcp_site_id],
+                               [self.gripper_opening()]])
 
     def arm_qpos(self) -> np.ndarray:
         return self.data.qpos[self.arm_qpos_adr].copy()

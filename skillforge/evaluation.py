@@ -153,15 +153,20 @@ def evaluate(source: str, factory: EnvFactory, cfg: EvalConfig, *, plugins: Plug
         bar.update()
 
     run = RunContext(run_dir=out, config=factory.config, trace=TraceConfig(enabled=bool(traced)))
-    _run_traced(traced, env, policies, plan, run, plugins, record)
-    if cfg.workers > 0 and rest:
-        ctx = mp.get_context("spawn")  # never fork a process that holds a GL context and torch threads
-        with ctx.Pool(cfg.workers, initializer=_init_worker, initargs=(factory, sources, cfg.device)) as pool:
-            for job, ok in pool.imap_unordered(_run_job, rest, chunksize=4):
-                record(job, ok)
-    else:
-        for job in rest:
-            record(job, run_trial(env, policies[job[0]], job[2], plan.cases[job[1]]))
+    tracer = _run_traced(traced, env, policies, plan, run, plugins, record, cfg)
+    try:
+        if cfg.workers > 0 and rest:
+            ctx = mp.get_context("spawn")  # never fork a process that holds a GL context and torch threads
+            with ctx.Pool(cfg.workers, initializer=_init_worker, initargs=(factory, sources, cfg.device)) as pool:
+                for job, ok in pool.imap_unordered(_run_job, rest, chunksize=4):
+                    record(job, ok)
+        else:
+            for job in rest:
+                record(job, run_trial(env, policies[job[0]], job[2], plan.cases[job[1]]))
+    except BaseException:
+        if tracer is not None:
+            tracer.close()
+        raise
     bar.close()
     env.close()
     outcomes = {s: [[cases[t] for t in sorted(cases)] for cases in per_case] for s, per_case in by_trial.items()}
@@ -177,26 +182,61 @@ def evaluate(source: str, factory: EnvFactory, cfg: EvalConfig, *, plugins: Plug
     result["trials_by_case"] = {c.name: outcomes[source][k] for k, c in enumerate(plan.cases)}  # trial t: seed + t
     result["wall_time_s"] = round(time.perf_counter() - started, 2)
     result["eval_dir"] = str(out)
+    if tracer is not None:  # the recording ends with the whole table, of every trial, not only the recorded ones
+        result["recording"] = str(run.trace_path)
+        result["recorded_trials"] = len(traced)
+        tracer.close_with(run, {"success_rate": result.get("success_rate"), "trials": cfg.trials,
+                                "table_markdown": markdown_table(result, plan.case_kind, plan.group_kind)})
     (out / "eval.json").write_text(json.dumps(result, indent=2) + "\n")
     (out / "eval.md").write_text(markdown_table(result, plan.case_kind, plan.group_kind))
     bar_chart(result, out / "eval.png", plan.case_kind)
     return result, out
 
 
-def _run_traced(jobs: list[Job], env, policies, plan: EvalPlan, run: RunContext, plugins: Plugins, record) -> None:
-    """Run the first trials of each case in this process, traced to ``trace.rrd``."""
+def _run_traced(jobs: list[Job], env, policies, plan: EvalPlan, run: RunContext, plugins: Plugins, record,
+                cfg: EvalConfig) -> _EvalTracer | None:
+    """Run the first ``record`` trials of each case in this process, traced to ``trace.rrd``; the recording stays
+    open for the table (:meth:`_EvalTracer.close_with`)."""
     if not jobs:
-        return
+        return None
     from skillforge.tracing.rerun_tracer import RerunTracer
     from skillforge.tracing.traced_env import TracedEnv
 
     tracer = RerunTracer()
     run.hooks = plugins.hooks
     traced_env = TracedEnv(env, run)
-    with plugins.registered(tracer, name=f"eval-tracer-{id(tracer)}"):
+    handle = _EvalTracer(tracer, plugins, f"eval-tracer-{id(tracer)}")
+    try:
+        run.hooks.run_start(run)
+        total = len(plan.cases) * cfg.trials
+        tracer.log_text("events", f"recorded: the first {cfg.record} trial(s) of each of the {len(plan.cases)} "
+                                  f"{plan.case_kind}s, {len(jobs)} of the policy's {total} trials (the random "
+                                  "baseline's none); the table at the end covers all of them")
+        for job in jobs:
+            source, case_index, seed = job
+            case = plan.cases[case_index]
+            traced_env.episode_label = f"{plan.case_kind} {case.name} ({plan.group_kind} {case.group}), seed {seed}"
+            record(job, run_trial(traced_env, policies[source], seed, case))
+    except BaseException:
+        handle.close()
+        raise
+    return handle
+
+
+class _EvalTracer:
+    """The evaluation's tracer, registered until the table is in the recording."""
+
+    def __init__(self, tracer, plugins: Plugins, name: str) -> None:
+        self.tracer, self.plugins, self.name = tracer, plugins, name
+        plugins.manager.register(tracer, name=name)
+
+    def close_with(self, run: RunContext, summary: dict[str, Any]) -> None:
         try:
-            run.hooks.run_start(run)
-            for job in jobs:
-                record(job, run_trial(traced_env, policies[job[0]], job[2], plan.cases[job[1]]))
+            run.hooks.run_end(run, summary)
         finally:
-            run.hooks.run_end(run, {})
+            self.close()
+
+    def close(self) -> None:
+        self.tracer.close()
+        if self.plugins.manager.is_registered(self.tracer):
+            self.plugins.manager.unregister(self.tracer)

@@ -136,8 +136,8 @@ def test_hook_episode_end(recorded):
 
 
 def test_hook_skill_start(recorded):
-    assert _named(recorded, "skill_start") == [("skill_start", "reach_target", "episode0/reach_target"),
-                                              ("skill_start", "reach_target", "episode1/reach_target")]
+    assert _named(recorded, "skill_start") == [("skill_start", "reach_target", "ep0/reach_target"),
+                                              ("skill_start", "reach_target", "ep1/reach_target")]
 
 
 def test_hook_skill_end(recorded):

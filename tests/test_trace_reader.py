@@ -65,7 +65,7 @@ def test_skill_durations_aggregate_per_skill(traced_run):
 
 def test_read_entity_returns_rows_in_step_order_without_wall_clock(traced_run):
     run, _ = traced_run
-    rows = read_entity(run.trace_path, "metrics/reward")
+    rows = [r for r in read_entity(run.trace_path, "metrics/reward") if not r["_static"]]  # static: its name
     assert [row["step"] for row in rows] == list(range(24))
     assert "log_time" not in rows[0] and rows[0]["Scalars:scalars"] == [0.0]
     assert read_entity(run.trace_path, "no/such/entity") == []

@@ -39,7 +39,7 @@ class ScriptedLearner:
         skill = task.expert_skill
         for episode in tqdm(range(episodes), desc="episodes", disable=not self.config.progress, unit="ep"):
             env.reset(seed=ctx.seed + episode)
-            ctx.run.hooks.skill_start(ctx.run, SkillStart(skill=skill, path=f"episode{episode}/{skill}",
+            ctx.run.hooks.skill_start(ctx.run, SkillStart(skill=skill, path=f"ep{episode}/{skill}",
                                                           global_step=env.global_step))
             steps, done, info = 0, False, {}
             while not done:
@@ -48,7 +48,7 @@ class ScriptedLearner:
                 done = terminated or truncated
             outcome = "success" if info.get("success") else "timeout"
             ctx.run.hooks.skill_end(ctx.run, SkillEnd(
-                skill=skill, path=f"episode{episode}/{skill}", global_step=env.global_step, outcome=outcome,
+                skill=skill, path=f"ep{episode}/{skill}", global_step=env.global_step, outcome=outcome,
                 reason="goal reached" if outcome == "success" else f"not reached in {steps} steps",
                 duration_steps=steps, duration_s=steps * task.control_dt))
         return {}

@@ -46,6 +46,10 @@ class SkillsLearner:
     def run(self, ctx: LearnerContext) -> dict[str, Any]:
         env = ctx.env
         env.auto_end = False  # a composition may go on after the task's own episode ended
+        if self.config.success not in ("both", "task", "composition"):  # a quantity: trace it as each step's success
+            env.success_key = env.criterion = self.config.success
+        elif self.config.success != "task":
+            env.criterion = {"both": "the composition and the task", "composition": "the composition"}[self.config.success]
         episodes = self.config.episodes or ctx.config.run.episodes
         outcomes = []
         for episode in tqdm(range(episodes), desc="episodes", disable=not self.config.progress, unit="ep"):

@@ -15,6 +15,8 @@ from skillforge.skills.composite import Condition, Fallback, Leaf, Node, NodeRes
 from skillforge.tracing.events import SkillEnd, SkillStart
 from skillforge.tracing.traced_env import TracedEnv
 
+CONTROL_ACTION = ("target_x", "target_y", "target_z", "target_yaw", "gripper_closed")  # a control period's "action"
+
 
 class SkillExecutor:
     """Executes trees on ``env`` (a :class:`TracedEnv` when traced); skills act only through this object."""
@@ -40,7 +42,7 @@ class SkillExecutor:
         grip = np.nan if gripper_closed is None else float(gripper_closed)
         action = np.array([*np.asarray(target_pos, float), np.nan if yaw is None else yaw, grip])
         if isinstance(self.env, TracedEnv):
-            self.env.record_step(action, float(reward), False, False, self.last_info)
+            self.env.record_step(action, float(reward), False, False, self.last_info, action_names=CONTROL_ACTION)
         self.steps += 1
 
     def act(self, action: np.ndarray) -> None:

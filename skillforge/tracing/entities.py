@@ -14,26 +14,42 @@ import rerun as rr
 
 APPLICATION_ID = "skillforge"
 
-STEP_TIMELINE = "step"  # global env step, sequence: everything logged per step
+STEP_TIMELINE = "step"  # global env step (or skill control period), sequence: everything logged per step
+SIM_TIMELINE = "sim_time"  # simulated seconds since the run began (step x control_dt), duration
 TRAIN_TIMELINE = "train_step"  # optimisation step of a learner that trains on data (TrainingLog)
-EPISODE_TIMELINE = "episode"  # episode index, sequence: episode-level data (and skill events)
+EPISODE_TIMELINE = "episode"  # episode index, sequence: episode outcomes and events only (no scene)
 
-WORLD = "world"
-CAMERAS = "cameras"
-METRICS = "metrics"
+WORLD = "world"  # the 3D scene, z up: world/robot, world/objects, world/fixtures, world/cameras
+ROBOT = f"{WORLD}/robot"  # the robot's links: one group, hidden or shown together
+OBJECTS = f"{WORLD}/objects"  # free bodies (what is grasped, the tile): drawn only during their episode
+FIXTURES = f"{WORLD}/fixtures"  # everything else: the floor, the table, the tray, the ceiling grid
+CAMERAS = f"{WORLD}/cameras"  # a frustum per camera with the images the policy learned from inside it
+BODY_GROUPS = (ROBOT, OBJECTS, FIXTURES)
+METRICS = "metrics"  # per step: metrics/actions/<name>, metrics/robot/..., metrics/reward, metrics/success
+ACTIONS = f"{METRICS}/actions"
+ROBOT_STATE = f"{METRICS}/robot"
 EPISODES = "episodes"
 EVENTS = "events"
 TRAINING = "training"  # a learner's curves (training/curves/<name>) and pictures (training/images/<name>)
-SKILLS = "skills"
+SKILLS = "skills"  # per skill: its start and end as text and as fields (skills/<path>)
+SPANS = "spans"  # per skill: a bar from its start to its end at the depth of its nesting (spans/<path>)
 
 REWARD = f"{METRICS}/reward"
 SUCCESS = f"{METRICS}/success"
 EPISODE_RETURN = f"{EPISODES}/return"
 EPISODE_LENGTH = f"{EPISODES}/length"
 EPISODE_SUCCESS = f"{EPISODES}/success"
+BODY_NAME = "mujoco_body"  # the MuJoCo name of a body entity, a static field: entity paths drop prefixes
 
 _ESCAPED = re.compile(r"\\(.)")
 _ESCAPE_LETTERS = {"n": "\n", "t": "\t", "r": "\r", "0": "\0"}
+
+
+def application_id(run_kind: str) -> str:
+    """``skillforge-<kind>`` (``skillforge-eval-grasp``): the viewer keeps a layout per application, so each kind
+    of run gets its own (letters, digits, ``-`` and ``_`` only, as Rerun's entry names want)."""
+    kind = re.sub(r"[^A-Za-z0-9_-]+", "_", run_kind).strip("_")
+    return f"{APPLICATION_ID}-{kind}" if kind else APPLICATION_ID
 
 
 def part(name: str) -> str:
@@ -46,24 +62,36 @@ def unescape_part(escaped: str) -> str:
     return _ESCAPED.sub(lambda m: _ESCAPE_LETTERS.get(m.group(1), m.group(1)), escaped)
 
 
-def body_entity(body: str) -> str:
-    """``world/<body>``: the body's world pose (Transform3D) per step."""
-    return f"{WORLD}/{part(body)}"
+def body_entity(body: str, group: str = FIXTURES) -> str:
+    """``world/<group>/<leaf>``: the body's world pose (Transform3D) per step; a robot body drops the robot's
+    ``robot/`` prefix (``world/robot/link7``); its MuJoCo name is the entity's static ``mujoco_body``."""
+    leaf = body.removeprefix("robot/") if group == ROBOT else body
+    return f"{group}/{part(leaf)}"
 
 
-def geom_entity(body: str, index: int) -> str:
-    """``world/<body>/geoms/<i>``: a geom's static shape and pose in its body's frame."""
-    return f"{body_entity(body)}/geoms/{index}"
+def geom_entity(body: str, index: int, group: str = FIXTURES) -> str:
+    """``world/<group>/<body>/geoms/<i>``: a geom's shape and pose in its body's frame."""
+    return f"{body_entity(body, group)}/geoms/{index}"
 
 
 def camera_entity(camera: str) -> str:
-    """``cameras/<name>``: an rr.Image per step."""
+    """``world/cameras/<name>``: the camera's pose; its frustum and images are :func:`camera_image_entity`."""
     return f"{CAMERAS}/{part(camera)}"
 
 
-def action_entity(index: int) -> str:
-    """``metrics/action/<i>``: one scalar series per action dimension."""
-    return f"{METRICS}/action/{index}"
+def camera_image_entity(camera: str) -> str:
+    """``world/cameras/<name>/image``: the pinhole and an rr.Image per step, drawn inside the frustum."""
+    return f"{camera_entity(camera)}/image"
+
+
+def action_entity(name: str | int) -> str:
+    """``metrics/actions/<name>``: one scalar series per action dimension, named by the task."""
+    return f"{ACTIONS}/{part(str(name))}"
+
+
+def state_entity(name: str) -> str:
+    """``metrics/robot/<name>``: one series of the robot's state (``joints/<j>``, ``tcp/x``, ``gripper``)."""
+    return f"{ROBOT_STATE}/{'/'.join(part(p) for p in name.split('/'))}"
 
 
 def skill_entity(path: str) -> str:
@@ -72,9 +100,10 @@ def skill_entity(path: str) -> str:
     return "/".join([SKILLS, *parts])
 
 
-def skill_active_entity(path: str) -> str:
-    """``skills/<path>/active``: 1 while the skill runs, 0 once it ended."""
-    return f"{skill_entity(path)}/active"
+def span_entity(path: str) -> str:
+    """``spans/<path>``: the skill's bar, from its start to its end at minus its nesting depth."""
+    parts = [part(p) for p in path.split("/") if p] or ["root"]
+    return "/".join([SPANS, *parts])
 
 
 def relative(entity_path: str) -> str:

@@ -20,6 +20,8 @@ class EpisodeStart:
     traced_bodies: tuple[str, ...]  # body names whose poses are worth recording
     images: dict[str, np.ndarray] = field(default_factory=dict)  # camera name -> HxWx3 uint8
     info: dict[str, Any] = field(default_factory=dict)
+    control_dt: float = 0.0  # simulated seconds per step (0: unknown, no sim_time timeline)
+    label: str = ""  # what this episode is, for a person reading the trace ("case drill (drills), seed 10003")
 
 
 @dataclass(kw_only=True)
@@ -39,6 +41,9 @@ class StepRecord:
     truncated: bool
     images: dict[str, np.ndarray] = field(default_factory=dict)
     info: dict[str, Any] = field(default_factory=dict)
+    action_names: tuple[str, ...] = ()  # one per action entry (empty: a0, a1, ...)
+    state_names: tuple[str, ...] = ()  # the robot's state entries: joints/<j>, tcp/x, ..., gripper
+    state: np.ndarray | None = None
 
 
 @dataclass(kw_only=True)
@@ -48,6 +53,7 @@ class EpisodeEnd:
     episode_return: float
     length: int
     success: bool
+    criterion: str = ""  # what judged success when not the task's own check (a skills run's learner.success)
 
 
 @dataclass(kw_only=True)

@@ -112,9 +112,25 @@ def read_scalars(path: Path | str, entity: str, timeline: str = ent.STEP_TIMELIN
     return times, values
 
 
+def body_entities(path: Path | str) -> dict[str, str]:
+    """Each traced body's MuJoCo name and its entity (``robot/link7`` -> ``world/robot/link7``)."""
+    names: dict[str, str] = {}
+    for chunk in _chunks(path, f"/{ent.WORLD}/**"):
+        batch = chunk.to_record_batch()
+        column = next((n for n in batch.schema.names if n.endswith(ent.BODY_NAME)), None)
+        if column is not None:
+            for value in batch.column(column).to_pylist():
+                if value:
+                    names[value[0]] = ent.relative(str(chunk.entity_path))
+    return names
+
+
 def read_transforms(path: Path | str, body: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(steps, translations (n,3), quaternions (n,4) xyzw)`` of a body, by its MuJoCo name."""
-    rows = _column_rows(path, ent.body_entity(body), "Transform3D:translation")
+    entity = body_entities(path).get(body)
+    if entity is None:
+        return np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 4))
+    rows = [r for r in _column_rows(path, entity, "Transform3D:translation") if r.get(ent.STEP_TIMELINE) is not None]
     steps = np.array([r[ent.STEP_TIMELINE] for r in rows], dtype=np.int64)
     translations = np.array([r["Transform3D:translation"][0] for r in rows], dtype=np.float64).reshape(-1, 3)
     quats = np.array([r["Transform3D:quaternion"][0] for r in rows], dtype=np.float64).reshape(-1, 4)
@@ -123,7 +139,7 @@ def read_transforms(path: Path | str, body: str) -> tuple[np.ndarray, np.ndarray
 
 def read_images(path: Path | str, camera: str) -> tuple[np.ndarray, list[np.ndarray]]:
     """``(steps, frames)`` of a camera; frames come back as HxWxC (or HxW) arrays."""
-    return _read_images(path, ent.camera_entity(camera), ent.STEP_TIMELINE)
+    return _read_images(path, ent.camera_image_entity(camera), ent.STEP_TIMELINE)
 
 
 def read_training_images(path: Path | str, name: str) -> tuple[np.ndarray, list[np.ndarray]]:
@@ -156,7 +172,7 @@ def _spans(chunk: Chunk) -> list[dict[str, Any]]:
     for row in _rows(chunk.to_record_batch(), chunk.is_static):
         if _first(row.get("event")) == "end":
             span = {key: _first(row.get(key), default) for key, default in _SPAN_FIELDS.items()}
-            spans.append({**span, "episode": row.get(ent.EPISODE_TIMELINE)})
+            spans.append({**span, "episode": _first(row.get("episode"), row.get(ent.EPISODE_TIMELINE))})
     return spans
 
 
@@ -185,18 +201,27 @@ def summarize(path: Path | str) -> dict[str, Any]:
     for chunk in _chunks(path):
         entity = ent.relative(chunk.entity_path)
         parts = ent.split(entity)
-        top, name = parts[0] if parts else "", parts[1] if len(parts) > 1 else ""
-        if top == ent.WORLD and name:
-            bodies.add(ent.unescape_part(name))
-        elif top == ent.CAMERAS and name:
-            cameras.add(ent.unescape_part(name))
+        top = parts[0] if parts else ""
+        if top == ent.WORLD:
+            batch = chunk.to_record_batch()
+            column = next((n for n in batch.schema.names if n.endswith(ent.BODY_NAME)), None)
+            if column is not None:
+                bodies.update(v[0] for v in batch.column(column).to_pylist() if v)
+            if "/".join(parts[:2]) == ent.CAMERAS and len(parts) == 4 and parts[3] == "image" \
+                    and "Image:buffer" in batch.schema.names:
+                cameras.add(ent.unescape_part(parts[2]))
         elif entity in (ent.EPISODE_RETURN, ent.EPISODE_LENGTH, ent.EPISODE_SUCCESS):
             batch = chunk.to_record_batch()
+            if ent.EPISODE_TIMELINE not in batch.schema.names:
+                continue
             episodes = batch.column(ent.EPISODE_TIMELINE).to_pylist()
             for episode, value in zip(episodes, batch.column("Scalars:scalars").to_pylist(), strict=True):
-                scalars[entity][episode] = value[0]
+                if value:
+                    scalars[entity][episode] = value[0]
         elif entity == ent.REWARD:
-            steps.update(chunk.to_record_batch().column(ent.STEP_TIMELINE).to_pylist())
+            batch = chunk.to_record_batch()
+            if ent.STEP_TIMELINE in batch.schema.names:
+                steps.update(batch.column(ent.STEP_TIMELINE).to_pylist())
         elif top == ent.SKILLS:
             spans.extend(_spans(chunk))
     indices = sorted(scalars[ent.EPISODE_RETURN])

@@ -1,9 +1,15 @@
-"""Trace a run to ``run.trace_path`` as a Rerun recording: scene, poses, images, metrics, skills.
+"""Trace a run to ``run.trace_path`` as a Rerun recording: scene, poses, images, robot state, metrics, skills.
 
 Per-step data is buffered in preallocated arrays and sent with ``send_columns`` when a buffer
 fills and at run end: one ``rec.log`` of a Transform3D costs ~100 µs, while a ``send_columns``
-costs ~100-200 µs per entity whatever its row count, so large buffers keep a step at a few µs.
-Where everything goes is defined in :mod:`skillforge.tracing.entities`.
+costs ~100-200 µs per entity whatever its row count, so large buffers keep a step at a few µs
+(and few chunks keep the file's index, which Rerun holds in memory until the file closes, small).
+Where everything goes is defined in :mod:`skillforge.tracing.entities`; which bodies are robot,
+objects and fixtures in :mod:`skillforge.tracing.scene_groups`.
+
+Timelines: ``step`` and ``sim_time`` carry everything per step; ``episode`` carries the episode outcomes,
+the events and the fixtures' poses only, so no view shows a body without its pose (``log_time`` and
+``log_tick`` are off). Objects exist only during their episode: drawn at its start, cleared at its end.
 
 Example:
     pm = pluggy.PluginManager("skillforge")
@@ -16,6 +22,7 @@ from __future__ import annotations
 import json
 import uuid
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from typing import Any
 
 import mujoco
@@ -30,9 +37,12 @@ from skillforge.runs import RunContext
 from skillforge.tracing import entities as ent
 from skillforge.tracing.events import EpisodeEnd, EpisodeStart, SkillEnd, SkillStart, StepRecord, TrainingLog
 from skillforge.tracing.scene_geometry import body_geoms
+from skillforge.tracing.scene_groups import SceneBody, scene_bodies
 
 _IMAGE_BUFFER_BYTES = 32 * 2**20  # per camera: bounds memory for large frames
 _COLOR_MODELS = {1: "L", 3: "RGB", 4: "RGBA"}
+_OUTCOME_COLOURS = {"success": (44, 160, 44), "failure": (214, 39, 40), "timeout": (255, 127, 14)}
+_RUNNING_COLOUR = (127, 127, 127)
 
 
 class _Rows:
@@ -64,19 +74,48 @@ class _Rows:
         return steps, values
 
 
-def trace_blueprint(cameras: Sequence[str] = ()) -> rrb.Blueprint:
-    """The default layout: the scene and cameras on the left, curves and the event log on the right."""
-    scene: list[Any] = [rrb.Spatial3DView(origin=ent.WORLD, name="scene")]
-    if cameras:
-        views = [rrb.Spatial2DView(origin=ent.camera_entity(c), name=c) for c in cameras]
-        scene.append(rrb.Grid(*views, name="cameras"))
-    curves = [
-        rrb.TimeSeriesView(origin=ent.METRICS, name="metrics"),
-        rrb.TimeSeriesView(origin=ent.EPISODES, name="episodes"),
-        rrb.TimeSeriesView(origin=ent.SKILLS, contents=f"{ent.SKILLS}/**/active", name="skills"),
-        rrb.TextLogView(origin="/", contents=[f"{ent.EVENTS}/**", f"{ent.SKILLS}/**"], name="events"),
-    ]
-    return rrb.Blueprint(rrb.Horizontal(rrb.Vertical(*scene), rrb.Vertical(*curves)), collapse_panels=True)
+@dataclass
+class Contents:
+    """What a recording holds so far: its layout is made from this, and made again when it grows."""
+
+    cameras: list[str] = field(default_factory=list)
+    actions: bool = False
+    robot_state: bool = False
+    skills: bool = False
+    episodes: bool = False
+    eye: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None  # position, look target
+    fps: float | None = None  # steps per simulated second
+
+
+def trace_blueprint(contents: Contents | None = None) -> rrb.Blueprint:
+    """The layout of a recording, from what it holds: the 3D scene over the cameras on the left; actions, the
+    robot's state, reward and success, the skills' spans, the episodes' outcomes and the events on the right
+    (like LeRobot's view: cameras beside separate, named action and state plots). Opens on ``step``."""
+    c = contents or Contents()
+    eye = rrb.EyeControls3D(position=c.eye[0], look_target=c.eye[1], eye_up=(0.0, 0.0, 1.0)) if c.eye else None
+    scene: list[Any] = [rrb.Spatial3DView(origin=ent.WORLD, name="scene", eye_controls=eye)]
+    if c.cameras:
+        views = [rrb.Spatial2DView(origin=ent.camera_image_entity(cam), name=cam) for cam in c.cameras]
+        scene.append(rrb.Horizontal(*views, name="cameras"))
+    plots: list[Any] = []
+    if c.actions:
+        plots.append(rrb.TimeSeriesView(origin=ent.ACTIONS, name="actions"))
+    if c.robot_state:
+        plots.append(rrb.TimeSeriesView(origin=ent.ROBOT_STATE, name="robot state"))
+    outcome = [rrb.TimeSeriesView(origin=ent.REWARD, name="reward"),
+               rrb.TimeSeriesView(origin=ent.SUCCESS, name="success")]
+    if c.episodes:
+        outcome += [rrb.TimeSeriesView(origin=ent.EPISODE_RETURN, name="episode return"),
+                    rrb.TimeSeriesView(origin=ent.EPISODE_LENGTH, name="episode length"),
+                    rrb.TimeSeriesView(origin=ent.EPISODE_SUCCESS, name="episode success")]
+    plots.append(rrb.Tabs(*outcome, name="outcomes"))
+    if c.skills:
+        plots.append(rrb.TimeSeriesView(origin=ent.SPANS, name="skills (depth; hover for the skill)",
+                                        plot_legend=rrb.PlotLegend(visible=False)))
+    plots.append(rrb.TextLogView(origin="/", contents=[f"{ent.EVENTS}/**", f"{ent.SKILLS}/**"], name="events"))
+    panel = rrb.TimePanel(timeline=ent.STEP_TIMELINE, fps=c.fps) if c.fps else rrb.TimePanel(timeline=ent.STEP_TIMELINE)
+    return rrb.Blueprint(rrb.Horizontal(rrb.Vertical(*scene), rrb.Vertical(*plots), column_shares=[3, 2]),
+                         panel, collapse_panels=True)
 
 
 # distinct line colours for a learner's curves, in the order they first appear (Tableau 10)
@@ -112,17 +151,27 @@ class RerunTracer:
         self._every = 1
         self._images = True
         self._episode = -1
+        self._step = 0
+        self._dt = 0.0
         self._recording = True  # skills before the first episode are traced too
-        self._drawn: set[str] = set()  # bodies whose static geometry is in the file
-        self._cameras: list[str] = []
+        self._contents = Contents()
+        self._named: set[str] = set()  # series whose name and colour are logged
+        self._drawn: set[str] = set()  # robot and fixture entities whose geometry is in the file
+        self._placed: dict[str, np.ndarray] = {}  # entity -> pose last logged for it (fixtures, still cameras)
         self._model: mujoco.MjModel | None = None
-        self._bodies: tuple[str, ...] = ()
-        self._body_ids = np.zeros(0, dtype=np.int64)
-        self._pose_entities: list[str] = []
-        self._poses: _Rows | None = None
+        self._names: tuple[str, ...] = ()
+        self._bodies: list[SceneBody] = []
+        self._steady: _PoseRows | None = None  # robot and jointed fixtures: kept over episodes
+        self._objects: _PoseRows | None = None  # this episode's objects: sent and cleared at its end
+        self._cameras: dict[str, int] = {}  # traced camera -> model camera id (-1: none in the model)
+        self._moving_cameras: list[str] = []
         self._actions: _Rows | None = None
+        self._action_names: tuple[str, ...] = ()
+        self._state: _Rows | None = None
+        self._state_names: tuple[str, ...] = ()
         self._scalars = _Rows((2,), np.float64, self._capacity)  # reward, success
         self._frames: dict[str, _Rows] = {}
+        self._camera_poses: _Rows | None = None
         self._skill_starts: dict[str, int] = {}
         self._training_images: list[str] = []
         self._training_groups: list[str] = []  # curve groups in the layout, in the order they appeared
@@ -143,10 +192,17 @@ class RerunTracer:
             raise ConfigError(f"trace.every={run.trace.every}: must be at least 1 (1 records every episode)")
         self._every, self._images = run.trace.every, run.trace.images
         run.trace_path.parent.mkdir(parents=True, exist_ok=True)
-        rec = rr.RecordingStream(ent.APPLICATION_ID, recording_id=f"{run.run_dir.name}-{uuid.uuid4().hex[:8]}")
+        kind, stamp = run.run_dir.parent.name, run.run_dir.name
+        # one application per kind of run: the viewer keeps a layout per application, and a grasp eval's cameras
+        # are not a reach run's
+        rec = rr.RecordingStream(ent.application_id(kind),
+                                 recording_id=f"{stamp}-{uuid.uuid4().hex[:8]}")
+        rec.set_log_time_enabled(False)  # wall clock and tick: timelines no scene is logged on
+        rec.set_log_tick_enabled(False)
         rec.save(run.trace_path, default_blueprint=trace_blueprint())
-        rec.send_recording_name(run.run_dir.name)
+        rec.send_recording_name(f"{kind}/{stamp}" if kind else stamp)
         rec.send_property("skillforge", rr.AnyValues(config=json.dumps(run.config, default=str)))
+        rec.log(ent.WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
         self._rec = rec
 
     @hookimpl
@@ -154,7 +210,11 @@ class RerunTracer:
         if self._rec is None:
             return
         self._flush()
-        self._rec.log(ent.EVENTS, rr.TextLog(f"run end: {json.dumps(summary, default=str)}", level="INFO"))
+        self._rec.log(ent.EVENTS, rr.TextLog(f"run end: {_describe(summary)}", level="INFO"))
+        table = summary.get("table_markdown") if isinstance(summary, dict) else None
+        if table:
+            self._rec.log(f"{ent.EVENTS}/summary", rr.TextDocument(str(table), media_type=rr.MediaType.MARKDOWN),
+                          static=True)
         self.close()
 
     def close(self) -> None:
@@ -166,6 +226,13 @@ class RerunTracer:
             self._rec = None
         self._reset()
 
+    def log_text(self, entity: str, text: str, level: str = "INFO") -> None:
+        """A line in the recording's events (or under ``entity``), at the current step: for runners that want to
+        say what the recording holds (an evaluation's sample of trials, say)."""
+        if self._rec is not None:
+            self._set_time(self._step)
+            self._rec.log(entity, rr.TextLog(text, level=level))
+
     # -- episodes ----------------------------------------------------------------------------
 
     @hookimpl
@@ -176,51 +243,59 @@ class RerunTracer:
         self._recording = event.episode % self._every == 0
         if not self._recording:
             return
-        self._bind_bodies(event.model, event.traced_bodies)
-        self._draw_new_bodies(event.model, event.traced_bodies)
-        self._set_time(event.global_step)
-        self._rec.log(ent.EVENTS, rr.TextLog(f"episode {event.episode} start", level="INFO"))
+        if event.control_dt > 0 and self._contents.fps is None:
+            self._dt = event.control_dt
+            self._contents.fps = round(1.0 / event.control_dt, 3)
+            self._contents.eye = _eye(event.model)
+            self._update_layout()
+        self._bind(event.model, event.data, event.traced_bodies, event.global_step)
+        self._set_time(event.global_step, episode=True)
+        label = f": {event.label}" if event.label else ""
+        self._rec.log(ent.EVENTS, rr.TextLog(f"episode {event.episode} start{label}", level="INFO"))
 
     @hookimpl
     def skillforge_step(self, run: RunContext, record: StepRecord) -> None:
         if self._rec is None or not self._recording:
             return
-        if record.model is not self._model or record.traced_bodies != self._bodies:
-            self._bind_bodies(record.model, record.traced_bodies)
-            self._draw_new_bodies(record.model, record.traced_bodies)
+        if record.model is not self._model or record.traced_bodies != self._names:
+            self._bind(record.model, record.data, record.traced_bodies, record.global_step)
         step = record.global_step
-        if self._poses is not None:
-            row = self._poses.push(step)
-            row[:, :3] = record.data.xpos[self._body_ids]
-            row[:, 3:] = record.data.xquat[self._body_ids]  # wxyz; reordered once per send
-            if self._poses.full:
-                self._send_poses()
-        self._push_action(step, record.action)
+        for rows in (self._steady, self._objects):
+            if rows is not None:
+                rows.push(step, record.data)
+                if rows.full:
+                    self._send_poses(rows)
+        if self._moving_cameras:
+            self._push_camera_poses(step, record.data)
+        self._push_action(step, record.action, record.action_names)
+        if record.state is not None and len(record.state_names):
+            self._push_state(step, record.state, record.state_names)
         row = self._scalars.push(step)
         row[0], row[1] = record.reward, float(record.success)
         if self._scalars.full:
             self._send_scalars()
         if self._images:
             for camera, image in record.images.items():
-                self._push_frame(camera, step, image)
+                self._push_frame(camera, step, image, record.model, record.data)
 
     @hookimpl
     def skillforge_episode_end(self, run: RunContext, event: EpisodeEnd) -> None:
         if self._rec is None or event.episode % self._every != 0:
             return
-        self._set_time(event.global_step, episode=event.episode)
+        self._end_objects(event.global_step)
+        self._set_time(event.global_step, episode=True)
         verdict = "success" if event.success else "failure"
-        self._rec.log(
-            ent.EVENTS,
-            rr.TextLog(
-                f"episode {event.episode} end: {verdict}, return {event.episode_return:.4g}, "
-                f"length {event.length}",
-                level="INFO" if event.success else "WARN",
-            ),
-        )
-        self._rec.log(ent.EPISODE_RETURN, rr.Scalars(float(event.episode_return)))
-        self._rec.log(ent.EPISODE_LENGTH, rr.Scalars(float(event.length)))
-        self._rec.log(ent.EPISODE_SUCCESS, rr.Scalars(float(event.success)))
+        judged = f" (judged by {event.criterion})" if event.criterion else ""
+        self._rec.log(ent.EVENTS, rr.TextLog(
+            f"episode {event.episode} end: {verdict}{judged}, return {event.episode_return:.4g}, length {event.length}",
+            level="INFO" if event.success else "WARN"))
+        if not self._contents.episodes:
+            self._contents.episodes = True
+            self._update_layout()
+        for entity, value in ((ent.EPISODE_RETURN, event.episode_return), (ent.EPISODE_LENGTH, event.length),
+                              (ent.EPISODE_SUCCESS, float(event.success))):
+            self._name_series(entity, entity.rsplit("/", 1)[-1], points=True)
+            self._rec.log(entity, rr.Scalars(float(value)))
 
     # -- skills ------------------------------------------------------------------------------
 
@@ -228,6 +303,9 @@ class RerunTracer:
     def skillforge_skill_start(self, run: RunContext, event: SkillStart) -> None:
         if self._rec is None or not self._recording:
             return
+        if not self._contents.skills:
+            self._contents.skills = True
+            self._update_layout()
         self._skill_starts[event.path] = event.global_step
         self._set_time(event.global_step)
         params = json.dumps(event.params, default=str)
@@ -236,7 +314,9 @@ class RerunTracer:
             rr.TextLog(f"{event.skill} start {params}", level="INFO"),
             rr.AnyValues(event="start", skill=event.skill, path=event.path, params=params),
         )
-        self._rec.log(ent.skill_active_entity(event.path), rr.Scalars(1.0))
+        span = ent.span_entity(event.path)  # a bar at minus the nesting depth, grey while it runs
+        self._rec.log(span, rr.SeriesLines(colors=[_RUNNING_COLOUR], widths=[8.0], names=[event.skill]), static=True)
+        self._rec.log(span, rr.Scalars(-float(event.path.count("/"))))
 
     @hookimpl
     def skillforge_skill_end(self, run: RunContext, event: SkillEnd) -> None:
@@ -261,9 +341,14 @@ class RerunTracer:
                 duration_s=float(event.duration_s),
                 start_step=int(start),
                 end_step=int(event.global_step),
-            ),  # the episode is the row's `episode` timeline
+                episode=int(self._episode),
+            ),
         )
-        self._rec.log(ent.skill_active_entity(event.path), rr.Scalars(0.0))
+        span = ent.span_entity(event.path)  # the bar ends here, coloured by its outcome
+        colour = _OUTCOME_COLOURS.get(event.outcome, _RUNNING_COLOUR)
+        label = f"{event.skill}: {event.outcome}{reason}"
+        self._rec.log(span, rr.SeriesLines(colors=[colour], widths=[8.0], names=[label]), static=True)
+        self._rec.log(span, rr.Scalars(-float(event.path.count("/"))))
 
     # -- training on data ---------------------------------------------------------------------
 
@@ -293,95 +378,275 @@ class RerunTracer:
                 side_by_side = np.concatenate(list(image), axis=1) if image.ndim == 4 else image
                 self._rec.log(f"{ent.TRAINING}/images/{ent.part(name)}", rr.Image(np.ascontiguousarray(side_by_side)))
 
-    # -- internals ---------------------------------------------------------------------------
+    # -- internals: time and layout -------------------------------------------------------------
 
-    def _set_time(self, step: int, *, episode: int | None = None) -> None:
+    def _set_time(self, step: int, *, episode: bool = False) -> None:
+        """The current time for ``rec.log``: the step (and simulated time); the episode only for what is right to
+        show on the episode timeline (outcomes, events, fixtures)."""
         assert self._rec is not None
+        self._step = step
         self._rec.set_time(ent.STEP_TIMELINE, sequence=step)
-        self._rec.set_time(ent.EPISODE_TIMELINE, sequence=self._episode if episode is None else episode)
+        if self._dt > 0:
+            self._rec.set_time(ent.SIM_TIMELINE, duration=step * self._dt)
+        if episode:
+            self._rec.set_time(ent.EPISODE_TIMELINE, sequence=self._episode)
+        else:
+            self._rec.disable_timeline(ent.EPISODE_TIMELINE)
 
-    def _bind_bodies(self, model: mujoco.MjModel, bodies: tuple[str, ...]) -> None:
-        """Resolve body ids once per model/body set, not per step."""
-        if self._poses is not None and self._poses.n:
-            self._send_poses()
-        ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name) for name in bodies]
-        if -1 in ids:
-            missing = bodies[ids.index(-1)]
-            raise SceneError(f"traced body {missing!r} is not in the model; list only existing bodies in traced_bodies")
-        self._model, self._bodies = model, tuple(bodies)
-        self._body_ids = np.asarray(ids, dtype=np.int64)
-        self._pose_entities = [ent.body_entity(name) for name in bodies]
-        self._poses = _Rows((len(ids), 7), np.float64, self._capacity) if ids else None
+    def _times(self, steps: np.ndarray) -> list[rr.TimeColumn]:
+        times = [rr.TimeColumn(ent.STEP_TIMELINE, sequence=steps)]
+        if self._dt > 0:
+            times.append(rr.TimeColumn(ent.SIM_TIMELINE, duration=steps * self._dt))
+        return times
 
-    def _draw_new_bodies(self, model: mujoco.MjModel, bodies: tuple[str, ...]) -> None:
-        """Log each body's geometry once, as static data under its (moving) body entity."""
+    def _update_layout(self) -> None:
         assert self._rec is not None
-        for name in bodies:
-            if name in self._drawn:
-                continue
-            self._drawn.add(name)
-            for geom in body_geoms(model, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)):
-                entity = ent.geom_entity(name, geom.index)
-                self._rec.log(entity, geom.pose, geom.shape, static=True)
+        self._rec.send_blueprint(trace_blueprint(self._contents), make_active=True, make_default=True)
 
-    def _push_action(self, step: int, action: np.ndarray) -> None:
+    def _name_series(self, entity: str, name: str, points: bool = False) -> None:
+        """A plot's series named ``name`` in its legend (once); ``points`` for one value an episode."""
+        if entity in self._named:
+            return
+        self._named.add(entity)
+        assert self._rec is not None
+        if points:
+            self._rec.log(entity, rr.SeriesPoints(names=[name], marker_sizes=[4.0]), static=True)
+        else:
+            self._rec.log(entity, rr.SeriesLines(names=[name]), static=True)
+
+    # -- internals: the scene -------------------------------------------------------------------
+
+    def _bind(self, model: mujoco.MjModel, data: mujoco.MjData, names: tuple[str, ...], step: int) -> None:
+        """At an episode's start (or when the model or its bodies change): draw what is new, pose the fixtures,
+        and start this episode's objects. The steady bodies' rows go on unless the model changed."""
+        assert self._rec is not None
+        changed = model is not self._model or names != self._names
+        if changed:
+            for rows in (self._steady, self._objects):
+                if rows is not None and rows.n:
+                    self._send_poses(rows)
+            self._model, self._names = model, tuple(names)
+            self._bodies = scene_bodies(model, names)
+            for body in self._bodies:
+                if body.name != "world" and body.body_id < 0:
+                    raise SceneError(f"traced body {body.name!r} is not in the model; list only existing bodies")
+            steady = [b for b in self._bodies if b.per_step and b.group != ent.OBJECTS]
+            self._steady = _PoseRows(steady, self._capacity) if steady else None
+            self._bind_cameras(model)
+        missing = [n for n in names if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) < 0]
+        if missing:
+            raise SceneError(f"traced body {missing[0]!r} is not in the model; list only existing bodies in "
+                             "traced_bodies")
+        for body in self._bodies:
+            if body.group == ent.OBJECTS:
+                continue
+            # fixtures: drawn on every timeline and posed on the episode timeline as well; the robot only where
+            # it is posed, on the step timelines
+            self._set_time(step, episode=not body.per_step)
+            if body.entity not in self._drawn:
+                self._drawn.add(body.entity)
+                self._rec.log(body.entity, rr.AnyValues(**{ent.BODY_NAME: body.name}), static=True)
+                for geom in body_geoms(model, body.body_id):
+                    self._rec.log(ent.geom_entity(body.name, geom.index, body.group), geom.pose, geom.shape,
+                                  static=not body.per_step)
+            if not body.per_step:  # where the reset put it
+                self._place(body.entity, data.xpos[body.body_id], data.xquat[body.body_id])
+        self._set_time(step, episode=True)
+        self._pose_cameras(data)
+        self._start_objects(model, data, step)
+
+    def _start_objects(self, model: mujoco.MjModel, data: mujoco.MjData, step: int) -> None:
+        """This episode's objects: those with something visible, drawn now (they did not exist before)."""
+        assert self._rec is not None
+        if self._objects is not None and self._objects.n:
+            self._send_poses(self._objects)
+        self._set_time(step)
+        present = []
+        for body in self._bodies:
+            if body.group != ent.OBJECTS:
+                continue
+            geoms = list(body_geoms(model, body.body_id))
+            if not geoms:
+                continue  # parked out of sight this episode
+            present.append(body)
+            self._rec.log(body.entity, rr.AnyValues(**{ent.BODY_NAME: body.name}), static=True)
+            for geom in geoms:
+                self._rec.log(ent.geom_entity(body.name, geom.index, body.group), geom.pose, geom.shape)
+        self._objects = _PoseRows(present, self._capacity) if present else None
+
+    def _end_objects(self, step: int) -> None:
+        """The episode's objects leave the scene at its end (its camera frames too: the next may not render)."""
+        assert self._rec is not None
+        if self._objects is not None:
+            if self._objects.n:
+                self._send_poses(self._objects)
+            self._set_time(step)
+            for body in self._objects.bodies:
+                self._rec.log(body.entity, rr.Clear(recursive=True))
+            self._objects = None
+        for camera, rows in self._frames.items():
+            if rows.n:
+                self._send_frames(camera)
+            self._set_time(step)
+            self._rec.log(ent.camera_image_entity(camera), rr.Clear(recursive=False))
+
+    def _bind_cameras(self, model: mujoco.MjModel) -> None:
+        self._cameras = {name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name) for name in self._cameras}
+        self._moving_cameras = [n for n, cam in self._cameras.items() if cam >= 0 and _camera_moves(model, cam)]
+
+    def _add_camera(self, camera: str, model: mujoco.MjModel, image: np.ndarray) -> None:
+        """A camera seen for the first time: its frustum (from the model's field of view) and a view of its own."""
+        assert self._rec is not None
+        cam = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        self._cameras[camera] = cam
+        height, width = image.shape[:2]
+        fov_y = float(np.radians(model.cam_fovy[cam])) if cam >= 0 else np.radians(45.0)
+        self._rec.log(ent.camera_image_entity(camera), rr.Pinhole(
+            fov_y=fov_y, aspect_ratio=width / height, resolution=[width, height],
+            camera_xyz=rr.ViewCoordinates.RUB, image_plane_distance=0.15), static=True)
+        if cam >= 0 and _camera_moves(model, cam):
+            self._moving_cameras.append(camera)
+        self._contents.cameras.append(camera)
+        self._update_layout()
+
+    def _pose_cameras(self, data: mujoco.MjData) -> None:
+        """Cameras that only a reset moves, posed at the episode's start (the moving ones every step)."""
+        assert self._rec is not None
+        for camera, cam in self._cameras.items():
+            if cam >= 0 and camera not in self._moving_cameras:
+                quat = np.empty(4)
+                mujoco.mju_mat2Quat(quat, data.cam_xmat[cam])
+                self._place(ent.camera_entity(camera), data.cam_xpos[cam], quat)
+
+    def _place(self, entity: str, pos: np.ndarray, quat_wxyz: np.ndarray) -> None:
+        """Log a pose that only resets change, when it changed (a chunk per episode and body adds up)."""
+        assert self._rec is not None
+        pose = np.concatenate([pos, quat_wxyz])
+        last = self._placed.get(entity)
+        if last is not None and np.allclose(last, pose, atol=1e-9):
+            return
+        self._placed[entity] = pose
+        self._rec.log(entity, rr.Transform3D(translation=pose[:3], quaternion=rr.Quaternion(xyzw=pose[[4, 5, 6, 3]])))
+
+    def _push_camera_poses(self, step: int, data: mujoco.MjData) -> None:
+        ids = [self._cameras[c] for c in self._moving_cameras]
+        if self._camera_poses is None or self._camera_poses.values.shape[1] != len(ids):
+            if self._camera_poses is not None and self._camera_poses.n:
+                self._send_camera_poses()
+            self._camera_poses = _Rows((len(ids), 7), np.float64, self._capacity)
+        row = self._camera_poses.push(step)
+        for j, cam in enumerate(ids):
+            row[j, :3] = data.cam_xpos[cam]
+            mujoco.mju_mat2Quat(row[j, 3:], data.cam_xmat[cam])
+        if self._camera_poses.full:
+            self._send_camera_poses()
+
+    def _send_poses(self, rows: _PoseRows) -> None:
+        assert self._rec is not None
+        steps, values = rows.take()
+        times = self._times(steps)
+        quats = values[:, :, [4, 5, 6, 3]]  # wxyz -> xyzw
+        for j, body in enumerate(rows.bodies):
+            columns = rr.Transform3D.columns(translation=values[:, j, :3], quaternion=quats[:, j])
+            self._rec.send_columns(body.entity, indexes=times, columns=columns)
+
+    def _send_camera_poses(self) -> None:
+        assert self._rec is not None and self._camera_poses is not None
+        steps, values = self._camera_poses.take()
+        times = self._times(steps)
+        quats = values[:, :, [4, 5, 6, 3]]
+        for j, camera in enumerate(self._moving_cameras[: values.shape[1]]):
+            columns = rr.Transform3D.columns(translation=values[:, j, :3], quaternion=quats[:, j])
+            self._rec.send_columns(ent.camera_entity(camera), indexes=times, columns=columns)
+
+    # -- internals: per-step series ---------------------------------------------------------------
+
+    def _push_action(self, step: int, action: np.ndarray, names: tuple[str, ...]) -> None:
         flat = np.asarray(action, dtype=np.float64).reshape(-1)
-        if self._actions is None or self._actions.values.shape[1] != flat.shape[0]:
+        names = tuple(names) if len(names) == flat.shape[0] else tuple(f"a{i}" for i in range(flat.shape[0]))
+        if self._actions is None or names != self._action_names:
             if self._actions is not None and self._actions.n:
                 self._send_actions()
-            self._actions = _Rows(flat.shape, np.float64, self._capacity)
+            self._actions, self._action_names = _Rows(flat.shape, np.float64, self._capacity), names
+            for name in names:
+                self._name_series(ent.action_entity(name), name)
+            if not self._contents.actions:
+                self._contents.actions = True
+                self._update_layout()
         self._actions.push(step)[:] = flat
         if self._actions.full:
             self._send_actions()
 
-    def _push_frame(self, camera: str, step: int, image: np.ndarray) -> None:
+    def _push_state(self, step: int, state: np.ndarray, names: tuple[str, ...]) -> None:
+        flat = np.asarray(state, dtype=np.float64).reshape(-1)
+        if self._state is None or tuple(names) != self._state_names:
+            if self._state is not None and self._state.n:
+                self._send_state()
+            self._state, self._state_names = _Rows(flat.shape, np.float64, self._capacity), tuple(names)
+            for name in names:
+                self._name_series(ent.state_entity(name), name)
+            if not self._contents.robot_state:
+                self._contents.robot_state = True
+                self._update_layout()
+        self._state.push(step)[:] = flat
+        if self._state.full:
+            self._send_state()
+
+    def _push_frame(self, camera: str, step: int, image: np.ndarray, model: mujoco.MjModel,
+                    data: mujoco.MjData) -> None:
         rows = self._frames.get(camera)
         if rows is None or rows.values.shape[1:] != image.shape or rows.values.dtype != image.dtype:
             if rows is not None and rows.n:
                 self._send_frames(camera)
             capacity = max(1, min(self._capacity, _IMAGE_BUFFER_BYTES // max(1, image.nbytes)))
             rows = self._frames[camera] = _Rows(image.shape, image.dtype, capacity)
-            if camera not in self._cameras:
-                self._cameras.append(camera)
-                assert self._rec is not None
-                self._rec.send_blueprint(trace_blueprint(self._cameras), make_active=True, make_default=True)
+            if camera not in self._contents.cameras:
+                self._add_camera(camera, model, image)
+                self._set_time(step)
+                if self._cameras.get(camera, -1) >= 0 and camera not in self._moving_cameras:
+                    self._set_time(step, episode=True)
+                    self._pose_cameras(data)
+                    self._set_time(step)
         rows.push(step)[...] = image
         if rows.full:
             self._send_frames(camera)
 
     def _flush(self) -> None:
-        if self._poses is not None and self._poses.n:
-            self._send_poses()
+        for rows in (self._steady, self._objects):
+            if rows is not None and rows.n:
+                self._send_poses(rows)
+        if self._camera_poses is not None and self._camera_poses.n:
+            self._send_camera_poses()
         if self._actions is not None and self._actions.n:
             self._send_actions()
+        if self._state is not None and self._state.n:
+            self._send_state()
         if self._scalars.n:
             self._send_scalars()
         for camera, rows in self._frames.items():
             if rows.n:
                 self._send_frames(camera)
 
-    def _send_poses(self) -> None:
-        assert self._rec is not None and self._poses is not None
-        steps, values = self._poses.take()
-        times = [rr.TimeColumn(ent.STEP_TIMELINE, sequence=steps)]
-        quats = values[:, :, [4, 5, 6, 3]]  # wxyz -> xyzw
-        for j, entity in enumerate(self._pose_entities):
-            columns = rr.Transform3D.columns(translation=values[:, j, :3], quaternion=quats[:, j])
-            self._rec.send_columns(entity, indexes=times, columns=columns)
-
     def _send_actions(self) -> None:
         assert self._rec is not None and self._actions is not None
         steps, values = self._actions.take()
-        times = [rr.TimeColumn(ent.STEP_TIMELINE, sequence=steps)]
-        for i in range(values.shape[1]):
-            columns = rr.Scalars.columns(scalars=values[:, i])
-            self._rec.send_columns(ent.action_entity(i), indexes=times, columns=columns)
+        times = self._times(steps)
+        for i, name in enumerate(self._action_names):
+            self._rec.send_columns(ent.action_entity(name), indexes=times, columns=rr.Scalars.columns(scalars=values[:, i]))
+
+    def _send_state(self) -> None:
+        assert self._rec is not None and self._state is not None
+        steps, values = self._state.take()
+        times = self._times(steps)
+        for i, name in enumerate(self._state_names):
+            self._rec.send_columns(ent.state_entity(name), indexes=times, columns=rr.Scalars.columns(scalars=values[:, i]))
 
     def _send_scalars(self) -> None:
         assert self._rec is not None
         steps, values = self._scalars.take()
-        times = [rr.TimeColumn(ent.STEP_TIMELINE, sequence=steps)]
+        times = self._times(steps)
         for j, entity in enumerate((ent.REWARD, ent.SUCCESS)):
+            self._name_series(entity, entity.rsplit("/", 1)[-1])
             self._rec.send_columns(entity, indexes=times, columns=rr.Scalars.columns(scalars=values[:, j]))
 
     def _send_frames(self, camera: str) -> None:
@@ -390,8 +655,60 @@ class RerunTracer:
         image_format = _image_format(frames.shape[1:], frames.dtype)
         raw = frames.reshape(len(steps), -1).view(np.uint8)  # the buffer is bytes, whatever the dtype
         columns = rr.Image.columns(buffer=raw, format=[image_format] * len(steps))
-        times = [rr.TimeColumn(ent.STEP_TIMELINE, sequence=steps)]
-        self._rec.send_columns(ent.camera_entity(camera), indexes=times, columns=columns)
+        self._rec.send_columns(ent.camera_image_entity(camera), indexes=self._times(steps), columns=columns)
+
+
+class _PoseRows(_Rows):
+    """World poses (xyz + wxyz) of a fixed list of bodies, a row per step."""
+
+    __slots__ = ("bodies", "ids")
+
+    def __init__(self, bodies: Sequence[SceneBody], capacity: int) -> None:
+        super().__init__((len(bodies), 7), np.float64, capacity)
+        self.bodies = list(bodies)
+        self.ids = np.asarray([b.body_id for b in bodies], dtype=np.int64)
+
+    def push(self, step: int, data: mujoco.MjData | None = None) -> np.ndarray:  # type: ignore[override]
+        row = super().push(step)
+        if data is not None:
+            row[:, :3] = data.xpos[self.ids]
+            row[:, 3:] = data.xquat[self.ids]
+        return row
+
+
+def _camera_moves(model: mujoco.MjModel, cam: int) -> bool:
+    """A camera on a body that a joint moves (a wrist camera), not one a reset places."""
+    body = int(model.cam_bodyid[cam])
+    while body > 0:
+        if model.body_jntnum[body] > 0:
+            return True
+        body = int(model.body_parentid[body])
+    return False
+
+
+def _eye(model: mujoco.MjModel) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """A default viewpoint that frames the model's bodies: in front, to the side and above their centre."""
+    center = np.asarray(model.stat.center, dtype=float)
+    extent = max(float(model.stat.extent), 0.5)
+    eye = center + extent * np.array([1.1, -1.1, 0.7])
+    return tuple(float(v) for v in eye), tuple(float(v) for v in center)  # type: ignore[return-value]
+
+
+def _describe(summary: Any) -> str:
+    """The run's summary as ``key value`` pairs (numbers rounded), not a raw dict."""
+    if not isinstance(summary, dict) or not summary:
+        return "no summary"
+    parts = []
+    for key, value in summary.items():
+        if key == "table_markdown":
+            continue
+        if isinstance(value, float):
+            value = f"{value:.4g}"
+        elif isinstance(value, (dict, list)):
+            value = json.dumps(value, default=str)
+            value = value if len(value) <= 120 else value[:117] + "..."
+        parts.append(f"{key} {value}")
+    return ", ".join(parts)
 
 
 def _image_format(shape: tuple[int, ...], dtype: np.dtype) -> rr.components.ImageFormat:

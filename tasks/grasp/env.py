@@ -89,6 +89,10 @@ class GraspEnv(RobotTaskEnv):
         self._install(self.model)
 
     # ---- scene -------------------------------------------------------------------------------
+    @property
+    def action_names(self) -> tuple[str, ...]:
+        return ("dx", "dy", "dyaw") if self.config.actions.auto_descend else ("dx", "dy", "dz", "dyaw", "close")
+
     def camera_configs(self) -> list[CameraConfig]:
         return list(self.rigs)
 

@@ -39,6 +39,10 @@ class ReachEnv(RobotTaskEnv):
         })
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (4,), np.float32)
 
+    @property
+    def action_names(self) -> tuple[str, ...]:
+        return ("dx", "dy", "dz", "dyaw")
+
     def camera_configs(self) -> list[CameraConfig]:
         return [self.config.camera]
 

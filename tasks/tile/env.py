@@ -87,6 +87,10 @@ class TileEnv(RobotTaskEnv):
         return spec.site(self.robot.description.tool_site).parent.name
 
     # ---- the scene ---------------------------------------------------------------------------
+    @property
+    def action_names(self) -> tuple[str, ...]:
+        return ("dx", "dy", "dz", "rx", "ry", "rz", "suction")
+
     def camera_configs(self) -> list[CameraConfig]:
         size = self.config.views.image_size
         return [CameraConfig(name=name, width=size, height=size) for name in self.config.views.names]
