@@ -166,6 +166,12 @@ class RobotTaskEnv(gymnasium.Env):
         return tuple(f"a{i}" for i in range(int(np.prod(self.action_space.shape))))
 
     @property
+    def trace_viewpoint(self) -> tuple[tuple[float, float, float], tuple[float, float, float]] | None:
+        """Where a recording's 3D view looks from and at, ``(eye, target)`` in world coordinates; None: the tracer
+        frames the robot and the objects from in front, aside and above (a task under a ceiling says otherwise)."""
+        return None
+
+    @property
     def robot_state_names(self) -> tuple[str, ...]:
         """The entries of :meth:`robot_state`: each arm joint, the tool's position, the gripper's opening."""
         if self._state_names is None:

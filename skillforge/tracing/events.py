@@ -22,6 +22,7 @@ class EpisodeStart:
     info: dict[str, Any] = field(default_factory=dict)
     control_dt: float = 0.0  # simulated seconds per step (0: unknown, no sim_time timeline)
     label: str = ""  # what this episode is, for a person reading the trace ("case drill (drills), seed 10003")
+    viewpoint: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None  # the task's (eye, target)
 
 
 @dataclass(kw_only=True)

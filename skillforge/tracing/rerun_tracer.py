@@ -243,12 +243,14 @@ class RerunTracer:
         self._recording = event.episode % self._every == 0
         if not self._recording:
             return
+        first = self._contents.eye is None
         if event.control_dt > 0 and self._contents.fps is None:
             self._dt = event.control_dt
             self._contents.fps = round(1.0 / event.control_dt, 3)
-            self._contents.eye = _eye(event.model)
-            self._update_layout()
         self._bind(event.model, event.data, event.traced_bodies, event.global_step)
+        if first:
+            self._contents.eye = event.viewpoint or _eye(event.data, self._bodies)
+            self._update_layout()
         self._set_time(event.global_step, episode=True)
         label = f": {event.label}" if event.label else ""
         self._rec.log(ent.EVENTS, rr.TextLog(f"episode {event.episode} start{label}", level="INFO"))
@@ -686,12 +688,13 @@ def _camera_moves(model: mujoco.MjModel, cam: int) -> bool:
     return False
 
 
-def _eye(model: mujoco.MjModel) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-    """A default viewpoint that frames the model's bodies: in front, to the side and above their centre."""
-    center = np.asarray(model.stat.center, dtype=float)
-    extent = max(float(model.stat.extent), 0.5)
-    eye = center + extent * np.array([1.1, -1.1, 0.7])
-    return tuple(float(v) for v in eye), tuple(float(v) for v in center)  # type: ignore[return-value]
+def _eye(data: mujoco.MjData, bodies: Sequence[SceneBody]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """A default viewpoint on the robot and the objects (not the whole floor): in front, aside and above them."""
+    points = np.array([data.xpos[b.body_id] for b in bodies if b.group != ent.FIXTURES] or [[0.0, 0.0, 0.0]])
+    center = points.mean(axis=0)
+    radius = max(0.5, float(np.max(np.linalg.norm(points - center, axis=1))))
+    eye = center + radius * np.array([1.8, -1.8, 1.2])
+    return tuple(float(v) for v in eye), tuple(float(v) for v in center)
 
 
 def _describe(summary: Any) -> str:

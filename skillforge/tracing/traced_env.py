@@ -39,7 +39,8 @@ class TracedEnv(gymnasium.Wrapper):
         self.run.hooks.episode_start(self.run, EpisodeStart(
             episode=self.episode, global_step=self.global_step, model=task.model, data=task.data,
             traced_bodies=task.traced_bodies, images=dict(task.last_images), info=dict(info),
-            control_dt=float(getattr(task, "control_dt", 0.0) or 0.0), label=self.episode_label))
+            control_dt=float(getattr(task, "control_dt", 0.0) or 0.0), label=self.episode_label,
+            viewpoint=getattr(task, "trace_viewpoint", None)))
         return obs, info
 
     def step(self, action):

@@ -91,6 +91,13 @@ class TileEnv(RobotTaskEnv):
     def action_names(self) -> tuple[str, ...]:
         return ("dx", "dy", "dz", "rx", "ry", "rz", "suction")
 
+    @property
+    def trace_viewpoint(self) -> tuple[tuple[float, float, float], tuple[float, float, float]] | None:
+        """From below and aside the grid, as the installer stands: above it the slab hides everything."""
+        target = self.layout.cell_center(self.config) if self.layout else np.array([0.4, 0.0, 1.1])
+        look = (float(target[0]) * 0.5, float(target[1]) * 0.5 - 0.2, float(target[2]) * 0.6)
+        return (look[0] + 1.9, look[1] - 1.9, 0.35), look
+
     def camera_configs(self) -> list[CameraConfig]:
         size = self.config.views.image_size
         return [CameraConfig(name=name, width=size, height=size) for name in self.config.views.names]
