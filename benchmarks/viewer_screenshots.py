@@ -15,8 +15,11 @@ from __future__ import annotations
 import argparse
 import asyncio
 import base64
+import contextlib
 import json
+import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -80,7 +83,7 @@ def screenshot(recording: Path, out: Path, wait: float, width: int, height: int)
     web_port, grpc_port, debug_port = free_port(), free_port(), free_port()
     server = subprocess.Popen([str(rerun), "--web-viewer", "--bind", "127.0.0.1", "--web-viewer-port", str(web_port),
                                "--port", str(grpc_port), "-j", "1", str(recording)],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     profile = tempfile.mkdtemp(prefix="viewer-shot-")
     chrome = None
     try:
@@ -91,18 +94,23 @@ def screenshot(recording: Path, out: Path, wait: float, width: int, height: int)
                                    "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
                                    f"--window-size={width},{height}", f"--remote-debugging-port={debug_port}",
                                    f"--user-data-dir={profile}", page],
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
         wait_for(f"http://127.0.0.1:{debug_port}/json/version", 30)
         asyncio.run(capture(page_socket(debug_port), out, width, height, wait))
     finally:
-        for process in (chrome, server):
-            if process is not None:
-                process.terminate()
-                try:
-                    process.wait(10)
-                except subprocess.TimeoutExpired:
-                    process.kill()
+        for process in (chrome, server):  # each in its own session: its children (rerun's viewer binary, the
+            if process is not None:       # browser's renderers) go with it
+                stop_group(process)
         shutil.rmtree(profile, ignore_errors=True)
+
+
+def stop_group(process: subprocess.Popen) -> None:
+    try:
+        os.killpg(process.pid, signal.SIGTERM)
+        process.wait(10)
+    except (ProcessLookupError, subprocess.TimeoutExpired):
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, signal.SIGKILL)
 
 
 def main() -> None:
