@@ -132,7 +132,9 @@ def soak_traced(runs: int, episodes: int, root: Path) -> list[dict]:
                  "recording_mib": round(size, 1),
                  "rss_mib_after_first_tenth": round(tenth[0], 1) if tenth else None,
                  "rss_mib_end": round(during[-1][1], 1) if during else None,
-                 "rss_mib_peak": round(max(m for _, m in during), 1) if during else None})
+                 "rss_mib_peak": round(max(m for _, m in during), 1) if during else None,
+                 "rss_mib_at_10_30_50_70_90_percent": [round(during[int(len(during) * f)][1], 1)
+                                                       for f in (0.1, 0.3, 0.5, 0.7, 0.9)] if during else None})
     return rows
 
 
