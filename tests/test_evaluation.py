@@ -60,6 +60,21 @@ def test_eval_on_the_tools_gives_a_row_per_test_tool_with_its_category(tmp_path,
     assert "| hammer | rod | 2 |" in table
 
 
+def test_an_eval_recording_names_each_trial_says_which_it_holds_and_ends_with_the_table(tmp_path, capsys):
+    from skillforge.tracing.reader import read_entity, summarize
+
+    result = _eval(capsys, "random", "task=reach", "trials=3", "workers=0", "record=2", "baseline=false",
+                   f"root={tmp_path}")
+    trace = result["recording"]
+    assert trace.endswith("trace.rrd") and result["recorded_trials"] == 2
+    summary = summarize(trace)
+    assert summary["episodes"] == 2 and summary["notes"][0].startswith("recorded: the first 2 trial(s)")
+    texts = [r["TextLog:text"][0] for r in read_entity(trace, "events") if r.get("TextLog:text")]
+    assert "episode 1 start: case all (group all), seed 10001" in texts
+    table = read_entity(trace, "events/summary")[0]["TextDocument:text"][0]
+    assert "| all |" in table and "3" in table  # all three trials, not only the recorded two
+
+
 RESULTS_TABLE = {  # docs/RESULTS.md, pretrained:grasp: successes of 100 seeded trials per tool
     "hammer": 98, "pipe": 100, "scissors": 100, "clamp": 99, "rebar": 100, "cordless_drill": 77}
 # the same seeds replayed on a fresh install of 19 December 2026 (docs/RESULTS.md, "How these were measured"):

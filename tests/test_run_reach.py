@@ -159,3 +159,23 @@ def test_sigterm_ends_a_run_like_ctrl_c_and_the_summary_is_written(tmp_path):
     summary = json.loads(summary_file.read_text())
     error = summary_file.with_name("error.txt")
     assert summary["status"] == "interrupted" and summary["episodes"] >= 1, error.read_text() if error.exists() else summary
+
+
+def test_every_view_of_a_real_runs_layout_shows_something_it_holds(reach_run):
+    """The layout shipped with a real recording: each view's origin has entities under it."""
+    from rerun.chunk import RrdReader
+
+    from skillforge.tracing import entities as ent
+
+    reader = RrdReader(reach_run / "trace.rrd")
+    entities = {ent.relative(str(chunk.entity_path)) for chunk in reader.stream()}
+    origins: set[str] = set()
+    for store in reader.blueprints():
+        for chunk in reader.stream(store=store):
+            batch = chunk.to_record_batch()
+            if "ViewBlueprint:space_origin" in batch.schema.names:
+                origins.update(o[0] for o in batch.column("ViewBlueprint:space_origin").to_pylist())
+    assert {"world", "world/cameras/overview/image", "metrics/actions", "metrics/robot", "spans"} <= origins
+    for origin in origins:
+        root = origin.strip("/")
+        assert not root or any(e == root or e.startswith(root + "/") for e in entities), origin

@@ -191,13 +191,15 @@ def summarize(path: Path | str) -> dict[str, Any]:
     Returns ``episodes`` (traced episodes only, so ``every=N`` counts 1 in N), ``episode_indices``,
     ``success_rate`` and ``mean_return`` over them (0.0 when none), ``steps`` (traced env steps),
     ``bodies`` and ``cameras`` (names, sorted), ``skills`` (ended spans, as
-    :func:`read_skill_spans`) and ``skill_durations`` ({skill: {count, mean_s, mean_steps}}).
+    :func:`read_skill_spans`), ``skill_durations`` ({skill: {count, mean_s, mean_steps}}) and ``notes`` (what
+    the recording says it holds: an evaluation names its sample of trials).
     """
     scalars: dict[str, dict[int, float]] = defaultdict(dict)
     bodies: set[str] = set()
     cameras: set[str] = set()
     steps: set[int] = set()
     spans: list[dict[str, Any]] = []
+    notes: list[str] = []  # what the recording says it holds (an evaluation's sample of its trials)
     for chunk in _chunks(path):
         entity = ent.relative(chunk.entity_path)
         parts = ent.split(entity)
@@ -224,6 +226,10 @@ def summarize(path: Path | str) -> dict[str, Any]:
                 steps.update(batch.column(ent.STEP_TIMELINE).to_pylist())
         elif top == ent.SKILLS:
             spans.extend(_spans(chunk))
+        elif entity == ent.EVENTS:
+            batch = chunk.to_record_batch()
+            if "TextLog:text" in batch.schema.names:
+                notes += [t[0] for t in batch.column("TextLog:text").to_pylist() if t and t[0].startswith("recorded:")]
     indices = sorted(scalars[ent.EPISODE_RETURN])
     returns = [scalars[ent.EPISODE_RETURN][i] for i in indices]
     successes = [scalars[ent.EPISODE_SUCCESS].get(i, 0.0) for i in indices]
@@ -238,6 +244,7 @@ def summarize(path: Path | str) -> dict[str, Any]:
         "cameras": sorted(cameras),
         "skills": spans,
         "skill_durations": _skill_durations(spans),
+        "notes": notes,
     }
 
 
@@ -264,6 +271,7 @@ def format_summary(summary: dict[str, Any], run_dir: Path | str | None = None) -
         f"mean return:  {summary['mean_return']:.4g}",
         f"bodies:       {', '.join(summary['bodies']) or '-'}",
         f"cameras:      {', '.join(summary['cameras']) or '-'}",
+        *(f"note:         {note}" for note in summary.get("notes", [])),
     ]
     if summary["skill_durations"]:
         lines.append("skills:")
