@@ -424,21 +424,18 @@ class RerunTracer:
         assert self._rec is not None
         changed = model is not self._model or names != self._names
         if changed:
+            missing = [n for n in names if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) < 0]
+            if missing:
+                raise SceneError(f"traced body {missing[0]!r} is not in the model; list only existing bodies in "
+                                 "traced_bodies")
             for rows in (self._steady, self._objects):
                 if rows is not None and rows.n:
                     self._send_poses(rows)
             self._model, self._names = model, tuple(names)
             self._bodies = scene_bodies(model, names)
-            for body in self._bodies:
-                if body.name != "world" and body.body_id < 0:
-                    raise SceneError(f"traced body {body.name!r} is not in the model; list only existing bodies")
             steady = [b for b in self._bodies if b.per_step and b.group != ent.OBJECTS]
             self._steady = _PoseRows(steady, self._capacity) if steady else None
             self._bind_cameras(model)
-        missing = [n for n in names if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, n) < 0]
-        if missing:
-            raise SceneError(f"traced body {missing[0]!r} is not in the model; list only existing bodies in "
-                             "traced_bodies")
         for body in self._bodies:
             if body.group == ent.OBJECTS:
                 continue
