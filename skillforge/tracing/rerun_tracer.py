@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import json
 import uuid
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -165,10 +165,8 @@ class RerunTracer:
         self._objects: _PoseRows | None = None  # this episode's objects: sent and cleared at its end
         self._cameras: dict[str, int] = {}  # traced camera -> model camera id (-1: none in the model)
         self._moving_cameras: list[str] = []
-        self._actions: _Rows | None = None
-        self._action_names: tuple[str, ...] = ()
-        self._state: _Rows | None = None
-        self._state_names: tuple[str, ...] = ()
+        self._actions = _Series(ent.action_entity)
+        self._state = _Series(ent.state_entity)
         self._scalars = _Rows((2,), np.float64, self._capacity)  # reward, success
         self._frames: dict[str, _Rows] = {}
         self._camera_poses: _Rows | None = None
@@ -541,55 +539,50 @@ class RerunTracer:
             self._send_camera_poses()
 
     def _send_poses(self, rows: _PoseRows) -> None:
+        self._send_transform_columns(rows, [body.entity for body in rows.bodies])
+
+    def _send_camera_poses(self) -> None:
+        assert self._camera_poses is not None
+        self._send_transform_columns(self._camera_poses, [ent.camera_entity(c) for c in self._moving_cameras])
+
+    def _send_transform_columns(self, rows: _Rows, entities: Sequence[str]) -> None:
+        """Buffered world poses (xyz + wxyz per entity and row) as Transform3D columns, one send per entity."""
         assert self._rec is not None
         steps, values = rows.take()
         times = self._times(steps)
         quats = values[:, :, [4, 5, 6, 3]]  # wxyz -> xyzw
-        for j, body in enumerate(rows.bodies):
+        for j, entity in enumerate(entities[: values.shape[1]]):
             columns = rr.Transform3D.columns(translation=values[:, j, :3], quaternion=quats[:, j])
-            self._rec.send_columns(body.entity, indexes=times, columns=columns)
-
-    def _send_camera_poses(self) -> None:
-        assert self._rec is not None and self._camera_poses is not None
-        steps, values = self._camera_poses.take()
-        times = self._times(steps)
-        quats = values[:, :, [4, 5, 6, 3]]
-        for j, camera in enumerate(self._moving_cameras[: values.shape[1]]):
-            columns = rr.Transform3D.columns(translation=values[:, j, :3], quaternion=quats[:, j])
-            self._rec.send_columns(ent.camera_entity(camera), indexes=times, columns=columns)
+            self._rec.send_columns(entity, indexes=times, columns=columns)
 
     # -- internals: per-step series ---------------------------------------------------------------
 
     def _push_action(self, step: int, action: np.ndarray, names: tuple[str, ...]) -> None:
-        flat = np.asarray(action, dtype=np.float64).reshape(-1)
-        names = tuple(names) if len(names) == flat.shape[0] else tuple(f"a{i}" for i in range(flat.shape[0]))
-        if self._actions is None or names != self._action_names:
-            if self._actions is not None and self._actions.n:
-                self._send_actions()
-            self._actions, self._action_names = _Rows(flat.shape, np.float64, self._capacity), names
-            for name in names:
-                self._name_series(ent.action_entity(name), name)
-            if not self._contents.actions:
-                self._contents.actions = True
-                self._update_layout()
-        self._actions.push(step)[:] = flat
-        if self._actions.full:
-            self._send_actions()
+        count = int(np.size(action))
+        names = tuple(names) if len(names) == count else tuple(f"a{i}" for i in range(count))
+        if self._push_series(self._actions, step, action, names) and not self._contents.actions:
+            self._contents.actions = True
+            self._update_layout()
 
     def _push_state(self, step: int, state: np.ndarray, names: tuple[str, ...]) -> None:
-        flat = np.asarray(state, dtype=np.float64).reshape(-1)
-        if self._state is None or tuple(names) != self._state_names:
-            if self._state is not None and self._state.n:
-                self._send_state()
-            self._state, self._state_names = _Rows(flat.shape, np.float64, self._capacity), tuple(names)
+        if self._push_series(self._state, step, state, tuple(names)) and not self._contents.robot_state:
+            self._contents.robot_state = True
+            self._update_layout()
+
+    def _push_series(self, series: _Series, step: int, values: np.ndarray, names: tuple[str, ...]) -> bool:
+        """A row of named values; a new set of names sends the old rows first. True when the names are new."""
+        flat = np.asarray(values, dtype=np.float64).reshape(-1)
+        renamed = series.rows is None or names != series.names
+        if renamed:
+            self._send_series(series)
+            series.rows, series.names = _Rows(flat.shape, np.float64, self._capacity), names
             for name in names:
-                self._name_series(ent.state_entity(name), name)
-            if not self._contents.robot_state:
-                self._contents.robot_state = True
-                self._update_layout()
-        self._state.push(step)[:] = flat
-        if self._state.full:
-            self._send_state()
+                self._name_series(series.entity_of(name), name)
+        assert series.rows is not None
+        series.rows.push(step)[:] = flat
+        if series.rows.full:
+            self._send_series(series)
+        return renamed
 
     def _push_frame(self, camera: str, step: int, image: np.ndarray, model: mujoco.MjModel,
                     data: mujoco.MjData) -> None:
@@ -616,36 +609,29 @@ class RerunTracer:
                 self._send_poses(rows)
         if self._camera_poses is not None and self._camera_poses.n:
             self._send_camera_poses()
-        if self._actions is not None and self._actions.n:
-            self._send_actions()
-        if self._state is not None and self._state.n:
-            self._send_state()
+        self._send_series(self._actions)
+        self._send_series(self._state)
         if self._scalars.n:
             self._send_scalars()
         for camera, rows in self._frames.items():
             if rows.n:
                 self._send_frames(camera)
 
-    def _send_actions(self) -> None:
-        assert self._rec is not None and self._actions is not None
-        steps, values = self._actions.take()
-        times = self._times(steps)
-        for i, name in enumerate(self._action_names):
-            self._rec.send_columns(ent.action_entity(name), indexes=times, columns=rr.Scalars.columns(scalars=values[:, i]))
-
-    def _send_state(self) -> None:
-        assert self._rec is not None and self._state is not None
-        steps, values = self._state.take()
-        times = self._times(steps)
-        for i, name in enumerate(self._state_names):
-            self._rec.send_columns(ent.state_entity(name), indexes=times, columns=rr.Scalars.columns(scalars=values[:, i]))
+    def _send_series(self, series: _Series) -> None:
+        if series.rows is not None and series.rows.n:
+            self._send_scalar_columns(series.rows, [series.entity_of(n) for n in series.names])
 
     def _send_scalars(self) -> None:
-        assert self._rec is not None
-        steps, values = self._scalars.take()
-        times = self._times(steps)
-        for j, entity in enumerate((ent.REWARD, ent.SUCCESS)):
+        for entity in (ent.REWARD, ent.SUCCESS):
             self._name_series(entity, entity.rsplit("/", 1)[-1])
+        self._send_scalar_columns(self._scalars, [ent.REWARD, ent.SUCCESS])
+
+    def _send_scalar_columns(self, rows: _Rows, entities: Sequence[str]) -> None:
+        """Column ``j`` of the buffered rows to ``entities[j]``, one send each."""
+        assert self._rec is not None
+        steps, values = rows.take()
+        times = self._times(steps)
+        for j, entity in enumerate(entities):
             self._rec.send_columns(entity, indexes=times, columns=rr.Scalars.columns(scalars=values[:, j]))
 
     def _send_frames(self, camera: str) -> None:
@@ -655,6 +641,15 @@ class RerunTracer:
         raw = frames.reshape(len(steps), -1).view(np.uint8)  # the buffer is bytes, whatever the dtype
         columns = rr.Image.columns(buffer=raw, format=[image_format] * len(steps))
         self._rec.send_columns(ent.camera_image_entity(camera), indexes=self._times(steps), columns=columns)
+
+
+@dataclass
+class _Series:
+    """Named per-step values (the actions, the robot's state): a series per name, sent together."""
+
+    entity_of: Callable[[str], str]
+    rows: _Rows | None = None
+    names: tuple[str, ...] = ()
 
 
 class _PoseRows(_Rows):

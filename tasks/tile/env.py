@@ -241,8 +241,9 @@ class TileEnv(RobotTaskEnv):
             self._release()
         self.simulate()
         seating = self.config.release == "seat" and self.in_segment and self.suction_on
-        trigger = last or self.config.seat.when == "inside" or self._tile_touches_grid()
-        if seating and trigger and self.seat_reachable():
+        # the contact scan only when seating is possible: it is not free, and other releases never need it
+        if seating and (last or self.config.seat.when == "inside" or self._tile_touches_grid()) \
+                and self.seat_reachable():
             self._seat()  # the held tile met its seat's region (at the end, or touching the grid)
             self.seated = True
             self._let_go_and_settle()
