@@ -16,6 +16,7 @@ select:
 task:
   start: under_cell
   start_spread: 1.0
+  start_curriculum: 3000
   release: seat
   seat:
     when: inside
@@ -31,6 +32,7 @@ reward:
   translator: pretrained:tile-translator
   from_stroke: thread
   image_weight: 0.005
+  timing: nearest
   difference: true
 learner:
   max_iterations: 2000

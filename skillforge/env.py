@@ -32,7 +32,7 @@ from skillforge.errors import ActionError
 from skillforge.fields import valid
 from skillforge.geometry import wrap_angle
 from skillforge.render import CameraRenderer
-from skillforge.reward import ObservationReward, Reward, check_reward_fits
+from skillforge.reward import ObservationReward, Reward, check_reward_fits, start_reward_episode
 from skillforge.robot import Robot
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, PhysicsConfig, SceneBuilder
 
@@ -253,7 +253,8 @@ class RobotTaskEnv(gymnasium.Env):
         self.step_count = 0
         observation = self.episode_started(self.observe())
         if isinstance(self.reward_fn, ObservationReward):
-            self.reward_fn.start_episode(self.context_observation(observation), self.max_episode_steps)
+            start_reward_episode(self.reward_fn, self.context_observation(observation), self.max_episode_steps,
+                                 self.quantities, observation)
         return observation, {}
 
     def step(self, action):

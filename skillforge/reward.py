@@ -9,6 +9,7 @@ context's first observation when an episode starts and scores each step from the
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, Protocol, runtime_checkable
 
 from skillforge.errors import ConfigError
@@ -35,6 +36,16 @@ class ObservationReward(Protocol):
     def start_episode(self, first_observation: Any, max_steps: int) -> None: ...
 
     def score(self, quantities: dict[str, Any], observation: Any, step: int) -> float: ...
+
+
+def start_reward_episode(reward: ObservationReward, context_observation: Any, max_steps: int,
+                         quantities: Callable[[], dict[str, Any]], observation: Any) -> None:
+    """An episode of ``reward`` starts: the context's first observation, then (if it asks) the start state, whose
+    ``quantities`` are computed only then."""
+    reward.start_episode(context_observation, max_steps)
+    observe_start = getattr(reward, "observe_start", None)
+    if observe_start is not None:
+        observe_start(quantities(), observation)
 
 
 def check_reward_fits(reward_name: str, reward: Reward, task_name: str, provided: tuple[str, ...]) -> None:

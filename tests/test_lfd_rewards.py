@@ -185,3 +185,18 @@ def test_the_difference_form_rewards_each_change_and_its_return_telescopes(demo)
     assert sum(steps) == pytest.approx(scores[-1] - scores[0], abs=1e-6) and scores[-1] > scores[0]
     changes.start_episode(first, len(frames))  # a new episode starts without the last one's score
     assert changes.score({}, frames[0], 1) == 0.0
+
+
+def test_timing_nearest_scores_how_far_along_the_demonstrations_a_frame_looks_whatever_the_step(demo):
+    """reward.timing=nearest: no clock; a demonstration's late frames score nearer 1 than its early ones at any
+    step, and with the difference the first step counts from the start state (observe_start)."""
+    first, frames = demo
+    reward = TrackingReward(LfdConfig(translator=SHIPPED, image_weight=0.005, timing="nearest"))
+    reward.start_episode(first, 80)
+    early, late = reward.score({}, frames[2], 1), reward.score({}, frames[24], 1)
+    assert 0.0 <= early < late <= 1.0 and late > 0.8
+    assert reward.score({}, frames[24], 70) == pytest.approx(late)
+    changes = TrackingReward(LfdConfig(translator=SHIPPED, image_weight=0.005, timing="nearest", difference=True))
+    changes.start_episode(first, 80)
+    changes.observe_start({}, frames[2])
+    assert changes.score({}, frames[24], 1) == pytest.approx(late - early, abs=1e-6)

@@ -182,6 +182,42 @@ def test_start_spread_starts_along_the_experts_way_in_and_its_far_end_is_inside_
         assert task.step_count == 3  # seat.when=end: at the segment's end
 
 
+def test_start_curriculum_moves_the_starts_back_from_the_far_end_at_a_fixed_pace():
+    """task.start_curriculum=N: an env's first start is at the far end of the spread, later ones range further back,
+    and from episode N on they are uniform over the whole spread; no outcome is read."""
+    env = make_env("tile", "task.start=under_cell", "task.release=seat", "task.views.render=false",
+                   "task.start_spread=0.8", "task.start_curriculum=10")
+    task = env.unwrapped
+    rng = np.random.default_rng(0)
+    lows = []
+    for starts in (0, 5, 10, 40):
+        task._starts = starts
+        shares = [task.start_share(rng) for _ in range(400)]
+        assert max(shares) <= 0.8
+        lows.append(min(shares))
+    assert lows[0] == pytest.approx(0.8) and lows[1] == pytest.approx(0.4, abs=0.01)
+    assert lows[2] < 0.01 and lows[3] < 0.01
+    env.reset(seed=0)
+    assert task._starts == 41  # each reset under the cell is one more start
+
+
+def test_with_seat_when_inside_and_the_oracle_by_difference_a_seat_on_the_first_step_earns_its_progress():
+    """The first step's change is counted from the state the episode starts in (observe_start), not given 0."""
+    from skillforge.tasks.tile.start import start_under_cell
+
+    env = make_env("tile", "task.start=under_cell", "task.release=seat", "task.seat.when=inside", "task.max_steps=30",
+                   "task.views.render=false", "reward=tile_oracle", "reward.success_bonus=0",
+                   "reward.installed_weight=0")
+    task = env.unwrapped
+    env.reset(seed=5)
+    start_under_cell(task, 1.0)
+    before = task.quantities()["progress"]
+    task.reward_fn.observe_start(task.quantities(), None)
+    _, reward, terminated, _, info = env.step(np.zeros(7, np.float32))
+    assert terminated and info["success"]
+    assert reward == pytest.approx(info["quantities"]["progress"] - before) and reward > 0
+
+
 def test_with_seat_when_inside_a_tile_is_seated_on_the_first_step_it_is_in_the_region():
     from skillforge.tasks.tile.start import start_under_cell
 

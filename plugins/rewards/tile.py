@@ -27,7 +27,8 @@ class TileOracleConfig:
     progress_weight: float = setting(1.0, "per unit of the task's progress oracle (0 far, 1 resting on the flanges)")
     installed_weight: float = setting(0.5, "while the tile rests on the target cell's flanges within tolerance")
     success_bonus: float = setting(5.0, "on the step the installation succeeds (it ends the episode)")
-    difference: bool = setting(True, "reward the change of progress from the step before (the first step: 0), so "
+    difference: bool = setting(True, "reward the change of progress from the step before (the first step: from the "
+                                     "episode's start), so "
                                      "that lingering near the goal earns nothing over reaching it; false: progress "
                                      "itself every step")
 
@@ -51,6 +52,10 @@ class TileOracle:
     # ---- an episode's steps (skillforge.reward.ObservationReward; the observation is not read) ------------------
     def start_episode(self, first_observation: Any, max_steps: int) -> None:
         self._previous = None
+
+    def observe_start(self, quantities: dict[str, Any], observation: Any) -> None:
+        """The progress before the first action: the first step's change is counted from it."""
+        self._previous = float(quantities["progress"])
 
     def score(self, quantities: dict[str, Any], observation: Any, step: int) -> float:
         if not self.config.difference:

@@ -146,6 +146,12 @@ class TileTaskConfig(TaskConfig):
                                        "later motion is practised from the first iteration); 0: at the carry's end. "
                                        "Evaluations start at the carry's end", at_least=0, at_most=1,
                                   training_only=True)
+    start_curriculum: int = setting(0, "with start_spread > 0, for training: 0: start shares uniform in [0, "
+                                       "start_spread] from the first episode; N: a reverse curriculum over each env's "
+                                       "first N episodes, the range's low end moving from start_spread (the far end, "
+                                       "where the least is left to do) back to 0 at a fixed pace (it reads no "
+                                       "outcome: the env's success flag stays out of training)", at_least=0,
+                                     training_only=True)
     max_steps: int = setting(400, "steps before an episode is truncated", at_least=1)
     control_dt: float = setting(0.05, "seconds of simulation per env step", above=0)
     grid: GridConfig = field(default_factory=GridConfig)

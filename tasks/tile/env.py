@@ -31,7 +31,7 @@ from skillforge.demos.recording import Demonstration
 from skillforge.env import RobotTaskEnv
 from skillforge.errors import ConfigError
 from skillforge.fields import check_ranges
-from skillforge.reward import ObservationReward
+from skillforge.reward import ObservationReward, start_reward_episode
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, SceneBuilder
 from skillforge.tasks.tile.config import TileTaskConfig
 from skillforge.tasks.tile.expert import near_yaw
@@ -81,6 +81,7 @@ class TileEnv(RobotTaskEnv):
         self.seated = False  # task.release=seat: whether the arm found the held tile in reach of its seat
         self._grid_geoms: set[int] | None = None
         self._planned: dict[tuple, tuple[np.ndarray, Any]] = {}  # a pooled context's start posture and expert
+        self._starts = 0  # episodes started under the cell so far (task.start_curriculum's clock)
 
     def _hand_name(self) -> str:
         spec = self.robot.load_spec()
@@ -138,9 +139,18 @@ class TileEnv(RobotTaskEnv):
             if self._expert.complete:
                 break
         self._context_frame = self.observe()  # the context's first frame: the tile still on its cart
-        spread = self.config.start_spread
-        start_under_cell(self, float(rng.uniform(0.0, spread)) if spread > 0 else 0.0)
+        start_under_cell(self, self.start_share(rng))
         self.in_segment = True
+        self._starts += 1
+
+    def start_share(self, rng: np.random.Generator) -> float:
+        """How far along the expert's learned segment this episode starts (``task.start_spread``, and with
+        ``task.start_curriculum`` the range's low end moving back over this env's first episodes)."""
+        spread, curriculum = self.config.start_spread, self.config.start_curriculum
+        if spread <= 0:
+            return 0.0
+        low = spread * max(0.0, 1.0 - self._starts / curriculum) if curriculum else 0.0
+        return float(rng.uniform(low, spread))
 
     def _set_context(self, rng: np.random.Generator, options: dict[str, Any], pooled: int | None = None) -> None:
         """Draw a context from ``rng`` and plan the arm's start in it; a pooled context's plan is made once."""
@@ -182,7 +192,9 @@ class TileEnv(RobotTaskEnv):
         self.in_segment = True
         self.controller.reset(self.arm_qpos())
         if isinstance(self.reward_fn, ObservationReward):
-            self.reward_fn.start_episode(self.context_observation(self.observe()), self.max_episode_steps)
+            observation = self.observe()
+            start_reward_episode(self.reward_fn, self.context_observation(observation), self.max_episode_steps,
+                                 self.quantities, observation)
 
     def retreat_direction(self) -> np.ndarray:
         """Retreats: away from a tile just set on the flanges is down."""

@@ -27,7 +27,15 @@ class TrackingRewardConfig:
                                    "over_cell, lower, let_go, rest); empty: from its first frame")
     late_weight: float = setting(0.0, "steps later in the episode weigh 1 + late_weight * (their share of it): "
                                       "0 weighs every step alike")
-    difference: bool = setting(False, "reward the change of the score from the step before (the first step: 0): "
+    timing: str = setting("time", "which goal frame a step is compared with: time (the one at the step's share of "
+                                  "the episode, as eqs. 8-10's shared index t) or nearest (the score is how far "
+                                  "along the demonstrations the nearest goal frames are, in [0, 1]: no clock, so an "
+                                  "episode may start part of the way in and end early)", choices=("time", "nearest"))
+    nearest_temperature: float = setting(0.1, "timing=nearest: the softness of 'nearest', as a share of the frames' "
+                                              "mean distance above the nearest one's (small: the nearest alone)",
+                                         above=0)
+    difference: bool = setting(False, "reward the change of the score from the step before (the first step: from the "
+                                      "episode's start state): "
                                       "the return becomes the last frame's score minus the first's, and what a "
                                       "context adds to every score alike cancels")
     untrained: bool = setting(False, "an untrained translator of the translator file's shape instead of its "

@@ -16,8 +16,12 @@ What ours does where the text is silent, and why:
 - Each episode costs one translation of every demonstration frame at its start (one batch; the demonstrations'
   own encodings are made once, and frames are decoded only for the image term); each step costs one encoding of
   the robot's frame (none for the image term alone).
+- ``timing=nearest`` (``time`` by default) drops the clock: the score is how far along the demonstrations the
+  goal frames nearest the robot's frame are (a soft arg-min over eq. 10's distance to every goal frame, as a share
+  of the way). Eqs. 8-10 compare step t with goal frame t, which punishes an episode that starts part of the way
+  in (reference-state starts) or ends early (a seated tile) for being ahead of the clock.
 - ``difference`` (off by default) rewards the change of that score from the step before instead (the first step
-  gets 0): potential-based shaping, so an episode's return is its last frame's score minus its first's. What a
+  is scored against the state the episode starts in, ``observe_start``): potential-based shaping, so an episode's return is its last frame's score minus its first's. What a
   context adds to every score alike (its lighting and colours, how well the translator knows it) then cancels;
   without it that offset is most of the spread between episodes (docs/lab/tile-rl.md).
 """
@@ -56,14 +60,30 @@ class TrackingReward:
         self.horizon = max(1, int(max_steps))
         self._previous: float | None = None
 
+    def observe_start(self, quantities: dict[str, Any], observation: Any) -> None:
+        """The episode's state before its first action: with ``difference`` the first step is scored against it
+        (a tile seated by the first action earns its whole change)."""
+        if self.config.difference:
+            self._previous = self._value(observation, 0)
+
     def score(self, quantities: dict[str, Any], observation: Any, step: int) -> float:
+        value = self._value(observation, step)
+        if not self.config.difference:
+            return value
+        previous, self._previous = self._previous, value
+        return 0.0 if previous is None else value - previous
+
+    def _value(self, observation: Any, step: int) -> float:
+        """The tracking score of ``observation`` at ``step`` (eqs. 8-10, or the nearest goal frames' progress)."""
         if self.goal is None:
             raise RuntimeError(f"reward '{self.name}' scored a step before its episode started (start_episode)")
         frame = self._frame(observation)
-        k = self.goal_index(step)
         c = self.config
-        total, terms = 0.0, {}
         image = frames_to_tensor(frame, self.demos.device)  # (3, H, W) in [-1, 1], once for both terms
+        if c.timing == "nearest":
+            return self._progress(image)
+        k = self.goal_index(step)
+        total, terms = 0.0, {}
         if c.feature_weight:
             z = self.demos.encode(image)
             terms["feature"] = -float(torch.mean((z - self.goal.features[k]) ** 2))  # eq. (8)
@@ -72,11 +92,24 @@ class TrackingReward:
             terms["image"] = -float(torch.mean((image - self.goal.images[k]) ** 2))  # eq. (9)
             total += c.image_weight * terms["image"]  # eq. (10): R_f + ω R_i
         self.last_terms = terms
-        value = total * (1.0 + c.late_weight * k / max(1, self.goal.frames - 1))
-        if not c.difference:
-            return value
-        previous, self._previous = self._previous, value
-        return 0.0 if previous is None else value - previous
+        return total * (1.0 + c.late_weight * k / max(1, self.goal.frames - 1))
+
+    def _progress(self, image: torch.Tensor) -> float:
+        """``timing=nearest``: eq. (10)'s distance to every goal frame, and the soft-nearest frames' share of the way
+        (0: the window's first frame, 1: its last). Needs no clock: a frame that looks like the demonstrations'
+        last ones scores near 1 whichever step it comes at."""
+        c = self.config
+        distance = torch.zeros(self.goal.frames)
+        if c.feature_weight:
+            z = self.demos.encode(image)
+            distance += c.feature_weight * torch.mean((self.goal.features - z) ** 2, dim=1)
+        if c.image_weight:
+            distance += c.image_weight * torch.mean((self.goal.images - image) ** 2, dim=(1, 2, 3))
+        above = distance - distance.min()
+        weights = torch.softmax(-above / (c.nearest_temperature * float(above.mean()) + 1e-12), dim=0)
+        share = torch.linspace(0.0, 1.0, self.goal.frames)
+        self.last_terms = {"distance": float(distance.min())}
+        return float(weights @ share)
 
     # ---- helpers --------------------------------------------------------------------------------
     def goal_index(self, step: int) -> int:
