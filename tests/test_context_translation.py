@@ -1,5 +1,7 @@
 """The context translator: Table 1's shapes, eqs. 5-7 learning, the pairs, the files, translate()."""
 
+import os
+import signal
 from dataclasses import replace
 
 import numpy as np
@@ -219,3 +221,50 @@ def test_validation_keeps_the_best_scoring_weights_in_the_result_and_the_file(tm
     assert all(torch.equal(v, kept[0.9][k]) for k, v in result.model.state_dict().items())
     loaded, _ = load_translator(path)
     assert all(torch.equal(v, kept[0.9][k]) for k, v in loaded.state_dict().items())
+
+
+def test_a_training_stopped_and_resumed_from_its_state_equals_the_straight_one(tmp_path):
+    """resume.py: weights, Adam, the pair sampler's RNG, torch's RNG (dropout), history and the best so far."""
+    from skillforge.interrupts import StopRequests
+    from skillforge.plugins.learners.context_translation.resume import load_state
+
+    videos, ids = demo_videos()
+    scores = {2: 0.5, 4: 0.9, 6: 0.7, 8: 0.6}
+
+    def validate_at(steps):
+        return lambda model: {"score": scores[steps.pop(0)]}
+
+    straight = train(videos, ids, small_config("default", steps=8), seed=3, progress=False,
+                     validate=validate_at([2, 4, 6, 8]), validate_every=2)
+
+    state_path = tmp_path / "training_state.pt"
+    with StopRequests(quiet=True) as stops:  # a Ctrl-C arriving during step 5
+        def on_log(step, parts, sample):
+            if step == 5:
+                os.kill(os.getpid(), signal.SIGINT)
+
+        first = train(videos, ids, small_config("default", steps=8), seed=3, progress=False, stops=stops,
+                      on_log=on_log, validate=validate_at([2, 4]), validate_every=2, state_path=state_path,
+                      state_extra={"dataset": "d"})
+    assert first.stopped_at == 5
+    state = load_state(tmp_path)
+    assert state.step == 5 and state.best[1] == 4 and state.extra == {"dataset": "d"}
+    resumed = train(videos, ids, small_config("default", steps=8), seed=3, progress=False, resume=state,
+                    validate=validate_at([6, 8]), validate_every=2)
+    assert resumed.best_step == straight.best_step == 4
+    assert [r["step"] for r in resumed.history] == [r["step"] for r in straight.history]
+    for a, b in zip(resumed.history, straight.history, strict=True):
+        assert a["total"] == pytest.approx(b["total"], rel=1e-6)
+    for name, value in straight.model.state_dict().items():
+        torch.testing.assert_close(resumed.model.state_dict()[name], value)
+
+
+def test_a_broken_or_foreign_training_state_is_a_one_line_error(tmp_path):
+    from skillforge.plugins.learners.context_translation.resume import load_state
+
+    with pytest.raises(CheckpointError, match="no training_state.pt"):
+        load_state(tmp_path)
+    (tmp_path / "training_state.pt").write_bytes(b"not a torch file")
+    with pytest.raises(CheckpointError, match="corrupt or truncated") as info:
+        load_state(tmp_path)
+    assert "\n" not in str(info.value)

@@ -108,3 +108,30 @@ def test_a_dataset_of_another_task_or_a_broken_one_is_refused_before_a_run(run, 
                  f"run.root={tmp_path}"]) != 0
     assert "not found" in capsys.readouterr().err
     assert not any(tmp_path.rglob("config.yaml"))
+
+
+def test_resume_goes_on_from_the_last_checkpoint_on_its_own_demos_as_the_straight_run_would(run, tmp_path, capsys):
+    """resume=RUN: the first run's demonstrations and split, its weights, Adam and RNGs; the translator after
+    2 + 2 steps equals the one after 4 straight on the same demonstrations. A changed model is refused."""
+    import torch
+
+    from skillforge.plugins.learners.context_translation.checkpoint import load_translator
+
+    run_dir, _ = run
+    dataset = next((run_dir / "demos" / "demos-tile").iterdir())
+    common = ["task=tile", "learner=context_translation", "learner.validate_every=2", "learner.train.log_every=2",
+              "learner.eval_contexts=0", "learner.workers=0", "learner.progress=false", f"run.root={tmp_path}"]
+    first = run_cli(*common, f"learner.demos={dataset}", "learner.train.steps=2")
+    assert (first / "checkpoints" / "training_state.pt").is_file()
+    resumed = run_cli(*common, "learner.train.steps=4", f"resume={first}")
+    straight = run_cli(*common, f"learner.demos={dataset}", "learner.train.steps=4")
+    a, _ = load_translator(resumed / "checkpoints" / "translator.pt")
+    b, _ = load_translator(straight / "checkpoints" / "translator.pt")
+    for name, value in b.state_dict().items():
+        torch.testing.assert_close(a.state_dict()[name], value)
+    assert json.loads((resumed / "summary.json").read_text())["best_step"] == \
+        json.loads((straight / "summary.json").read_text())["best_step"]
+    capsys.readouterr()
+    assert main(["run", *common, "learner.train.steps=4", "learner.model.feature_size=50", f"resume={first}"]) != 0
+    err = capsys.readouterr().err.strip()
+    assert "trained with other model.feature_size" in err and "\n" not in err

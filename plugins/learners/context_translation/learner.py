@@ -24,6 +24,7 @@ from skillforge.plugins.learners.context_translation.learner_config import (
 )
 
 CHECKPOINT = "translator.pt"
+STATE_FILE = "training_state.pt"  # resume.py: what an exact resume needs
 MAX_VALIDATION_SOURCES = 20  # validation translates this many training videos into each validation context
 
 
@@ -31,8 +32,12 @@ class ContextTranslationLearner:
     def __init__(self, config: LearnerConfig) -> None:
         check_learner(config)
         self.config = config
+        self.resume_state = None  # learner.resume's training state, read and checked by prepare
 
     def prepare(self, plugins, env) -> None:
+        if self.config.resume:
+            self.resume_state = self._read_resume()
+            return
         if not self.config.demos and not isinstance(env.unwrapped, Demonstrates):
             raise ConfigError(f"learner=context_translation films demonstrations when learner.demos is empty, and "
                               f"task '{getattr(env.unwrapped, 'task_name', type(env.unwrapped).__name__)}' has no "
@@ -64,12 +69,17 @@ class ContextTranslationLearner:
         cfg = self.config
         torch.set_num_threads(cfg.torch_threads)
         task = ctx.config.selection["task"]
-        if cfg.demos:
+        resumed = self.resume_state
+        if resumed is not None:  # its own demonstrations, as it split them
+            dataset = open_dataset(resumed.extra["dataset"], verify=False)
+        elif cfg.demos:
             dataset = open_dataset(cfg.demos, verify=False)  # prepare() checked every file's checksum
         else:
             dataset = open_dataset(self._film(ctx, task, "demos", cfg.views))
-        views = list(cfg.views or dataset.views)
+        views = list(resumed.extra["views"]) if resumed is not None else list(cfg.views or dataset.views)
         train_ids = list(dataset.ids_of("train"))[: cfg.train_demos or None]
+        if resumed is not None:
+            train_ids = list(resumed.extra["train_ids"])
         validation_ids = list(dataset.ids_of("validation"))
         if len(train_ids) < 2 or not validation_ids:
             raise DatasetError(f"{dataset.root} has {len(train_ids)} train and {len(validation_ids)} validation "
@@ -107,7 +117,9 @@ class ContextTranslationLearner:
         with StopRequests("this training step") as stops:
             result = train(videos, demo_index, config, seed=ctx.seed, progress=cfg.progress, checkpoint_path=path,
                            on_log=on_log, validate=validate, validate_every=cfg.validate_every,
-                           checkpoint_extra=payload, stops=stops)
+                           checkpoint_extra=payload, stops=stops, state_path=run.checkpoint_dir / STATE_FILE,
+                           resume=resumed, state_extra={"dataset": str(dataset.root), "views": views,
+                                                        "train_ids": train_ids})
         payload.update(best_step=result.best_step, validation=result.validation)
         save_translator(path, result.model, config, step=result.best_step, history=result.history, extra=payload)
         summary: dict[str, Any] = {"checkpoint": str(path), "dataset": str(dataset.root), "best_step": result.best_step,
@@ -117,8 +129,8 @@ class ContextTranslationLearner:
         if result.stopped_at is not None:  # the best weights so far are on disk; judging them is left to the user
             summary.update(stop_reason="interrupted", steps=result.stopped_at)
             raise Interrupted(f"stopped after training step {result.stopped_at} of {config.train.steps}; the best "
-                              f"translator so far (step {result.best_step}) is {path}, not yet judged: skillforge "
-                              f"eval {path} (a translator's training does not resume; train again to go on)", summary)
+                              f"translator so far (step {result.best_step}) is {path}; continue with: skillforge run "
+                              f"config={run.run_dir}/config.yaml resume={run.run_dir}", summary)
         if cfg.eval_contexts:
             held_out = open_dataset(self._film(ctx, task, "eval", views))
             targets = [targets_of(held_out, list(held_out.ids), v) for v in views]
@@ -135,6 +147,23 @@ class ContextTranslationLearner:
                            baselines={m: r["success_rate"] for m, r in table["baselines"].items()})
             print((run.run_dir / "eval" / "eval.md").read_text(), file=sys.stderr)
         return summary
+
+    def _read_resume(self):
+        """learner.resume's state, refused in one line when this run's translator would train otherwise."""
+        from skillforge.demos.dataset import open_dataset
+        from skillforge.plugins.learners.context_translation.config import config_to_dict
+        from skillforge.plugins.learners.context_translation.resume import changed_keys, load_state
+
+        state = load_state(self.config.resume)
+        changed = changed_keys(state.config, config_to_dict(translation_config(self.config)))
+        if changed:
+            raise ConfigError(f"resume={self.config.resume} trained with other {', '.join(changed)}; resume it with "
+                              "its own config (config=<run>/config.yaml), only train.steps may grow")
+        if state.step >= self.config.train.steps:
+            raise ConfigError(f"resume={self.config.resume} has trained all {state.step} steps; raise "
+                              f"learner.train.steps above {state.step} to go on")
+        open_dataset(state.extra["dataset"])  # its demonstrations must still be there, undamaged
+        return state
 
     def _film(self, ctx: LearnerContext, task: str, purpose: str, views: list[str]) -> Path:
         """A new dataset under the run directory: training demonstrations, or held-out evaluation contexts seen

@@ -49,6 +49,9 @@ class LearnerConfig:
     workers: int = setting(2, "worker processes that film demonstrations and evaluation contexts")
     torch_threads: int = setting(2, "torch CPU threads")
     progress: bool = setting(True, "progress bars on stderr")
+    resume: str | None = setting(None, "continue a learner=context_translation run (its directory or its "
+                                      "checkpoints/training_state.pt) from its last checkpoint, exactly, on its own "
+                                      "demonstrations; train.steps may be raised (writes a new run directory)")
     judge: JudgeConfig = field(default_factory=JudgeConfig)
     model: ModelConfig = field(default_factory=ModelConfig)
     loss: LossConfig = field(default_factory=LossConfig)

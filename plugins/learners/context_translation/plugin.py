@@ -25,7 +25,8 @@ def skillforge_register_learners(registrar) -> None:
 
     registrar.add("context_translation", make_context_translation, LearnerConfig,
                   "context translation (seed paper §3.2, Liu et al. 2018): demonstration videos translated into a "
-                  "new context from its first frame; trains on a demos dataset, ends with a held-out Table 2")
+                  "new context from its first frame; trains on a demos dataset, ends with a held-out Table 2",
+                  shorthands={"resume": "resume"})
 
 
 def translator_file(source: str) -> Path | None:

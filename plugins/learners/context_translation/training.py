@@ -21,11 +21,17 @@ from tqdm import tqdm
 from skillforge.errors import ConfigError
 from skillforge.interrupts import StopRequests
 from skillforge.plugins.learners.context_translation.checkpoint import save_translator
-from skillforge.plugins.learners.context_translation.config import ContextTranslationConfig, LossConfig, check_config
+from skillforge.plugins.learners.context_translation.config import (
+    ContextTranslationConfig,
+    LossConfig,
+    check_config,
+    config_to_dict,
+)
 from skillforge.plugins.learners.context_translation.images import frames_to_tensor, tensor_to_frames
 from skillforge.plugins.learners.context_translation.losses import total_loss
 from skillforge.plugins.learners.context_translation.model import ContextTranslator
 from skillforge.plugins.learners.context_translation.pairs import PairBatch, PairSampler
+from skillforge.plugins.learners.context_translation.resume import TrainingState, capture
 
 # on_log(step, loss parts, sample): the sample's uint8 frames (k, H, W, 3) side by side for a tracer
 LogCallback = Callable[[int, dict[str, float], dict[str, np.ndarray]], None]
@@ -51,12 +57,15 @@ def train(videos: np.ndarray, demo_ids: np.ndarray, config: ContextTranslationCo
           progress: bool = True, checkpoint_path: str | Path | None = None,
           on_log: LogCallback | None = None, validate: ValidateFn | None = None,
           validate_every: int = 250, checkpoint_extra: dict | None = None,
-          stops: StopRequests | None = None) -> TrainResult:
+          stops: StopRequests | None = None, state_path: str | Path | None = None,
+          resume: TrainingState | None = None, state_extra: dict | None = None) -> TrainResult:
     """Train a ``ContextTranslator`` on uint8 ``videos`` ``(N, T, H, W, 3)`` of demonstrations ``demo_ids``.
 
     With ``validate`` the model is scored every ``validate_every`` steps and at the end; the weights kept (in the
     result and in ``checkpoint_path``) are those of the best score, the earliest on a tie. Without it, the last.
-    ``checkpoint_extra`` goes into every file written (``save_translator(extra=)``).
+    ``checkpoint_extra`` goes into every file written (``save_translator(extra=)``). With ``state_path`` the whole
+    training state (resume.py) is written at every validation and checkpoint and when it stops; ``resume`` (one
+    such state) goes on from its step exactly as the run that wrote it would have.
 
     Example:
         result = train(videos, demo_ids, preset_config("default"), seed=0, checkpoint_path="ct.pt")
@@ -79,9 +88,26 @@ def train(videos: np.ndarray, demo_ids: np.ndarray, config: ContextTranslationCo
         torch.manual_seed(seed)
         model = ContextTranslator(config.model).to(device).train()
         optimizer = torch.optim.Adam(model.parameters(), lr=settings.learning_rate)
+        first = 1
+        if resume is not None:
+            model.load_state_dict(resume.model_state)
+            optimizer.load_state_dict(resume.optimizer_state)
+            rng.bit_generator.state = resume.sampler_rng
+            torch.set_rng_state(resume.torch_rng)
+            history, validation = [dict(r) for r in resume.history], [dict(r) for r in resume.validation]
+            if resume.best is not None:
+                best = (resume.best[0], resume.best[1], {k: v.to(device) for k, v in resume.best[2].items()})
+            first = resume.step + 1
         start = time.perf_counter()
-        with tqdm(total=settings.steps, desc="context translation", unit="step", disable=not progress) as bar:
-            for step in range(1, settings.steps + 1):
+
+        def keep_state(step: int) -> None:
+            if state_path is not None:
+                capture(step, model, optimizer, rng, history, validation, best, config_to_dict(config),
+                        state_extra or {}).save(Path(state_path))
+
+        with tqdm(total=settings.steps, initial=first - 1, desc="context translation", unit="step",
+                  disable=not progress) as bar:
+            for step in range(first, settings.steps + 1):
                 batch = sampler.sample(settings.batch_size, rng)
                 source, context, target = (frames_to_tensor(x, device) for x in
                                            (batch.source, batch.context, batch.target))
@@ -108,7 +134,11 @@ def train(videos: np.ndarray, demo_ids: np.ndarray, config: ContextTranslationCo
                 elif validate is None and path is not None and (step % settings.checkpoint_every == 0
                                                                 or step == settings.steps):
                     save_translator(path, model, config, step=step, history=history, extra=checkpoint_extra)
-                if stops is not None and stops.requested is not None:  # Ctrl-C: leave after this whole step
+                stopping = stops is not None and stops.requested is not None  # Ctrl-C: leave after this whole step
+                if step % validate_every == 0 or step % settings.checkpoint_every == 0 or step == settings.steps \
+                        or stopping:
+                    keep_state(step)
+                if stopping:
                     stopped_at = step
                     if best is None and path is not None:  # nothing validated yet: keep what there is
                         save_translator(path, model, config, step=step, history=history, extra=checkpoint_extra)
