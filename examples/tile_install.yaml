@@ -16,10 +16,13 @@ select:
 task:
   start: under_cell
   start_spread: 1.0
-  start_curriculum: 3000
+  start_curriculum: 2000
   release: seat
   seat:
     when: inside
+    miss: hold
+  suction:
+    max_force: 1000.0
   max_steps: 80
   context_pool: 48
   views:

@@ -182,6 +182,18 @@ def test_start_spread_starts_along_the_experts_way_in_and_its_far_end_is_inside_
         assert task.step_count == 3  # seat.when=end: at the segment's end
 
 
+def test_with_seat_miss_hold_a_tile_that_did_not_seat_stays_on_the_cup_at_the_segments_end():
+    """task.seat.miss=hold: nothing is let go outside the seat region (the default lets it fall where it is)."""
+    for miss, held in (("hold", True), ("let_go", False)):
+        env = make_env("tile", "task.start=under_cell", "task.release=seat", "task.seat.when=inside",
+                       "task.max_steps=3", "task.views.render=false", f"task.seat.miss={miss}")
+        env.reset(seed=5)
+        for _ in range(3):
+            _, _, terminated, truncated, info = env.step(np.zeros(7, np.float32))
+        assert truncated and not info["success"] and not info["quantities"]["seated"]
+        assert info["quantities"]["held"] is held and info["quantities"]["released"] is not held
+
+
 def test_start_curriculum_moves_the_starts_back_from_the_far_end_at_a_fixed_pace():
     """task.start_curriculum=N: an env's first start is at the far end of the spread, later ones range further back,
     and from episode N on they are uniform over the whole spread; no outcome is read."""

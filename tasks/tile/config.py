@@ -123,6 +123,10 @@ class SeatConfig:
     when: str = setting("end", "when a held tile in the region is seated: end (at the segment's end, or when it first "
                                "touches the grid) or inside (as soon as it is in the region: the segment ends there)",
                         choices=("end", "inside"))
+    miss: str = setting("let_go", "a held tile outside the region at the segment's end: let_go (the cup lets go where "
+                                  "it is: near its seat it comes to rest on the webs, which a 48 px camera cannot "
+                                  "tell from seated) or hold (the cup keeps it, as an installer keeps a tile that "
+                                  "did not seat: the episode ends unseated and held)", choices=("let_go", "hold"))
 
 
 @dataclass(kw_only=True)

@@ -263,7 +263,7 @@ class TileEnv(RobotTaskEnv):
         if self.suction_on and self._suction_force() > self.config.suction.max_force:
             self._release()  # the cup tore off: the tile falls
         self._track_stillness()
-        if last:
+        if last and not (self.config.release == "seat" and self.config.seat.miss == "hold" and self.suction_on):
             self._let_go_and_settle()
 
     def action_delta(self, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
