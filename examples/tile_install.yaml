@@ -2,11 +2,15 @@
 # (eq. 10) alone: each episode starts with the tile held tilted under the target cell (the pick and the carry are
 # IK skills); the policy threads it up through the opening, levels it and brings it over its cell for max_steps
 # steps; as soon as the held tile is within task.seat's region of its seat the arm seats it (centred, squared and
-# lowered onto the flanges, as a compliant wrist would), lets go and lets it settle. Training episodes start
-# anywhere along the demonstrated way in (task.start_spread; evaluations start under the cell). The env's success flag is logged, never
-# fed to the learner. The actor sees proprioception (the tool's pose relative to the target cell, the time); the
-# reward sees the camera. Actions move and turn the tool along its own axes, so that one motion of the held tile is
-# one action sequence in every context.
+# lowered onto the flanges, as a compliant wrist would), lets go and lets it settle. A tile that never gets there
+# stays on the cup (seat.miss=hold; the cup does not tear off, suction.max_force): let go near its seat it would
+# rest on the webs, which the learned reward cannot tell from seated at 48 px (docs/lab/tile-rl.md, session 4).
+# Training episodes start along the demonstrated way in, first near its end and further back as training goes on
+# (task.start_spread, task.start_curriculum, a fixed pace); evaluations start under the cell. The reward follows
+# how far along the demonstrations the robot's frame looks (reward.timing=nearest) and pays its changes. The env's
+# success flag is logged, never fed to the learner. The actor sees proprioception (the tool's pose relative to the
+# target cell, the time); the reward sees the camera. Actions move and turn the tool along its own axes, so that
+# one motion of the held tile is one action sequence in every context.
 #   .venv/bin/skillforge run config=examples/tile_install.yaml
 #   .venv/bin/skillforge run config=examples/tile_install.yaml reward=tile_oracle      # the ground-truth yardstick
 select:
@@ -22,7 +26,7 @@ task:
     when: inside
     miss: hold
   suction:
-    max_force: 1000.0
+    max_force: 1.0e9
   max_steps: 80
   context_pool: 48
   views:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -192,6 +194,34 @@ def test_with_seat_miss_hold_a_tile_that_did_not_seat_stays_on_the_cup_at_the_se
             _, _, terminated, truncated, info = env.step(np.zeros(7, np.float32))
         assert truncated and not info["success"] and not info["quantities"]["seated"]
         assert info["quantities"]["held"] is held and info["quantities"]["released"] is not held
+
+
+def test_the_seat_aligns_the_tile_by_its_measured_pose_when_the_arm_lags_its_target():
+    """The fit between the webs is 0.4 degrees. A seat that squared the controller's target rather than the tile
+    jammed this one (recorded as a PPO policy brought it into the seat region pushing on a web, validation seed
+    30000) on a web at 3.6 degrees: the arm lagged its target."""
+    import mujoco
+
+    entry = np.load(Path(__file__).parent / "data" / "tile_seat_entry.npz")
+    env = make_env("tile", "task.start=under_cell", "task.release=seat", "task.seat.when=inside", "task.max_steps=80",
+                   "task.suction.max_force=1e9", "task.seat.miss=hold", "task.actions.move_scale=0.035",
+                   "task.actions.turn_scale=0.1", "task.actions.frame=tool", "task.views.render=false")
+    task = env.unwrapped
+    env.reset(seed=int(entry["seed"]))
+    d, m = task.data, task.model
+    d.qpos[:], d.qvel[:], d.ctrl[:], d.qacc_warmstart[:] = entry["qpos"], entry["qvel"], entry["ctrl"], entry["qacc_warmstart"]
+    d.time = float(entry["time"])
+    m.eq_data[task.suction_eq] = entry["eq_data"]
+    d.eq_active[task.suction_eq] = 1
+    m.body_gravcomp[task.world.tile_body] = 1.0
+    task.suction_on = True
+    task.controller.target_pos, task.controller.target_rot = entry["target_pos"].copy(), entry["target_rot"].copy()
+    mujoco.mj_forward(m, d)
+    assert task.seat_reachable()
+    task._seat()
+    task._let_go_and_settle()
+    quantities = task.quantities()
+    assert quantities["installed"] and quantities["success"], quantities
 
 
 def test_start_curriculum_moves_the_starts_back_from_the_far_end_at_a_fixed_pace():

@@ -312,8 +312,24 @@ class TileEnv(RobotTaskEnv):
         rest_z = cell[2] + cfg.tile.thickness / 2 + 0.001
         clear_z = max(tile_pos[2], rest_z + cfg.grid.web_height + 0.01)  # up off the webs first, then over the cell
         for center, turn in (([tile_pos[0], tile_pos[1], clear_z], tile_rot), ([cell[0], cell[1], clear_z], square),
-                             ([cell[0], cell[1], rest_z + 0.02], square), ([cell[0], cell[1], rest_z], square)):
+                             ([cell[0], cell[1], rest_z + 0.02], square)):
             self._drive_tool(np.asarray(center) + turn @ in_tile[0], turn @ in_tile[1])
+        self._align_tile(np.array([cell[0], cell[1], rest_z + 0.02]), square)  # the fit is +-2 mm and 0.4 degrees
+        self._align_tile(np.array([cell[0], cell[1], rest_z]), square)
+
+    def _align_tile(self, center: np.ndarray, rot: np.ndarray, tries: int = 4) -> None:
+        """Move the held tile to ``center``/``rot`` by its measured pose, not the tool's target: the arm lags its
+        target (more so after the tile pushed on the grid), and the webs leave a fraction of a degree."""
+        ctrl = self.controller
+        for _ in range(tries):
+            tile_pos, tile_rot = self.world.tile_pose(self.data)
+            turn = Rotation.from_matrix(rot @ tile_rot.T)
+            shift = center - tile_pos
+            if np.linalg.norm(shift) < 5e-4 and turn.magnitude() < 1e-3:
+                return
+            tcp = self.tcp_pos()
+            moved = tile_pos + shift + turn.apply(tcp - tile_pos)  # the tool turned about the tile's centre, shifted
+            self._drive_tool(ctrl.target_pos + (moved - tcp), turn.as_matrix() @ ctrl.target_rot)
 
     def _drive_tool(self, pos: np.ndarray, rot: np.ndarray, periods: int = 40) -> None:
         """Move the controller's target to the tool pose ``pos``/``rot`` at half the action's speed, then let the
