@@ -155,6 +155,8 @@ def test_a_stopped_translator_run_keeps_its_best_weights_and_says_how_to_judge_t
     line = err.strip().splitlines()[-1]
     assert line.startswith("interrupted: stopped after training step") and "skillforge eval" in line, err
     (run_dir,) = tmp_path.glob("tile-context_translation/*")
+    assert line.endswith(f"continue with: skillforge run config={run_dir}/config.yaml resume={run_dir}"), line
+    assert (run_dir / "checkpoints" / "training_state.pt").is_file()
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["status"] == "interrupted" and summary["steps"] < 100000
     from skillforge.plugins.learners.context_translation.checkpoint import read_translator_file

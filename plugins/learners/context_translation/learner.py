@@ -129,8 +129,9 @@ class ContextTranslationLearner:
         if result.stopped_at is not None:  # the best weights so far are on disk; judging them is left to the user
             summary.update(stop_reason="interrupted", steps=result.stopped_at)
             raise Interrupted(f"stopped after training step {result.stopped_at} of {config.train.steps}; the best "
-                              f"translator so far (step {result.best_step}) is {path}; continue with: skillforge run "
-                              f"config={run.run_dir}/config.yaml resume={run.run_dir}", summary)
+                              f"translator so far (step {result.best_step}) is {path} (judge it: skillforge eval {path}); "
+                              f"continue with: skillforge run config={run.run_dir}/config.yaml resume={run.run_dir}",
+                              summary)
         if cfg.eval_contexts:
             held_out = open_dataset(self._film(ctx, task, "eval", views))
             targets = [targets_of(held_out, list(held_out.ids), v) for v in views]
