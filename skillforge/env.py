@@ -11,7 +11,8 @@ The order of calls, which a subclass relies on:
   ``world_file()``, ``build_scene(builder)`` and ``camera_configs()`` and compiles the model; after it
   returns, ``self.model`` and ``self.data`` exist and the subclass sets its spaces.
 - ``reset``: MuJoCo's reset, the robot at home with the gripper open, ``reset_task(rng)`` (the reset's
-  ``options``, e.g. an evaluation case's, are in ``self.reset_options``), then ``observe()``; a reward
+  ``options``, e.g. an evaluation case's, are in ``self.reset_options``; ``{"evaluation": True}`` marks a judged
+  episode, to which no ``training_only`` setting applies), then ``observe()``; a reward
   that reads observations then starts its episode from ``context_observation``.
 - ``step``: ``apply_action(action)`` (already clipped to the action space), then ``quantities()``
   exactly once (kept as ``last_quantities`` for anyone who wants them again), then ``observe()``, then

@@ -240,6 +240,8 @@ def test_start_curriculum_moves_the_starts_back_from_the_far_end_at_a_fixed_pace
     assert lows[2] < 0.01 and lows[3] < 0.01
     env.reset(seed=0)
     assert task._starts == 41  # each reset under the cell is one more start
+    env.reset(seed=0, options={"evaluation": True})  # a judged episode: from the carry's end, not on the clock
+    assert task._starts == 41 and task.scripted_expert.index - 1 <= task.scripted_expert.carry_end() + 1
 
 
 def test_with_seat_when_inside_and_the_oracle_by_difference_a_seat_on_the_first_step_earns_its_progress():

@@ -121,13 +121,15 @@ class TileEnv(RobotTaskEnv):
         if self.view not in self.config.views.names:
             raise ConfigError(f"view {self.view!r} is not one of task.views.names ({', '.join(self.config.views.names)})")
         under_cell = self.config.start == "under_cell"
+        evaluation = bool(options.get("evaluation"))  # a judged episode: no training aid (pool, spread) applies
         self.in_segment, self.seated = False, False
         for attempt in range(UNDER_CELL_TRIES if under_cell else 1):
             if attempt:  # the carry of the last context cannot be planned: another one, from a fresh state
                 mujoco.mj_resetData(self.model, self.data)
                 self.set_arm_qpos(self.robot.home_qpos)
                 self.start_gripper_open()
-            pooled = int(rng.integers(self.config.context_pool)) if self.config.context_pool else None
+            pooled = int(rng.integers(self.config.context_pool)) if self.config.context_pool and not evaluation \
+                else None
             context_rng = np.random.default_rng(POOL_SEED + pooled) if pooled is not None else rng
             self._set_context(context_rng, options, pooled)
             if not under_cell:
@@ -139,9 +141,9 @@ class TileEnv(RobotTaskEnv):
             if self._expert.complete:
                 break
         self._context_frame = self.observe()  # the context's first frame: the tile still on its cart
-        start_under_cell(self, self.start_share(rng))
+        start_under_cell(self, 0.0 if evaluation else self.start_share(rng))
         self.in_segment = True
-        self._starts += 1
+        self._starts += not evaluation
 
     def start_share(self, rng: np.random.Generator) -> float:
         """How far along the expert's learned segment this episode starts (``task.start_spread``, and with

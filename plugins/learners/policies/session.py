@@ -276,11 +276,12 @@ class TrainingSession:
         return task.view_config() if isinstance(task, ImageView) else None
 
     def evaluate(self, episodes: int) -> dict[str, float]:
-        """Deterministic episodes (the actor's mean) with the traced env 0 on fixed seeds."""
+        """Deterministic episodes (the actor's mean) with the traced env 0 on fixed seeds, marked as evaluations:
+        the task's training aids (a context pool, starts along the way) do not apply to them."""
         env, actor = self.ctx.env, self.actor
         successes, returns, lengths = [], [], []
         for k in range(episodes):
-            obs, _ = env.reset(seed=self.ctx.seed + EVAL_SEED_OFFSET + k)
+            obs, _ = env.reset(seed=self.ctx.seed + EVAL_SEED_OFFSET + k, options={"evaluation": True})
             total, steps, done, info, terminated = 0.0, 0, False, {}, False
             while not done:
                 batch = self.layout.to_tensordict({key: np.asarray(v)[None] for key, v in obs.items()}, self.device)
