@@ -21,8 +21,8 @@ What ours does where the text is silent, and why:
   of the way). Eqs. 8-10 compare step t with goal frame t, which punishes an episode that starts part of the way
   in (reference-state starts) or ends early (a seated tile) for being ahead of the clock.
 - ``difference`` (off by default) rewards the change of that score from the step before instead (the first step
-  is scored against the state the episode starts in, ``observe_start``): potential-based shaping, so an episode's return is its last frame's score minus its first's. What a
-  context adds to every score alike (its lighting and colours, how well the translator knows it) then cancels;
+  is scored against the state the episode starts in, ``observe_start``): potential-based shaping, so an episode's
+  return is its last frame's score minus its start's. What a context adds to every score alike (its lighting and colours, how well the translator knows it) then cancels;
   without it that offset is most of the spread between episodes (docs/lab/tile-rl.md).
 """
 
