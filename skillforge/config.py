@@ -160,6 +160,20 @@ def upgrade_section(spec: ComponentSpec, section: dict[str, Any]) -> dict[str, A
     return upgrade(dict(section)) if upgrade is not None else section
 
 
+def config_differences(old: dict[str, Any], new: dict[str, Any], ignore: tuple[str, ...] = ("resume",),
+                       prefix: str = "") -> dict[str, tuple[Any, Any]]:
+    """Dotted keys whose value differs between two nested config dicts, as (old, new); keys in ``ignore`` (dotted)
+    are left out: what a resume compares its checkpoint's config with."""
+    found: dict[str, tuple[Any, Any]] = {}
+    for key in sorted(set(old) | set(new)):
+        a, b, name = old.get(key), new.get(key), f"{prefix}{key}"
+        if isinstance(a, dict) and isinstance(b, dict):
+            found.update(config_differences(a, b, ignore, f"{name}."))
+        elif a != b and name not in ignore:
+            found[name] = (a, b)
+    return found
+
+
 def without_learner(config: dict[str, Any], registry: Registry | None = None) -> dict[str, Any]:
     """A resolved config dict with its learner dropped: what evaluation composes a trained policy's task from.
     With ``registry``, the task's training aids (fields declared ``training_only``, such as a fixed pool of

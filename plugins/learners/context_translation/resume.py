@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from skillforge.config import config_differences
 from skillforge.errors import CheckpointError
 from skillforge.plugins.learners.context_translation.checkpoint import save_translator_payload
 from skillforge.plugins.learners.context_translation.learner import STATE_FILE
@@ -88,16 +89,9 @@ def load_state(path: str | Path) -> TrainingState:
                          config=payload["config"], extra=payload["extra"])
 
 
-def changed_keys(saved: dict[str, Any], now: dict[str, Any], prefix: str = "") -> list[str]:
+def changed_keys(saved: dict[str, Any], now: dict[str, Any]) -> list[str]:
     """Dotted keys of the translator's config that differ and that a resume may not change."""
-    out = []
-    for key in sorted(set(saved) | set(now)):
-        a, b, name = saved.get(key), now.get(key), f"{prefix}{key}"
-        if isinstance(a, dict) and isinstance(b, dict):
-            out += changed_keys(a, b, f"{name}.")
-        elif a != b and name not in RESUMABLE_CHANGES:
-            out.append(name)
-    return out
+    return list(config_differences(saved, now, ignore=RESUMABLE_CHANGES))
 
 
 def _cpu(value: Any) -> Any:

@@ -23,6 +23,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from skillforge.config import config_differences
 from skillforge.env import RobotTaskEnv
 from skillforge.errors import CheckpointError, ConfigError, Interrupted
 from skillforge.interrupts import StopRequests
@@ -127,7 +128,7 @@ class TrainingSession:
             raise CheckpointError(f"resume={self.config.resume} was trained with another {' and '.join(changed)} "
                                   "network; resume it with its own config (config=<run>/config.yaml)")
         if self.main:
-            differ = _differences(meta.get("learner_config") or {}, self.ctx.config.to_dict()["learner"])
+            differ = config_differences(meta.get("learner_config") or {}, self.ctx.config.to_dict()["learner"])
             if differ:
                 print("resuming with changed learner keys: " + ", ".join(
                     f"learner.{key} {old} -> {new}" for key, (old, new) in differ.items()), file=sys.stderr)
@@ -320,18 +321,6 @@ class TrainingSession:
             return
         digest = parameter_digest(modules)
         print(f"[rank {self.rank}/{self.world}] parameter digest {digest}", file=sys.stderr, flush=True)
-
-
-def _differences(old: dict[str, Any], new: dict[str, Any], prefix: str = "") -> dict[str, tuple[Any, Any]]:
-    """Dotted keys whose value differs between two nested config dicts (resume's own key excluded)."""
-    found: dict[str, tuple[Any, Any]] = {}
-    for key in sorted(set(old) | set(new)):
-        a, b = old.get(key), new.get(key)
-        if isinstance(a, dict) and isinstance(b, dict):
-            found.update(_differences(a, b, f"{prefix}{key}."))
-        elif a != b and f"{prefix}{key}" != "resume":
-            found[f"{prefix}{key}"] = (a, b)
-    return found
 
 
 def parameter_digest(modules: dict[str, torch.nn.Module]) -> str:
