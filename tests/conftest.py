@@ -1,7 +1,10 @@
 import os
+import tempfile
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
+# what skillforge caches on disk (the tile task's planned starts) goes to a fresh folder, not the user's cache
+os.environ.setdefault("SKILLFORGE_CACHE_DIR", tempfile.mkdtemp(prefix="skillforge-test-cache-"))
 
 
 import json

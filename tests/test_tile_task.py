@@ -132,6 +132,35 @@ def test_a_context_pool_replays_the_same_contexts_and_plans_each_once():
     assert len(task._planned) == 2 and {view for _, view in seen} == {"iso", "bottom"}
 
 
+def test_a_pooled_start_planned_once_is_loaded_from_disk_by_the_next_env_unchanged(tmp_path, monkeypatch):
+    """tasks/tile/start_cache.py: the second env (another worker, a later run) plans nothing and starts exactly as
+    the first did; a key that acts only after the start shares the plans, one the plan depends on does not."""
+    import skillforge.tasks.tile.env as tile_env
+
+    monkeypatch.setenv("SKILLFORGE_CACHE_DIR", str(tmp_path))
+    args = ("task.start=under_cell", "task.context_pool=1", "task.views.render=false")
+    first = make_env("tile", *args)
+    obs, _ = first.reset(seed=0)
+    expert_actions = [first.unwrapped.expert_action() for _ in range(3)]
+    (entry,) = tmp_path.glob("tile-starts/*/0.npz")
+
+    def no_planning(env):
+        raise AssertionError("planned although the start was on disk")
+
+    monkeypatch.setattr(tile_env, "plan_start", no_planning)
+    second = make_env("tile", *args, "task.max_steps=50")
+    again, _ = second.reset(seed=0)
+    assert np.array_equal(obs["proprio"], again["proprio"]) and np.array_equal(obs["privileged"], again["privileged"])
+    assert all(np.array_equal(a, second.unwrapped.expert_action()) for a in expert_actions)
+    with pytest.raises(AssertionError, match="planned although"):  # the plan depends on the tile's size
+        make_env("tile", *args, "task.tile.size=0.595").reset(seed=0)
+    entry.write_bytes(b"torn")  # an unreadable entry is planned again, not trusted
+    monkeypatch.undo()
+    monkeypatch.setenv("SKILLFORGE_CACHE_DIR", str(tmp_path))
+    replanned, _ = make_env("tile", *args).reset(seed=0)
+    assert np.array_equal(obs["proprio"], replanned["proprio"])
+
+
 def test_with_release_seat_a_tile_held_within_its_seat_region_is_seated_and_one_outside_is_not():
     """task.release=seat: the expert brings the tile over its cell 8 mm off (which at_end leaves on the webs, see
     benchmarks/tile_tolerance.py) and holds it there; the segment's end centres, squares and lowers it."""

@@ -38,6 +38,7 @@ from skillforge.tasks.tile.expert import near_yaw
 from skillforge.tasks.tile.look import Look, view_cameras
 from skillforge.tasks.tile.scene import CEILING, TILE, Layout, World, build_world, sample_layout
 from skillforge.tasks.tile.start import plan_start, start_under_cell
+from skillforge.tasks.tile.start_cache import StartCache
 
 _PROPRIO = 11
 _PRIVILEGED = 9
@@ -81,6 +82,7 @@ class TileEnv(RobotTaskEnv):
         self.seated = False  # task.release=seat: whether the arm found the held tile in reach of its seat
         self._grid_geoms: set[int] | None = None
         self._planned: dict[tuple, tuple[np.ndarray, Any]] = {}  # a pooled context's start posture and expert
+        self._start_cache: StartCache | None = None  # pooled starts planned before, on disk (start_cache.py)
         self._starts = 0  # episodes started under the cell so far (task.start_curriculum's clock)
 
     def _hand_name(self) -> str:
@@ -166,6 +168,10 @@ class TileEnv(RobotTaskEnv):
         self._expert = None
         self._context_frame = None
         key = (pooled, repr(options.get("target")))
+        if pooled is not None and key not in self._planned:  # planned by another worker or an earlier run?
+            self._start_cache = self._start_cache or StartCache(self)
+            if (stored := self._start_cache.load(*key)) is not None:
+                self._planned[key] = stored
         if pooled is not None and key in self._planned:
             q_start, expert = self._planned[key]
             self.set_arm_qpos(q_start)
@@ -176,6 +182,7 @@ class TileEnv(RobotTaskEnv):
             plan_start(self)
             if pooled is not None:
                 self._planned[key] = (self.arm_qpos(), copy.copy(self._expert) if self._expert else None)
+                self._start_cache.save(*key, *self._planned[key])
         mujoco.mj_forward(self.model, self.data)
         self.simulate(max(1, round(0.2 / self.model.opt.timestep)))  # the tile settles on the rails
         self.controller.reset(self.arm_qpos())

@@ -124,7 +124,9 @@ class Waypoint:
 class TileExpert:
     """Follows a planned waypoint path with the env's own actions; one per episode, made on the first call."""
 
-    def __init__(self, env: TileEnv) -> None:
+    def __init__(self, env: TileEnv, planned: tuple[list[Waypoint], bool, str] | None = None) -> None:
+        """Plans the path from the arm's posture now, or follows ``planned`` (path, complete, failed_at): a path
+        planned before in the same context (tasks/tile/start_cache.py)."""
         self.env = env
         cfg = env.config
         self.offset = env.robot.description.tool.pad_reach + cfg.tile.thickness / 2  # TCP -> tile's mid-plane
@@ -132,7 +134,10 @@ class TileExpert:
         self.start = env.layout.tile_start.copy()
         self.failed_at = ""  # where planning found the path leaving the arm's reach, if it did
         self.complete = False  # the whole path stays inside the joint ranges
-        self.path = self._plan()
+        if planned is None:
+            self.path = self._plan()
+        else:
+            self.path, self.complete, self.failed_at = planned
         self.index, self.waited = 0, 0
         self.arrival = (2e-3, 1e-2)  # (m, rad): a waypoint is reached when the controller's target is this near it
 

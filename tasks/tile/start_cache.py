@@ -1,0 +1,133 @@
+"""Pooled contexts' planned starts, kept on disk: every env worker of a run, and every later run with the same
+task, plans a pooled context once.
+
+A pooled context (``task.context_pool``) is drawn from a fixed seed, so its start posture and the scripted
+expert's path (~1,250 IK solves, 0.5-16 s) are the same wherever it is planned; before this cache each env
+worker planned all of them itself, about 8 minutes of every tile PPO run. An entry is keyed by everything the
+plan depends on: the task's config (less the keys that only act after the start), the robot, the MuJoCo
+version and the source of the code that plans (the tile task, the IK and the controller), so a change to any
+of them plans afresh. Entries are plain arrays (``np.load(allow_pickle=False)``), written atomically, so two
+workers planning the same context at once cannot leave a torn file.
+
+``SKILLFORGE_CACHE_DIR`` moves the cache (default: ``$XDG_CACHE_HOME/skillforge`` or ``~/.cache/skillforge``);
+``SKILLFORGE_CACHE_DIR=off`` turns it off.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import mujoco
+import numpy as np
+
+if TYPE_CHECKING:
+    from skillforge.tasks.tile.env import TileEnv
+    from skillforge.tasks.tile.expert import TileExpert
+
+# keys that act only once the episode has started: a change to them leaves every plan valid
+AFTER_THE_START = ("max_steps", "start_spread", "start_curriculum", "context_pool", "release", "seat", "success",
+                   "views", "suction")
+PLANNING_SOURCES = ("tasks/tile", "skillforge/ik.py", "skillforge/controller.py", "skillforge/scene.py")
+FORMAT = 1
+
+
+def cache_root() -> Path | None:
+    """Where skillforge keeps what it can recompute, or None when ``SKILLFORGE_CACHE_DIR=off``."""
+    chosen = os.environ.get("SKILLFORGE_CACHE_DIR")
+    if chosen == "off":
+        return None
+    if chosen:
+        return Path(chosen)
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "skillforge"
+
+
+def _source_digest() -> str:
+    here = Path(__file__).resolve().parent  # tasks/tile, installed as skillforge.tasks.tile
+    roots = {"tasks/tile": here}
+    import skillforge
+
+    package = Path(skillforge.__file__).resolve().parent
+    digest = hashlib.sha256()
+    for name in PLANNING_SOURCES:
+        path = roots.get(name, package / name.removeprefix("skillforge/"))
+        files = sorted(path.glob("*.py")) if path.is_dir() else [path]
+        for file in files:
+            digest.update(file.name.encode() + b"\0" + file.read_bytes())
+    return digest.hexdigest()
+
+
+def plan_key(env: TileEnv) -> str:
+    """What a planned start depends on, as a short digest."""
+    config = {k: v for k, v in dataclasses.asdict(env.config).items() if k not in AFTER_THE_START}
+    robot = env.robot.description
+    what = {"format": FORMAT, "task": config, "robot": robot.name, "mujoco": mujoco.__version__,
+            "robot_model": hashlib.sha256(Path(robot.mjcf_path).read_bytes()).hexdigest(), "source": _source_digest()}
+    return hashlib.sha256(json.dumps(what, sort_keys=True, default=repr).encode()).hexdigest()[:20]
+
+
+class StartCache:
+    """One task config's pooled starts: ``load(pooled)`` gives (arm posture, expert) or None; ``save`` keeps one."""
+
+    def __init__(self, env: TileEnv) -> None:
+        root = cache_root()
+        self.env = env
+        self.directory = root / "tile-starts" / plan_key(env) if root is not None else None
+
+    def _path(self, pooled: int, target: str) -> Path:
+        name = f"{pooled}" if target == "None" else f"{pooled}-{hashlib.sha256(target.encode()).hexdigest()[:12]}"
+        return self.directory / f"{name}.npz"
+
+    def load(self, pooled: int, target: str) -> tuple[np.ndarray, TileExpert | None] | None:
+        if self.directory is None:
+            return None
+        path = self._path(pooled, target)
+        try:
+            with np.load(path, allow_pickle=False) as entry:
+                stored = {k: entry[k] for k in entry.files}
+        except (OSError, ValueError, KeyError):  # not planned yet, or unreadable: plan it again
+            return None
+        from skillforge.tasks.tile.expert import TileExpert, Waypoint
+
+        if not stored["has_expert"]:
+            return stored["q_start"], None
+        qs = stored["q"]
+        path_points = [Waypoint(pos, rot, bool(s), str(phase), int(hold), bool(slow), None if np.isnan(q).any() else q)
+                       for pos, rot, s, phase, hold, slow, q in zip(stored["pos"], stored["rot"], stored["suction"],
+                                                                    stored["phase"], stored["hold"], stored["slow"], qs,
+                                                                    strict=True)]
+        expert = TileExpert(self.env, (path_points, bool(stored["complete"]), str(stored["failed_at"])))
+        return stored["q_start"], expert
+
+    def save(self, pooled: int, target: str, q_start: np.ndarray, expert: TileExpert | None) -> None:
+        if self.directory is None:
+            return
+        arrays: dict[str, np.ndarray] = {"q_start": np.asarray(q_start, float), "has_expert": np.array(expert is not None)}
+        if expert is not None:
+            points = expert.path
+            nq = len(q_start)
+            arrays |= {
+                "pos": np.array([w.pos for w in points], float).reshape(-1, 3),
+                "rot": np.array([w.rot for w in points], float).reshape(-1, 3, 3),
+                "suction": np.array([w.suction for w in points], bool),
+                "phase": np.array([w.phase for w in points], str),
+                "hold": np.array([w.hold for w in points], np.int64),
+                "slow": np.array([w.slow for w in points], bool),
+                "q": np.array([w.q if w.q is not None else np.full(nq, np.nan) for w in points], float).reshape(-1, nq),
+                "complete": np.array(expert.complete), "failed_at": np.array(expert.failed_at),
+            }
+        temporary = None
+        try:
+            self.directory.mkdir(parents=True, exist_ok=True)
+            with tempfile.NamedTemporaryFile(dir=self.directory, suffix=".tmp", delete=False) as handle:
+                temporary = Path(handle.name)
+                np.savez(handle, **arrays)
+            os.replace(temporary, self._path(pooled, target))
+        except OSError:  # a read-only or full cache costs the next worker a plan, nothing else
+            if temporary is not None:
+                temporary.unlink(missing_ok=True)
