@@ -261,16 +261,60 @@ def test_start_curriculum_moves_the_starts_back_from_the_far_end_at_a_fixed_pace
     rng = np.random.default_rng(0)
     lows = []
     for starts in (0, 5, 10, 40):
-        task._starts = starts
-        shares = [task.start_share(rng) for _ in range(400)]
+        shares = []
+        for _ in range(400):
+            task.curriculum.starts = starts
+            shares.append(task.curriculum.draw(rng))
         assert max(shares) <= 0.8
         lows.append(min(shares))
+        task.curriculum.ended(min(shares), seated=True)  # the fixed pace reads no outcome
     assert lows[0] == pytest.approx(0.8) and lows[1] == pytest.approx(0.4, abs=0.01)
     assert lows[2] < 0.01 and lows[3] < 0.01
+    task.curriculum.starts = 40
     env.reset(seed=0)
-    assert task._starts == 41  # each reset under the cell is one more start
+    assert task.curriculum.starts == 41  # each reset under the cell is one more start
     env.reset(seed=0, options={"evaluation": True})  # a judged episode: from the carry's end, not on the clock
-    assert task._starts == 41 and task.scripted_expert.index - 1 <= task.scripted_expert.carry_end() + 1
+    assert task.curriculum.starts == 41 and task.scripted_expert.index - 1 <= task.scripted_expert.carry_end() + 1
+
+
+def test_the_seated_pace_moves_the_starts_back_a_stage_once_half_the_frontier_episodes_end_in_the_seat():
+    """task.start_pace=seated: the low end stays while the episodes that start near it do not end in the seat, and
+    moves back one stage once half of the last WINDOW of them do; episodes started further along do not count."""
+    from skillforge.tasks.tile.curriculum import WINDOW, StartCurriculum
+
+    curriculum = StartCurriculum(spread=1.0, pace="seated", stage=0.1)
+    for _ in range(3 * WINDOW):
+        curriculum.ended(1.0, seated=False)
+    assert curriculum.low() == pytest.approx(1.0)
+    for stage in range(2):
+        for k in range(WINDOW):
+            curriculum.ended(1.0 - 0.1 * stage, seated=k % 2 == 0)
+    assert curriculum.low() == pytest.approx(0.8)
+    for _ in range(3 * WINDOW):
+        curriculum.ended(0.95, seated=True)  # started further along than a stage from the low end: not counted
+        curriculum.ended(0.85, seated=False)
+    assert curriculum.low() == pytest.approx(0.8)
+    bounded = StartCurriculum(spread=1.0, episodes=100, pace="seated", stage=0.5)  # never faster than the fixed pace
+    for _ in range(WINDOW):
+        bounded.ended(0.9, seated=True)
+    assert bounded.stages == 1 and bounded.low() == pytest.approx(1.0)
+    bounded.starts = 75
+    assert bounded.low() == pytest.approx(0.5)
+    restored = StartCurriculum(spread=1.0, pace="seated", stage=0.1)
+    restored.restore(curriculum.state())
+    assert restored.low() == curriculum.low() and restored.frontier == curriculum.frontier
+
+
+def test_a_seated_tile_counts_for_the_seated_pace_at_the_next_reset():
+    env = make_env("tile", "task.start=under_cell", "task.release=seat", "task.seat.when=inside",
+                   "task.views.render=false", "task.start_spread=1.0", "task.start_pace=seated")
+    task = env.unwrapped
+    env.reset(seed=0)  # starts at the far end, inside the seat region: the zero action seats it
+    _, _, terminated, _, info = env.step(np.zeros(7, np.float32))
+    assert terminated and info["quantities"]["seated"]
+    env.reset(seed=1)
+    assert list(task.curriculum.frontier) == [True]
+    assert task.resume_state()["curriculum"]["frontier"] == [True]
 
 
 def test_with_seat_when_inside_and_the_oracle_by_difference_a_seat_on_the_first_step_earns_its_progress():

@@ -156,6 +156,14 @@ class TileTaskConfig(TaskConfig):
                                        "where the least is left to do) back to 0 at a fixed pace (it reads no "
                                        "outcome: the env's success flag stays out of training)", at_least=0,
                                      training_only=True)
+    start_pace: str = setting("episodes", "with start_spread > 0, for training: how the reverse curriculum's low end "
+                                          "moves back (tasks/tile/curriculum.py): episodes (over start_curriculum "
+                                          "episodes) or seated (a start_stage at a time, once half the recent "
+                                          "episodes that started near it ended in the seat; never faster than "
+                                          "start_curriculum's pace, if set)", choices=("episodes", "seated"),
+                              training_only=True)
+    start_stage: float = setting(0.05, "with start_pace=seated: the share of the way the low end moves back at a time",
+                                 above=0, at_most=1, training_only=True)
     max_steps: int = setting(400, "steps before an episode is truncated", at_least=1)
     control_dt: float = setting(0.05, "seconds of simulation per env step", above=0)
     grid: GridConfig = field(default_factory=GridConfig)

@@ -34,6 +34,7 @@ from skillforge.fields import check_ranges
 from skillforge.reward import ObservationReward, start_reward_episode
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, SceneBuilder
 from skillforge.tasks.tile.config import TileTaskConfig
+from skillforge.tasks.tile.curriculum import StartCurriculum
 from skillforge.tasks.tile.expert import near_yaw
 from skillforge.tasks.tile.look import Look, view_cameras
 from skillforge.tasks.tile.scene import CEILING, TILE, Layout, World, build_world, sample_layout
@@ -83,7 +84,9 @@ class TileEnv(RobotTaskEnv):
         self._grid_geoms: set[int] | None = None
         self._planned: dict[tuple, tuple[np.ndarray, Any]] = {}  # a pooled context's start posture and expert
         self._start_cache: StartCache | None = None  # pooled starts planned before, on disk (start_cache.py)
-        self._starts = 0  # episodes started under the cell so far (task.start_curriculum's clock)
+        self.curriculum = StartCurriculum(config.start_spread, config.start_curriculum, config.start_pace,
+                                          config.start_stage)
+        self._training_share: float | None = None  # where the running training episode started along the way
 
     def _hand_name(self) -> str:
         spec = self.robot.load_spec()
@@ -124,6 +127,9 @@ class TileEnv(RobotTaskEnv):
             raise ConfigError(f"view {self.view!r} is not one of task.views.names ({', '.join(self.config.views.names)})")
         under_cell = self.config.start == "under_cell"
         evaluation = bool(options.get("evaluation"))  # a judged episode: no training aid (pool, spread) applies
+        if self._training_share is not None:  # the last training episode ended: in the seat or not
+            self.curriculum.ended(self._training_share, self.seated)
+            self._training_share = None
         self.in_segment, self.seated = False, False
         for attempt in range(UNDER_CELL_TRIES if under_cell else 1):
             if attempt:  # the carry of the last context cannot be planned: another one, from a fresh state
@@ -143,18 +149,21 @@ class TileEnv(RobotTaskEnv):
             if self._expert.complete:
                 break
         self._context_frame = self.observe()  # the context's first frame: the tile still on its cart
-        start_under_cell(self, 0.0 if evaluation else self.start_share(rng))
+        share = 0.0 if evaluation else self.curriculum.draw(rng)  # tasks/tile/curriculum.py
+        start_under_cell(self, share)
         self.in_segment = True
-        self._starts += not evaluation
+        self._training_share = None if evaluation else share
 
-    def start_share(self, rng: np.random.Generator) -> float:
-        """How far along the expert's learned segment this episode starts (``task.start_spread``, and with
-        ``task.start_curriculum`` the range's low end moving back over this env's first episodes)."""
-        spread, curriculum = self.config.start_spread, self.config.start_curriculum
-        if spread <= 0:
-            return 0.0
-        low = spread * max(0.0, 1.0 - self._starts / curriculum) if curriculum else 0.0
-        return float(rng.uniform(low, spread))
+    def resume_state(self) -> dict[str, Any]:
+        """What an episode starts from besides the RNG: the start curriculum's state (``Replayable`` keeps it at
+        each reset; a resumed run puts it back before replaying the episode)."""
+        return {"curriculum": self.curriculum.state(), "training_share": self._training_share,
+                "seated": self.seated}
+
+    def restore_resume_state(self, state: dict[str, Any]) -> None:
+        if state:
+            self.curriculum.restore(state["curriculum"])
+            self._training_share, self.seated = state["training_share"], bool(state["seated"])
 
     def _set_context(self, rng: np.random.Generator, options: dict[str, Any], pooled: int | None = None) -> None:
         """Draw a context from ``rng`` and plan the arm's start in it; a pooled context's plan is made once."""

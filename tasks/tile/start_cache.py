@@ -31,9 +31,10 @@ if TYPE_CHECKING:
     from skillforge.tasks.tile.expert import TileExpert
 
 # keys that act only once the episode has started: a change to them leaves every plan valid
-AFTER_THE_START = ("max_steps", "start_spread", "start_curriculum", "context_pool", "release", "seat", "success",
-                   "views", "suction")
-PLANNING_SOURCES = ("tasks/tile", "skillforge/ik.py", "skillforge/controller.py", "skillforge/scene.py")
+AFTER_THE_START = ("max_steps", "start_spread", "start_curriculum", "start_pace", "start_stage", "context_pool",
+                   "release", "seat", "success", "views", "suction")
+PLANNING_SOURCES = ("tasks/tile/env.py", "tasks/tile/expert.py", "tasks/tile/start.py", "tasks/tile/scene.py",
+                    "skillforge/ik.py", "skillforge/controller.py", "skillforge/scene.py")
 FORMAT = 1
 
 
@@ -48,17 +49,14 @@ def cache_root() -> Path | None:
 
 
 def _source_digest() -> str:
-    here = Path(__file__).resolve().parent  # tasks/tile, installed as skillforge.tasks.tile
-    roots = {"tasks/tile": here}
     import skillforge
 
-    package = Path(skillforge.__file__).resolve().parent
+    roots = {"tasks/tile": Path(__file__).resolve().parent,  # installed as skillforge.tasks.tile
+             "skillforge": Path(skillforge.__file__).resolve().parent}
     digest = hashlib.sha256()
     for name in PLANNING_SOURCES:
-        path = roots.get(name, package / name.removeprefix("skillforge/"))
-        files = sorted(path.glob("*.py")) if path.is_dir() else [path]
-        for file in files:
-            digest.update(file.name.encode() + b"\0" + file.read_bytes())
+        folder, file = name.rsplit("/", 1)
+        digest.update(name.encode() + b"\0" + (roots[folder] / file).read_bytes())
     return digest.hexdigest()
 
 
