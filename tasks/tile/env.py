@@ -143,9 +143,7 @@ class TileEnv(RobotTaskEnv):
             if not under_cell:
                 return
             if self._expert is None:
-                from skillforge.tasks.tile.expert import TileExpert
-
-                self._expert = TileExpert(self)  # from the posture plan_start fell back to
+                self._expert = self._fallback_expert()
             if self._expert.complete:
                 break
         self._context_frame = self.observe()  # the context's first frame: the tile still on its cart
@@ -189,12 +187,21 @@ class TileEnv(RobotTaskEnv):
                 self._expert.skip_to(0)
         else:
             plan_start(self)
+            if pooled is not None and self._expert is None and self.config.start == "under_cell":
+                self._expert = self._fallback_expert()  # kept with the plan: a pooled context is not planned twice
             if pooled is not None:
                 self._planned[key] = (self.arm_qpos(), copy.copy(self._expert) if self._expert else None)
                 self._start_cache.save(*key, *self._planned[key])
         mujoco.mj_forward(self.model, self.data)
         self.simulate(max(1, round(0.2 / self.model.opt.timestep)))  # the tile settles on the rails
         self.controller.reset(self.arm_qpos())
+
+    def _fallback_expert(self):
+        """The expert from the posture plan_start fell back to, when no start posture keeps its whole path
+        feasible: its path says where it fails (``failed_at``), and the episode draws another context."""
+        from skillforge.tasks.tile.expert import TileExpert
+
+        return TileExpert(self)
 
     def context_observation(self, first_observation: Any) -> Any:
         """The tile on its cart, also when the episode starts under the cell: what the demonstrations start from."""
