@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+import torch
 
 from skillforge.config import compose
 from skillforge.env_factory import build_env
@@ -169,6 +170,25 @@ def test_a_context_seen_again_reuses_its_translated_goal(demo):
     assert reward.goal is not goal
     reward.start_episode(first.copy(), 10)
     assert reward.goal is goal
+
+
+def test_a_goal_translated_by_one_process_is_read_from_disk_by_the_next_bit_for_bit(demo, tmp_path, monkeypatch):
+    """skillforge.disk_cache: the other env workers of a run, and later runs, translate no goal twice."""
+    from skillforge.plugins.rewards.lfd.goal import TranslatedDemos
+
+    monkeypatch.setenv("SKILLFORGE_CACHE_DIR", str(tmp_path))
+    first, _ = demo
+    made = TranslatedDemos(SHIPPED, from_stroke="thread").goal(first)
+    assert len(list(tmp_path.glob("lfd-goals/*/*.npz"))) == 1
+
+    def no_translation(*args):
+        raise AssertionError("translated although the goal was on disk")
+
+    monkeypatch.setattr(TranslatedDemos, "_translate", no_translation)
+    read = TranslatedDemos(SHIPPED, from_stroke="thread").goal(first)
+    assert torch.equal(read.features, made.features) and torch.equal(read.images, made.images)
+    with pytest.raises(AssertionError, match="translated although"):  # another window: another goal
+        TranslatedDemos(SHIPPED, from_stroke="").goal(first)
 
 
 def test_the_difference_form_rewards_each_change_and_its_return_telescopes(demo):

@@ -6,11 +6,7 @@ expert's path (~1,250 IK solves, 0.5-16 s) are the same wherever it is planned; 
 worker planned all of them itself, about 8 minutes of every tile PPO run. An entry is keyed by everything the
 plan depends on: the task's config (less the keys that only act after the start), the robot, the MuJoCo
 version and the source of the code that plans (the tile task, the IK and the controller), so a change to any
-of them plans afresh. Entries are plain arrays (``np.load(allow_pickle=False)``), written atomically, so two
-workers planning the same context at once cannot leave a torn file.
-
-``SKILLFORGE_CACHE_DIR`` moves the cache (default: ``$XDG_CACHE_HOME/skillforge`` or ``~/.cache/skillforge``);
-``SKILLFORGE_CACHE_DIR=off`` turns it off.
+of them plans afresh. Where and how entries are kept: ``skillforge.disk_cache``.
 """
 
 from __future__ import annotations
@@ -18,13 +14,13 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
+
+from skillforge.disk_cache import cache_folder, read_arrays, write_arrays
 
 if TYPE_CHECKING:
     from skillforge.tasks.tile.env import TileEnv
@@ -36,16 +32,6 @@ AFTER_THE_START = ("max_steps", "start_spread", "start_curriculum", "start_pace"
 PLANNING_SOURCES = ("tasks/tile/env.py", "tasks/tile/expert.py", "tasks/tile/start.py", "tasks/tile/scene.py",
                     "skillforge/ik.py", "skillforge/controller.py", "skillforge/scene.py")
 FORMAT = 1
-
-
-def cache_root() -> Path | None:
-    """Where skillforge keeps what it can recompute, or None when ``SKILLFORGE_CACHE_DIR=off``."""
-    chosen = os.environ.get("SKILLFORGE_CACHE_DIR")
-    if chosen == "off":
-        return None
-    if chosen:
-        return Path(chosen)
-    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "skillforge"
 
 
 def _source_digest() -> str:
@@ -73,9 +59,8 @@ class StartCache:
     """One task config's pooled starts: ``load(pooled)`` gives (arm posture, expert) or None; ``save`` keeps one."""
 
     def __init__(self, env: TileEnv) -> None:
-        root = cache_root()
         self.env = env
-        self.directory = root / "tile-starts" / plan_key(env) if root is not None else None
+        self.directory = cache_folder("tile-starts", plan_key(env))
 
     def _path(self, pooled: int, target: str) -> Path:
         name = f"{pooled}" if target == "None" else f"{pooled}-{hashlib.sha256(target.encode()).hexdigest()[:12]}"
@@ -84,11 +69,8 @@ class StartCache:
     def load(self, pooled: int, target: str) -> tuple[np.ndarray, TileExpert | None] | None:
         if self.directory is None:
             return None
-        path = self._path(pooled, target)
-        try:
-            with np.load(path, allow_pickle=False) as entry:
-                stored = {k: entry[k] for k in entry.files}
-        except (OSError, ValueError, KeyError):  # not planned yet, or unreadable: plan it again
+        stored = read_arrays(self._path(pooled, target))
+        if stored is None:  # not planned yet, or unreadable: plan it again
             return None
         from skillforge.tasks.tile.expert import TileExpert, Waypoint
 
@@ -119,13 +101,4 @@ class StartCache:
                 "q": np.array([w.q if w.q is not None else np.full(nq, np.nan) for w in points], float).reshape(-1, nq),
                 "complete": np.array(expert.complete), "failed_at": np.array(expert.failed_at),
             }
-        temporary = None
-        try:
-            self.directory.mkdir(parents=True, exist_ok=True)
-            with tempfile.NamedTemporaryFile(dir=self.directory, suffix=".tmp", delete=False) as handle:
-                temporary = Path(handle.name)
-                np.savez(handle, **arrays)
-            os.replace(temporary, self._path(pooled, target))
-        except OSError:  # a read-only or full cache costs the next worker a plan, nothing else
-            if temporary is not None:
-                temporary.unlink(missing_ok=True)
+        write_arrays(self._path(pooled, target), arrays)

@@ -15,13 +15,15 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from skillforge.disk_cache import cache_folder, read_arrays, write_arrays
 from skillforge.errors import ConfigError
 from skillforge.plugins.learners.context_translation.checkpoint import load_translator, read_translator_file
 from skillforge.plugins.learners.context_translation.images import frames_to_tensor
 from skillforge.plugins.learners.context_translation.model import ContextTranslator
 from skillforge.plugins.learners.context_translation.sequences import DemoSequences, from_payload
 
-GOAL_CACHE = 512  # goals kept per reward (about 0.7 MB each with the image term)
+GOAL_CACHE = 512  # goals kept per reward in memory (about 0.7 MB each with the image term)
+GOAL_FORMAT = 1  # of the goals kept on disk
 
 
 @dataclass(frozen=True)
@@ -96,21 +98,44 @@ class TranslatedDemos:
         index = np.stack([resample_indices(s, frames, frames) for s in starts])  # (N, K)
         picked = np.take_along_axis(self.sequences.frames, index[:, :, None, None, None], axis=1)
         self._cache: dict[tuple[bytes, bool], Goal] = {}
+        what = f"{hashlib.sha256(path.read_bytes()).hexdigest()}|{demos}|{from_stroke}|{untrained}|{seed}|{GOAL_FORMAT}"
+        self._disk = cache_folder("lfd-goals", hashlib.sha256(what.encode()).hexdigest()[:20])  # shared by workers
         with torch.no_grad():  # En_s(O^s) does not depend on the context: encoded once, not every episode
             self._z_sources = self.model.encoder(frames_to_tensor(picked.reshape(-1, *picked.shape[2:]), device))[0]
 
     def goal(self, first_frame: np.ndarray, images: bool = True) -> Goal:
         """Every demonstration frame in the context of ``first_frame`` (uint8 H x W x 3), averaged over demos; the
         decoded frames only with ``images`` (eq. 9 needs them, eq. 8 not, and decoding is most of the cost). The
-        last ``GOAL_CACHE`` goals are kept: a context seen again (a training pool's) costs nothing."""
+        last ``GOAL_CACHE`` goals are kept in memory, and every goal on disk for the other env workers and later runs:
+        a context seen again (a training pool's) costs nothing."""
         key = (hashlib.blake2b(np.ascontiguousarray(first_frame).tobytes(), digest_size=16).digest(), images)
         goal = self._cache.pop(key, None)
         if goal is None:
-            goal = self._translate(first_frame, images)
+            goal = self._stored(key)
+            if goal is None:
+                goal = self._translate(first_frame, images)
+                self._keep(key, goal)
             if len(self._cache) >= GOAL_CACHE:
                 self._cache.pop(next(iter(self._cache)))
         self._cache[key] = goal  # most recent last
         return goal
+
+    def _stored(self, key: tuple[bytes, bool]) -> Goal | None:
+        """A goal translated before, by this process or another (``skillforge.disk_cache``)."""
+        if self._disk is None:
+            return None
+        stored = read_arrays(self._disk / f"{key[0].hex()}-{int(key[1])}.npz")
+        if stored is None or ("images" in stored) != key[1]:
+            return None
+        images = torch.from_numpy(stored["images"]).to(self.device) if key[1] else None
+        return Goal(features=torch.from_numpy(stored["features"]).to(self.device), images=images)
+
+    def _keep(self, key: tuple[bytes, bool], goal: Goal) -> None:
+        if self._disk is not None:
+            arrays = {"features": goal.features.cpu().numpy()}
+            if goal.images is not None:
+                arrays["images"] = goal.images.cpu().numpy()
+            write_arrays(self._disk / f"{key[0].hex()}-{int(key[1])}.npz", arrays)
 
     @torch.no_grad()
     def _translate(self, first_frame: np.ndarray, images: bool) -> Goal:
