@@ -5,8 +5,9 @@
 # lowered onto the flanges, as a compliant wrist would), lets go and lets it settle. A tile that never gets there
 # stays on the cup (seat.miss=hold; the cup does not tear off, suction.max_force): let go near its seat it would
 # rest on the webs, which the learned reward cannot tell from seated at 48 px (docs/lab/tile-rl.md, session 4).
-# Training episodes start along the demonstrated way in, first near its end and further back as training goes on
-# (task.start_spread, task.start_curriculum, a fixed pace); evaluations start under the cell. The reward follows
+# Training episodes start along the demonstrated way in, first near its end and further back as the policy learns
+# (task.start_spread, task.start_pace=seated: a stage back once half the episodes started near the low end ended
+# in the seat); evaluations start under the cell. The reward follows
 # how far along the demonstrations the robot's frame looks (reward.timing=nearest) and pays its changes. The env's
 # success flag is logged, never fed to the learner. The actor sees proprioception (the tool's pose relative to the
 # target cell, the time); the reward sees the camera. Actions move and turn the tool along its own axes, so that
@@ -20,11 +21,13 @@ select:
 task:
   start: under_cell
   start_spread: 1.0
-  start_curriculum: 2000
+  start_pace: seated
+  start_stage: 0.05
   release: seat
   seat:
     when: inside
     miss: hold
+    max_yaw_deg: 10.0
   suction:
     max_force: 1.0e9
   max_steps: 80
@@ -45,8 +48,11 @@ learner:
   max_iterations: 2000
   max_wall_time_s: 7200
   rollout_steps: 640
+  num_envs: 4
   save_every: 25
   eval_episodes: 2
+  algorithm:
+    minibatch_size: 128
   actor:
     observations: [proprio]
     hidden_dims: [128, 128]
