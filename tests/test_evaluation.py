@@ -1,4 +1,5 @@
 import json
+from pathlib import Path
 
 import pytest
 
@@ -77,10 +78,20 @@ def test_an_eval_recording_names_each_trial_says_which_it_holds_and_ends_with_th
 
 RESULTS_TABLE = {  # docs/RESULTS.md, pretrained:grasp: successes of 100 seeded trials per tool
     "hammer": 98, "pipe": 100, "scissors": 100, "clamp": 99, "rebar": 100, "cordless_drill": 77}
-# the same seeds replayed on a fresh install of 19 December 2026 (docs/RESULTS.md, "How these were measured"):
-# with exactly these versions the replay must give exactly these counts
+# the same seeds replayed with exactly these versions give exactly these counts on the CPU they were replayed on:
+# the floating-point paths differ between processors, and a trajectory near a grasp's edge with them. On a fresh
+# install of 19 December 2026 (a machine whose CPU was not recorded): scissors 99, clamp 100, drill 78; on a fresh
+# machine of 23 December 2026 (AMD EPYC) the same commit replayed clamp 99 and drill 76, twice.
 MEASURED_ON = {"mujoco": "4.1.0", "daqp": "0.11.0", "qpsolvers": "4.13.0"}
-FRESH_INSTALL = {"hammer": 98, "pipe": 100, "scissors": 99, "clamp": 100, "rebar": 100, "cordless_drill": 78}
+REPLAYS = {"AMD EPYC": {"hammer": 98, "pipe": 100, "scissors": 99, "clamp": 99, "rebar": 100, "cordless_drill": 76}}
+
+
+def _cpu_model() -> str:
+    try:
+        return next(line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                    if line.startswith("model name"))
+    except (OSError, StopIteration):
+        return ""
 
 
 @pytest.mark.slow
@@ -95,8 +106,9 @@ def test_the_shipped_checkpoint_reproduces_its_results_table_within_the_interval
                    "baseline=false", f"root={tmp_path}")
     from importlib.metadata import version
 
-    if all(version(p) == v for p, v in MEASURED_ON.items()):  # the versions it was measured on: trial for trial
-        assert {t: r["successes"] for t, r in result["per_object"].items()} == FRESH_INSTALL
+    replay = next((counts for cpu, counts in REPLAYS.items() if _cpu_model().startswith(cpu)), None)
+    if replay and all(version(p) == v for p, v in MEASURED_ON.items()):  # where it was measured: trial for trial
+        assert {t: r["successes"] for t, r in result["per_object"].items()} == replay
     for tool, published in RESULTS_TABLE.items():
         lo, hi = wilson_interval(published, 100)
         lo, hi = min(lo, (published - 1) / 100), max(hi, (published + 1) / 100)
