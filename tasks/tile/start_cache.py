@@ -4,9 +4,9 @@ task, plans a pooled context once.
 A pooled context (``task.context_pool``) is drawn from a fixed seed, so its start posture and the scripted
 expert's path (~1,250 IK solves, 0.5-16 s) are the same wherever it is planned; before this cache each env
 worker planned all of them itself, about 8 minutes of every tile PPO run. An entry is keyed by everything the
-plan depends on: the task's config (less the keys that only act after the start), the robot, the MuJoCo
-version and the source of the code that plans (the tile task, the IK and the controller), so a change to any
-of them plans afresh. Where and how entries are kept: ``skillforge.disk_cache``.
+plan depends on: the task's config (less the keys that only act after the start), the robot and its model
+file, the versions of MuJoCo and the IK's packages, and the source of the code that plans (the tile task, the
+IK and the controller), so a change to any of them plans afresh. Where and how entries are kept: ``skillforge.disk_cache``.
 """
 
 from __future__ import annotations
@@ -17,7 +17,6 @@ import json
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import mujoco
 import numpy as np
 
 from skillforge.disk_cache import cache_folder, read_arrays, write_arrays
@@ -31,7 +30,17 @@ AFTER_THE_START = ("max_steps", "start_spread", "start_curriculum", "start_pace"
                    "release", "seat", "success", "views", "suction")
 PLANNING_SOURCES = ("tasks/tile/env.py", "tasks/tile/expert.py", "tasks/tile/start.py", "tasks/tile/scene.py",
                     "skillforge/ik.py", "skillforge/controller.py", "skillforge/scene.py")
+PLANNING_PACKAGES = ("mujoco", "mink", "pin", "daqp", "qpsolvers", "numpy")  # the IK's answers depend on them
 FORMAT = 1
+
+
+def _version(package: str) -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(package)
+    except PackageNotFoundError:
+        return ""
 
 
 def _source_digest() -> str:
@@ -50,8 +59,9 @@ def plan_key(env: TileEnv) -> str:
     """What a planned start depends on, as a short digest."""
     config = {k: v for k, v in dataclasses.asdict(env.config).items() if k not in AFTER_THE_START}
     robot = env.robot.description
-    what = {"format": FORMAT, "task": config, "robot": robot.name, "mujoco": mujoco.__version__,
-            "robot_model": hashlib.sha256(Path(robot.mjcf_path).read_bytes()).hexdigest(), "source": _source_digest()}
+    what = {"format": FORMAT, "task": config, "robot": repr(robot), "source": _source_digest(),
+            "robot_model": hashlib.sha256(Path(robot.mjcf_path).read_bytes()).hexdigest(),
+            "versions": {name: _version(name) for name in PLANNING_PACKAGES}}
     return hashlib.sha256(json.dumps(what, sort_keys=True, default=repr).encode()).hexdigest()[:20]
 
 
