@@ -11,7 +11,8 @@ from typing import Any
 _PACKAGES = ("skillforge-robotics", "torch", "rsl-rl-lib", "mujoco", "gymnasium", "pin", "mink", "numpy", "rerun-sdk")
 
 
-def _version(package: str) -> str:
+def package_version(package: str) -> str:
+    """The installed version of ``package``, or unknown."""
     try:
         return version(package)
     except PackageNotFoundError:
@@ -33,5 +34,5 @@ def source_commit() -> str:
 
 def provenance() -> dict[str, Any]:
     """Plain data for a run directory and a checkpoint: package versions, the commit, Python and the platform."""
-    return {"versions": {package: _version(package) for package in _PACKAGES}, "commit": source_commit(),
+    return {"versions": {package: package_version(package) for package in _PACKAGES}, "commit": source_commit(),
             "python": platform.python_version(), "platform": platform.platform()}

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from skillforge.disk_cache import cache_folder, read_arrays, write_arrays
+from skillforge.provenance import package_version
 
 if TYPE_CHECKING:
     from skillforge.tasks.tile.env import TileEnv
@@ -32,15 +33,6 @@ PLANNING_SOURCES = ("tasks/tile/env.py", "tasks/tile/expert.py", "tasks/tile/sta
                     "skillforge/ik.py", "skillforge/controller.py", "skillforge/scene.py")
 PLANNING_PACKAGES = ("mujoco", "mink", "pin", "daqp", "qpsolvers", "numpy")  # the IK's answers depend on them
 FORMAT = 1
-
-
-def _version(package: str) -> str:
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        return version(package)
-    except PackageNotFoundError:
-        return ""
 
 
 def _source_digest() -> str:
@@ -61,7 +53,7 @@ def plan_key(env: TileEnv) -> str:
     robot = env.robot.description
     what = {"format": FORMAT, "task": config, "robot": repr(robot), "source": _source_digest(),
             "robot_model": hashlib.sha256(Path(robot.mjcf_path).read_bytes()).hexdigest(),
-            "versions": {name: _version(name) for name in PLANNING_PACKAGES}}
+            "versions": {name: package_version(name) for name in PLANNING_PACKAGES}}
     return hashlib.sha256(json.dumps(what, sort_keys=True, default=repr).encode()).hexdigest()[:20]
 
 

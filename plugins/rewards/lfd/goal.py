@@ -124,7 +124,7 @@ class TranslatedDemos:
         """A goal translated before, by this process or another (``skillforge.disk_cache``)."""
         if self._disk is None:
             return None
-        stored = read_arrays(self._disk / f"{key[0].hex()}-{int(key[1])}.npz")
+        stored = read_arrays(self._entry(key))
         if stored is None or ("images" in stored) != key[1]:
             return None
         images = torch.from_numpy(stored["images"]).to(self.device) if key[1] else None
@@ -135,7 +135,10 @@ class TranslatedDemos:
             arrays = {"features": goal.features.cpu().numpy()}
             if goal.images is not None:
                 arrays["images"] = goal.images.cpu().numpy()
-            write_arrays(self._disk / f"{key[0].hex()}-{int(key[1])}.npz", arrays)
+            write_arrays(self._entry(key), arrays)
+
+    def _entry(self, key: tuple[bytes, bool]) -> Path:
+        return self._disk / f"{key[0].hex()}-{int(key[1])}.npz"
 
     @torch.no_grad()
     def _translate(self, first_frame: np.ndarray, images: bool) -> Goal:
