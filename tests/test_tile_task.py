@@ -32,6 +32,31 @@ def _seat(task, offset=(0.0, 0.0), tilt_deg: float = 0.0, lift: float = 0.001) -
     task._release()
 
 
+def test_open_beyond_empties_the_three_cells_the_tile_slides_over_and_no_others():
+    """By default only the target is empty; with task.grid.open_beyond the cells beyond it along the way in are too,
+    on the side the tile slides up toward (it is levelled over them), and they collide with nothing."""
+    from skillforge.tasks.tile.expert import thread_axis_yaw
+
+    for open_beyond in (False, True):
+        env = make_env("tile", "task.views.render=false", f"task.grid.open_beyond={str(open_beyond).lower()}")
+        task = env.unwrapped
+        env.reset(seed=3)
+        empty = {cell for cell, g in task.world.installed.items() if task.model.geom_rgba[g, 3] == 0}
+        assert all(task.model.geom_contype[task.world.installed[c]] == 0 for c in empty)
+        target = task.layout.target
+        if not open_beyond:
+            assert empty == {target}
+            continue
+        assert len(empty) == 4 and target in empty
+        cfg, layout = task.config, task.layout
+        way = thread_axis_yaw(layout.cell_center(cfg)[:2]) + np.pi / 2
+        toward = np.array([np.cos(way), np.sin(way)])
+        for cell in empty - {target}:
+            step = layout.cell_center(cfg, cell)[:2] - layout.cell_center(cfg)[:2]
+            assert step @ toward > 0.2, (cell, step, toward)
+        env.close()
+
+
 def test_a_tile_set_down_square_on_the_flanges_is_installed_after_a_second_still(env):
     env.reset(seed=1)
     task = env.unwrapped

@@ -25,6 +25,10 @@ class GridConfig:
                                   "to where it holds a tile up comfortably")
     cells: tuple[int, int] = setting((4, 4), "cells along x and y")
     plenum: float = setting(0.50, "height of the dark structural slab above the flanges (m)")
+    open_beyond: bool = setting(False, "leave the three cells beyond the target along the tile's way in empty too (the "
+                                       "row and column past it not installed yet, as when a ceiling is tiled in "
+                                       "order): the tile is then levelled and squared where the cameras below see "
+                                       "it; by default every neighbour holds a tile and hides that part of the way")
 
 
 @dataclass(kw_only=True)

@@ -54,6 +54,20 @@ class Layout:
                          cfg.grid.height])
 
 
+def empty_cells(cfg: TileTaskConfig, layout: Layout) -> set[tuple[int, int]]:
+    """The cells without an installed tile: the target, and with ``grid.open_beyond`` the three beyond it along the
+    tile's way in (the direction it slides up in, in the grid's frame), over which it is levelled and squared."""
+    cells = {layout.target}
+    if cfg.grid.open_beyond:
+        from skillforge.tasks.tile.expert import thread_axis_yaw
+
+        way = thread_axis_yaw(layout.cell_center(cfg)[:2]) + np.pi / 2 - layout.grid_yaw
+        di, dj = int(np.sign(np.cos(way))), int(np.sign(np.sin(way)))
+        i, j = layout.target
+        cells |= {(i + di, j), (i, j + dj), (i + di, j + dj)}
+    return cells
+
+
 def _local(cfg: TileTaskConfig, cell: tuple[int, int]) -> np.ndarray:
     nx, ny = cfg.grid.cells
     return np.array([(cell[0] - (nx - 1) / 2) * cfg.grid.pitch, (cell[1] - (ny - 1) / 2) * cfg.grid.pitch])
@@ -197,12 +211,14 @@ class World:
         self.hands_mocap = model.body(HANDS).mocapid[0]
 
     def place(self, model: mujoco.MjModel, data: mujoco.MjData, layout: Layout, rng: np.random.Generator) -> None:
-        """The grid where the layout says, its target cell empty, the tile on the stand, the distractors."""
+        """The grid where the layout says, its target cell empty (``empty_cells``), the tile on the stand, the
+        distractors."""
         cfg = self.cfg
         data.mocap_pos[self.ceiling_mocap] = [*layout.grid_offset, cfg.grid.height]
         data.mocap_quat[self.ceiling_mocap] = [np.cos(layout.grid_yaw / 2), 0.0, 0.0, np.sin(layout.grid_yaw / 2)]
+        empty_ones = empty_cells(cfg, layout)
         for k, (cell, geom) in enumerate(self.installed.items()):
-            empty = cell == layout.target
+            empty = cell in empty_ones
             model.geom_rgba[geom] = [0, 0, 0, 0] if empty else self.installed_rgba[k]
             model.geom_contype[geom] = model.geom_conaffinity[geom] = 0 if empty else 1
         adr = self.tile_joint.qposadr[0]
