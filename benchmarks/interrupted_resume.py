@@ -1,8 +1,8 @@
 """A PPO run stopped at random moments and resumed each time ends where an uninterrupted one does.
 
 Runs ``skillforge run ARGS learner.max_iterations=N`` once straight, then once more with SIGINT sent at
-``--interrupts`` random moments (after at least one checkpoint), each time going on with the command the
-interrupted run printed. Compares the two final actors tensor by tensor and the metrics of every iteration.
+``--interrupts`` random moments (within an iteration after a random one of the N, spread over the whole run),
+each time going on with the command the interrupted run printed (``--together``: both runs at once). Compares the two final actors tensor by tensor and the metrics of every iteration.
 
     MUJOCO_GL=egl python benchmarks/interrupted_resume.py --iterations 40 --interrupts 5 [--seed 0] [-- ARGS...]
 
@@ -44,11 +44,20 @@ def newest(root: Path) -> Path:
     return max(root.glob("*/*/metrics.jsonl"), key=lambda p: p.stat().st_mtime).parent
 
 
+def pieces_done(root: Path, finished: list[Path]) -> int:
+    """Iterations done so far by the interrupted chain: its finished pieces and the one running."""
+    running = [len(rows(p.parent)) for p in root.glob("*/*/metrics.jsonl") if p.parent not in finished]
+    return sum(len(rows(r)) for r in finished) + max(running, default=0)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--iterations", type=int, default=40)
     parser.add_argument("--interrupts", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0, help="of the moments the interrupts land at")
+    parser.add_argument("--together", action="store_true",
+                        help="run the uninterrupted run at the same time as the interrupted one (each gets about "
+                             "half the machine) instead of before it")
     parser.add_argument("args", nargs="*", help="run overrides (default: PPO on reach, small rollouts)")
     options = parser.parse_args()
     import torch
@@ -56,25 +65,26 @@ def main() -> None:
     args = (options.args or DEFAULT) + [f"learner.max_iterations={options.iterations}", "seed=3"]
     root = Path(tempfile.mkdtemp(prefix="interrupted-resume-"))
     started = time.perf_counter()
-    subprocess.run(cli([*args, f"run.root={root / 'straight'}"]), check=True, capture_output=True)
+    straight_proc = subprocess.Popen(cli([*args, f"run.root={root / 'straight'}"]), stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.DEVNULL)
+    if not options.together:
+        straight_proc.wait()
     straight_s = time.perf_counter() - started
-    straight = newest(root / "straight")
 
     rng = random.Random(options.seed)
+    # the moments: after random iterations spread over the whole run, a random share of an iteration later
+    moments = sorted(rng.sample(range(1, options.iterations - 1), min(options.interrupts, options.iterations - 2)))
     command, landed, runs = cli([*args, f"run.root={root / 'stopped'}"]), 0, []
-    started = time.perf_counter()
-    for k in range(options.interrupts + 1):
+    stopped_started = time.perf_counter()
+    for k in range(len(moments) + 1):
         proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                 start_new_session=True)
-        if k < options.interrupts:  # wait for at least one new iteration, then a random moment
-            deadline = time.monotonic() + 600
-            while time.monotonic() < deadline and proc.poll() is None:
-                done = [len(rows(p.parent)) for p in (root / "stopped").glob("*/*/metrics.jsonl")
-                        if p.parent not in runs]
-                if done and done[0] >= 1:
-                    break
-                time.sleep(0.2)
-            time.sleep(rng.uniform(0.0, 3.0))
+        if k < len(moments):
+            piece_started, begun = time.monotonic(), pieces_done(root / "stopped", runs)
+            while proc.poll() is None and pieces_done(root / "stopped", runs) < moments[k]:
+                time.sleep(0.5)
+            done = max(1, pieces_done(root / "stopped", runs) - begun)
+            time.sleep(rng.uniform(0.0, (time.monotonic() - piece_started) / done))  # within the next iteration
             if proc.poll() is None:
                 os.killpg(proc.pid, signal.SIGINT)
                 landed += 1
@@ -85,14 +95,20 @@ def main() -> None:
             break
         command = [sys.executable, "-m", "skillforge.cli", *shlex.split(resume.group(1))[1:], *args,
                    f"run.root={root / 'stopped'}"]
-    stopped_s = time.perf_counter() - started
+    stopped_s = time.perf_counter() - stopped_started
+    if options.together:
+        straight_proc.wait()
+        straight_s = time.perf_counter() - started
+    if straight_proc.returncode != 0:
+        raise SystemExit(f"the uninterrupted run failed (exit {straight_proc.returncode}); run it alone to see why")
+    straight = newest(root / "straight")
 
     pieced = [r for run in runs for r in rows(run)]
     a = torch.load(straight / "checkpoints" / "latest.pt", weights_only=True)["actor_state_dict"]
     b = torch.load(runs[-1] / "checkpoints" / "latest.pt", weights_only=True)["actor_state_dict"]
     same_weights = a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
-    print(json.dumps({"iterations": options.iterations, "interrupts_landed": landed, "runs": len(runs),
-                      "same_metrics": pieced == rows(straight), "same_weights": bool(same_weights),
+    print(json.dumps({"iterations": options.iterations, "interrupts_landed": landed, "at_iterations": moments,
+                      "runs": len(runs), "same_metrics": pieced == rows(straight), "same_weights": bool(same_weights),
                       "straight_s": round(straight_s, 1), "interrupted_s": round(stopped_s, 1), "root": str(root)}))
 
 
