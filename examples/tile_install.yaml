@@ -7,7 +7,7 @@
 # rest on the webs, which the learned reward cannot tell from seated at 48 px (docs/lab/tile-rl.md, session 4).
 # Training episodes start along the demonstrated way in, first near its end and further back as the policy learns
 # (task.start_spread, task.start_pace=seated: a stage back once half the episodes started near the low end ended
-# in the seat); evaluations start under the cell. The reward follows
+# in the seat, a stage forward again once almost none did); evaluations start under the cell. The reward follows
 # how far along the demonstrations the robot's frame looks (reward.timing=nearest) and pays its changes. The env's
 # success flag is logged, never fed to the learner. The actor sees proprioception (the tool's pose relative to the
 # target cell, the time); the reward sees the camera. Actions move and turn the tool along its own axes, so that

@@ -304,8 +304,9 @@ def test_start_curriculum_moves_the_starts_back_from_the_far_end_at_a_fixed_pace
 
 def test_the_seated_pace_moves_the_starts_back_a_stage_once_half_the_frontier_episodes_end_in_the_seat():
     """task.start_pace=seated: the low end stays while the episodes that start near it do not end in the seat, and
-    moves back one stage once half of the last WINDOW of them do; episodes started further along do not count."""
-    from skillforge.tasks.tile.curriculum import WINDOW, StartCurriculum
+    moves back one stage once half of the last WINDOW of them do, forward again once almost none do; episodes
+    started further along do not count."""
+    from skillforge.tasks.tile.curriculum import FORWARD_RATE, WINDOW, StartCurriculum
 
     curriculum = StartCurriculum(spread=1.0, pace="seated", stage=0.1)
     for _ in range(3 * WINDOW):
@@ -315,9 +316,16 @@ def test_the_seated_pace_moves_the_starts_back_a_stage_once_half_the_frontier_ep
         for k in range(WINDOW):
             curriculum.ended(1.0 - 0.1 * stage, seated=k % 2 == 0)
     assert curriculum.low() == pytest.approx(0.8)
-    for _ in range(3 * WINDOW):
+    for k in range(3 * WINDOW):
         curriculum.ended(0.95, seated=True)  # started further along than a stage from the low end: not counted
-        curriculum.ended(0.85, seated=False)
+        curriculum.ended(0.85, seated=k % 4 == 0)  # a quarter seated: between the two rates, the low end stays
+    assert curriculum.low() == pytest.approx(0.8)
+    for k in range(WINDOW):
+        curriculum.ended(0.85, seated=k < FORWARD_RATE * WINDOW)  # almost none seated: a stage forward again
+    assert curriculum.low() == pytest.approx(0.9)
+    for _ in range(2 * WINDOW):
+        curriculum.ended(0.95, seated=True)
+        curriculum.ended(0.95, seated=False)  # half seated: back to 0.8
     assert curriculum.low() == pytest.approx(0.8)
     bounded = StartCurriculum(spread=1.0, episodes=100, pace="seated", stage=0.5)  # never faster than the fixed pace
     for _ in range(WINDOW):

@@ -6,7 +6,9 @@ the least is left to do, and moves back to 0 at one of two paces:
 
 - ``episodes``: at a fixed pace, over the env's first ``task.start_curriculum`` episodes;
 - ``seated``: a stage (``task.start_stage`` of the way) at a time, once at least half of the last
-  ``WINDOW`` episodes that started within a stage of the low end ended in the seat (``task.release=seat``). A
+  ``WINDOW`` episodes that started within a stage of the low end ended in the seat (``task.release=seat``), and a
+  stage forward again once at most ``FORWARD_RATE`` of them did (so that a lucky window, which a policy seating a
+  third of them passes about one time in six, does not ratchet the starts back past what it can do). A
   seat ends the segment, so this is the episode's end that the learner already sees as its done flag; the env's
   success flag (installed and still) is never read. With ``task.start_curriculum`` too, the low end never moves
   faster than the fixed pace would.
@@ -24,6 +26,7 @@ import numpy as np
 
 WINDOW = 16  # frontier episodes judged together
 RATE = 0.5  # the share of them that must have ended in the seat before the low end moves back
+FORWARD_RATE = 0.125  # at most this share of them seated: the low end moves forward a stage again
 
 
 @dataclass
@@ -55,8 +58,13 @@ class StartCurriculum:
         if self.pace != "seated" or share > self.low() + self.stage:
             return
         self.frontier.append(bool(seated))
-        if len(self.frontier) == WINDOW and sum(self.frontier) >= RATE * WINDOW and self.low() > 0:
+        if len(self.frontier) < WINDOW:
+            return
+        if sum(self.frontier) >= RATE * WINDOW and self.low() > 0:
             self.stages += 1
+            self.frontier.clear()
+        elif sum(self.frontier) <= FORWARD_RATE * WINDOW and self.stages > 0:
+            self.stages -= 1
             self.frontier.clear()
 
     def state(self) -> dict[str, Any]:
