@@ -19,11 +19,14 @@ import torch
 
 from skillforge.testing import make_env
 
-REWARDS = {
-    "tile_oracle": [],
-    "feature_tracking": ["reward.translator=pretrained:tile-translator", "reward.from_stroke=thread"],
-    "image_tracking": ["reward.translator=pretrained:tile-translator", "reward.from_stroke=thread"],
-    "lfd": ["reward.translator=pretrained:tile-translator", "reward.from_stroke=thread", "reward.image_weight=0.1"],
+TRANSLATOR = ["reward.translator=pretrained:tile-translator", "reward.from_stroke=thread"]
+REWARDS = {  # label: the reward's overrides
+    "tile_oracle": ["reward=tile_oracle"],
+    "feature_tracking": ["reward=feature_tracking", *TRANSLATOR],
+    "image_tracking": ["reward=image_tracking", *TRANSLATOR],
+    "lfd": ["reward=lfd", *TRANSLATOR, "reward.image_weight=0.1"],
+    "lfd, timing=nearest (examples/tile_install.yaml)": ["reward=lfd", *TRANSLATOR, "reward.image_weight=0.005",
+                                                         "reward.timing=nearest", "reward.difference=true"],
 }
 SEGMENT = ["task.start=under_cell", "task.release=at_end", "task.context_pool=4"]
 
@@ -51,7 +54,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     torch.set_num_threads(1)  # as in the learners' env workers (plugins/learners/policies/workers.py)
-    envs = {name: make_env("tile", f"reward={name}", *SEGMENT, f"task.max_steps={args.steps}", *extra)
+    envs = {name: make_env("tile", *SEGMENT, f"task.max_steps={args.steps}", *extra)
             for name, extra in REWARDS.items()}
     for env in envs.values():  # plan the pooled contexts and translate their goals once
         time_round(env, 4, 1)

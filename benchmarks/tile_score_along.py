@@ -13,6 +13,7 @@ the arm's kinematics and the camera's calibration could on a real robot). The co
 goals are translated from, is always as rendered.
 
     MUJOCO_GL=egl python benchmarks/tile_score_along.py --seeds 30000:30004 [--robot shown|hidden|masked]
+    MUJOCO_GL=egl python benchmarks/tile_score_along.py --translator RUN task.grid.open_beyond=true
 """
 
 from __future__ import annotations
@@ -82,8 +83,9 @@ def main() -> None:
     parser.add_argument("--translator", default="pretrained:tile-translator")
     parser.add_argument("--untrained", action="store_true", help="an untrained translator of the same shape")
     parser.add_argument("--image-weight", type=float, default=0.005, help="as examples/tile_install.yaml")
+    parser.add_argument("overrides", nargs="*", help="more task overrides (task.grid.open_beyond=true)")
     args = parser.parse_args()
-    env = make_env("tile", *SEGMENT)
+    env = make_env("tile", *SEGMENT, *args.overrides)
     task = env.unwrapped
     reward = TrackingReward(TrackingRewardConfig(translator=args.translator, from_stroke="thread", timing="nearest",
                                                  image_weight=args.image_weight, untrained=args.untrained))
