@@ -28,7 +28,9 @@ class GridConfig:
     open_beyond: bool = setting(False, "leave the three cells beyond the target along the tile's way in empty too (the "
                                        "row and column past it not installed yet, as when a ceiling is tiled in "
                                        "order): the tile is then levelled and squared where the cameras below see "
-                                       "it; by default every neighbour holds a tile and hides that part of the way")
+                                       "it; by default every neighbour holds a tile and hides that part of the way. "
+                                       "The translation judge finds the target by its one empty cell, so it cannot "
+                                       "grade translators in this grid")
 
 
 @dataclass(kw_only=True)
