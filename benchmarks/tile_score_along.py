@@ -53,25 +53,25 @@ class ArmFrames:
         self.arm = np.array(sorted(task._robot_geoms))
         self.tile = np.flatnonzero(task.model.geom_bodyid == task.model.body(TILE).id)
 
-    def tile_pixels(self) -> int:
-        """How many pixels of the held tile the camera sees (segmentation, the arm drawn as rendered)."""
+    def _pixels_of(self, geoms: np.ndarray) -> np.ndarray:
+        """Which pixels show one of ``geoms`` (a segmentation render, drawn as the frame is)."""
         task = self.task
         self.renderer.enable_segmentation_rendering()
         self.renderer.update_scene(task.data, camera=task.view, scene_option=self.option)
         ids, types = np.moveaxis(self.renderer.render(), -1, 0)
         self.renderer.disable_segmentation_rendering()
-        return int(np.sum((types == mujoco.mjtObj.mjOBJ_GEOM) & np.isin(ids, self.tile)))
+        return (types == mujoco.mjtObj.mjOBJ_GEOM) & np.isin(ids, geoms)
+
+    def tile_pixels(self) -> int:
+        """How many pixels of the held tile the camera sees."""
+        return int(self._pixels_of(self.tile).sum())
 
     def __call__(self) -> np.ndarray:
         task = self.task
         self.renderer.update_scene(task.data, camera=task.view, scene_option=self.option)
         frame = self.renderer.render().copy()
         if self.robot == "masked":
-            self.renderer.enable_segmentation_rendering()
-            self.renderer.update_scene(task.data, camera=task.view)
-            ids, types = np.moveaxis(self.renderer.render(), -1, 0)
-            self.renderer.disable_segmentation_rendering()
-            frame[(types == mujoco.mjtObj.mjOBJ_GEOM) & np.isin(ids, self.arm)] = MASK_GREY
+            frame[self._pixels_of(self.arm)] = MASK_GREY
         return frame
 
 
