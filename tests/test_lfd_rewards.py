@@ -9,6 +9,7 @@ from skillforge.env_factory import build_env
 from skillforge.errors import ConfigError
 from skillforge.plugin_manager import load_plugins
 from skillforge.plugins.learners.context_translation.checkpoint import read_translator_file
+from skillforge.plugins.learners.context_translation.images import frames_to_tensor
 from skillforge.plugins.learners.context_translation.plugin import translator_file
 from skillforge.plugins.learners.context_translation.sequences import from_payload
 from skillforge.plugins.rewards.lfd.config import FeatureTrackingConfig, ImageTrackingConfig, LfdConfig
@@ -220,3 +221,21 @@ def test_timing_nearest_scores_how_far_along_the_demonstrations_a_frame_looks_wh
     changes.start_episode(first, 80)
     changes.observe_start({}, frames[2])
     assert changes.score({}, frames[24], 1) == pytest.approx(late - early, abs=1e-6)
+
+
+def test_the_fast_step_path_computes_the_equations_of_the_eager_networks(demo):
+    """encode runs a frozen copy of the encoder and timing=nearest's image distances use one product with the goal's
+    frames: both must give what the eager encoder and eq. (9)'s mean squared pixel difference give."""
+    first, frames = demo
+    reward = TrackingReward(LfdConfig(translator=SHIPPED, image_weight=0.005, timing="nearest"))
+    reward.start_episode(first, 80)
+    image = frames_to_tensor(frames[12], "cpu")
+    eager = reward.demos.model.encoder(image[None])[0][0]
+    torch.testing.assert_close(reward.demos.encode(image), eager, atol=1e-5, rtol=1e-5)
+    goal = reward.goal
+    distance = (torch.mean((goal.features - eager) ** 2, dim=1)
+                + 0.005 * torch.mean((goal.images - image) ** 2, dim=(1, 2, 3)))
+    above = distance - distance.min()
+    weights = torch.softmax(-above / (0.1 * float(above.mean())), dim=0)
+    expected = float(weights @ torch.linspace(0.0, 1.0, goal.frames))
+    assert reward.score({}, frames[12], 1) == pytest.approx(expected, abs=1e-4)

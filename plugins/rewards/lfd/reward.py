@@ -53,10 +53,16 @@ class TrackingReward:
         self.horizon = 1
         self.last_terms: dict[str, float] = {}  # the step's feature and image terms, before weighting
         self._previous: float | None = None  # the last step's tracking score (reward.difference)
+        self._goal_pixels: tuple[torch.Tensor, torch.Tensor] | None = None  # the goal's frames flat, their |g|^2
+        self._shares = torch.zeros(1)  # each goal frame's share of the way (timing=nearest)
 
     # ---- ObservationReward ----------------------------------------------------------------------
     def start_episode(self, first_observation: Any, max_steps: int) -> None:
         self.goal = self.demos.goal(self._frame(first_observation), images=self.config.image_weight > 0)
+        if self.goal.images is not None:  # timing=nearest's distances to every goal frame, one product a step
+            flat = self.goal.images.reshape(self.goal.frames, -1)
+            self._goal_pixels = (flat, (flat * flat).sum(dim=1))
+        self._shares = torch.linspace(0.0, 1.0, self.goal.frames)
         self.horizon = max(1, int(max_steps))
         self._previous: float | None = None
 
@@ -103,13 +109,14 @@ class TrackingReward:
         if c.feature_weight:
             z = self.demos.encode(image)
             distance += c.feature_weight * torch.mean((self.goal.features - z) ** 2, dim=1)
-        if c.image_weight:
-            distance += c.image_weight * torch.mean((self.goal.images - image) ** 2, dim=(1, 2, 3))
+        if c.image_weight:  # |g - x|^2 = |g|^2 - 2 g.x + |x|^2: one product with the goal's frames, no copies of them
+            flat, norms = self._goal_pixels
+            x = image.reshape(-1)
+            distance += c.image_weight * (norms - 2.0 * (flat @ x) + x @ x) / x.numel()
         above = distance - distance.min()
         weights = torch.softmax(-above / (c.nearest_temperature * float(above.mean()) + 1e-12), dim=0)
-        share = torch.linspace(0.0, 1.0, self.goal.frames)
         self.last_terms = {"distance": float(distance.min())}
-        return float(weights @ share)
+        return float(weights @ self._shares)
 
     # ---- helpers --------------------------------------------------------------------------------
     def goal_index(self, step: int) -> int:
