@@ -1,10 +1,11 @@
 """What a learned reward costs beside an env step: the issue's budget is 25 % of the step.
 
-The same seeds and actions are stepped with each reward in the learned tile segment; a step's time is measured
-around ``env.step`` and the reward's share is (step with it - step with tile_oracle) / step with tile_oracle,
-as the median over ``--repeats`` interleaved rounds (this machine is noisy), with torch on one thread as in
-the learners' env workers. The episode start (one translation
-of every demonstration frame, then cached per context) is reported apart.
+The same seeds and actions are stepped with each reward in the learned tile segment, with torch on one thread as
+in the learners' env workers. Two measures, each the median over ``--repeats`` interleaved rounds (this machine is
+noisy): the reward's own time inside the steps (``env.reward``, timed in place) over the rest of those steps,
+which does not depend on another env's timing; and, as before, (step with it - step with tile_oracle) / step with
+tile_oracle, which does and moves by tens of percent between runs here. The episode start (one translation of
+every demonstration frame, then cached per context) is reported apart.
 
     python benchmarks/reward_cost.py --steps 80 --episodes 3 --repeats 5
 """
@@ -31,9 +32,27 @@ REWARDS = {  # label: the reward's overrides
 SEGMENT = ["task.start=under_cell", "task.release=at_end", "task.context_pool=4"]
 
 
-def time_round(env, episodes: int, steps: int) -> tuple[float, float]:
-    """Median seconds per step and per reset over ``episodes`` episodes of random actions."""
+class RewardClock:
+    """Times every call of an env's ``reward`` in place (the step calls it once, with the step's observation)."""
+
+    def __init__(self, env) -> None:
+        self.seconds = 0.0
+        base, inner = env.unwrapped, env.unwrapped.reward
+
+        def timed(*args, **kwargs):
+            t = time.perf_counter()
+            try:
+                return inner(*args, **kwargs)
+            finally:
+                self.seconds += time.perf_counter() - t
+        base.reward = timed
+
+
+def time_round(env, episodes: int, steps: int, clock: RewardClock) -> tuple[float, float, float]:
+    """Median seconds per step and per reset over ``episodes`` episodes of random actions, and the reward's share
+    of the steps' time (its seconds inside them over the rest)."""
     step_times, reset_times = [], []
+    in_steps = 0.0
     rng = np.random.default_rng(0)
     for k in range(episodes):
         t = time.perf_counter()
@@ -41,10 +60,13 @@ def time_round(env, episodes: int, steps: int) -> tuple[float, float]:
         reset_times.append(time.perf_counter() - t)
         for _ in range(steps):
             action = rng.uniform(-1, 1, 7).astype(np.float32)
+            before = clock.seconds
             t = time.perf_counter()
             env.step(action)
             step_times.append(time.perf_counter() - t)
-    return float(np.median(step_times)), float(np.median(reset_times))
+            in_steps += clock.seconds - before
+    total = float(np.sum(step_times))
+    return float(np.median(step_times)), float(np.median(reset_times)), in_steps / max(total - in_steps, 1e-12)
 
 
 def main() -> None:
@@ -56,20 +78,24 @@ def main() -> None:
     torch.set_num_threads(1)  # as in the learners' env workers (plugins/learners/policies/workers.py)
     envs = {name: make_env("tile", *SEGMENT, f"task.max_steps={args.steps}", *extra)
             for name, extra in REWARDS.items()}
-    for env in envs.values():  # plan the pooled contexts and translate their goals once
-        time_round(env, 4, 1)
-    rounds: dict[str, list[tuple[float, float]]] = {name: [] for name in envs}
+    clocks = {name: RewardClock(env) for name, env in envs.items()}
+    for name, env in envs.items():  # plan the pooled contexts and translate their goals once
+        time_round(env, 4, 1, clocks[name])
+    rounds: dict[str, list[tuple[float, float, float]]] = {name: [] for name in envs}
     for _ in range(args.repeats):
         for name, env in envs.items():
-            rounds[name].append(time_round(env, args.episodes, args.steps))
-    base = [step for step, _ in rounds["tile_oracle"]]
-    print("| reward | step (ms, median) | reward's share of a step | reset (ms, median, cached goals) |")
-    print("|---|---|---|---|")
+            rounds[name].append(time_round(env, args.episodes, args.steps, clocks[name]))
+    base = [step for step, _, _ in rounds["tile_oracle"]]
+    print("| reward | step (ms, median) | reward's time over the rest of its steps | step against tile_oracle's "
+          "| reset (ms, median, cached goals) |")
+    print("|---|---|---|---|---|")
     for name, values in rounds.items():
-        steps = [step for step, _ in values]
-        share = float(np.median([(s - b) / b for s, b in zip(steps, base, strict=True)]))
-        reset = float(np.median([r for _, r in values]))
-        print(f"| {name} | {np.median(steps) * 1000:.2f} | {share * 100:+.1f} % | {reset * 1000:.1f} |")
+        steps = [step for step, _, _ in values]
+        against = float(np.median([(s - b) / b for s, b in zip(steps, base, strict=True)]))
+        inside = float(np.median([share for _, _, share in values]))
+        reset = float(np.median([r for _, r, _ in values]))
+        print(f"| {name} | {np.median(steps) * 1000:.2f} | {inside * 100:.1f} % | {against * 100:+.1f} % "
+              f"| {reset * 1000:.1f} |")
 
 
 if __name__ == "__main__":
