@@ -153,6 +153,26 @@ def load_preset(registry: Registry, chosen: dict[str, Any], name: str) -> dict[s
     return data
 
 
+def declared_defaults(registry: Registry, chosen: dict[str, Any]) -> dict[str, Any]:
+    """What the chosen task declares for the chosen learner (``registrar.add(..., learner_defaults=FOLDER)``:
+    ``FOLDER/<learner>.yaml``): a partial config laid over the components' own defaults and under everything else
+    (a config file, ``preset=``, the command line). Its ``select`` picks components not chosen otherwise (the reward
+    the task trains that learner with). ``preset=NAME`` replaces it and ``preset=none`` leaves it out, so a paper's
+    preset stays the paper's."""
+    if not chosen.get("task") or not chosen.get("learner"):
+        return {}
+    task, learner = registry.get("task", chosen["task"]), registry.get("learner", chosen["learner"])
+    folder = task.defaults.get("learner_defaults")
+    file = Path(folder) / f"{learner.name}.yaml" if folder else None
+    if file is None or not file.is_file():
+        return {}
+    data = yaml.safe_load(file.read_text()) or {}
+    for kind, component in (data.get("select") or {}).items():
+        if not chosen.get(kind):
+            chosen[kind] = component
+    return data
+
+
 def upgrade_section(spec: ComponentSpec, section: dict[str, Any]) -> dict[str, Any]:
     """A stored section in the component's current layout: ``registrar.add(..., upgrade=fn)`` maps what an older
     version wrote (flat keys that are now nested, renamed keys) onto today's keys; without one it is unchanged."""
@@ -303,7 +323,9 @@ def compose(registry: Registry, overrides: list[str], base_config: dict[str, Any
     for kind, name in chosen.items():
         if name is not None and not isinstance(name, str):
             raise ConfigError(f"select.{kind}={name!r} is no component name; give a name (skillforge list {kind}s)")
-    preset = load_preset(registry, chosen, cli.pop("preset")) if "preset" in cli else {}
+    preset_name = cli.pop("preset", None)
+    preset = load_preset(registry, chosen, preset_name) if preset_name not in (None, "none") else {}
+    declared = declared_defaults(registry, chosen) if preset_name is None else {}
     selection, specs = _select(registry, chosen, need_learner)
     for short, full in shorthands(specs).items():
         if short in cli:
@@ -318,6 +340,12 @@ def compose(registry: Registry, overrides: list[str], base_config: dict[str, Any
     for name, cls in classes.items():
         base[name] = OmegaConf.structured(cls)
     OmegaConf.set_struct(base, True)
+    if declared:
+        try:
+            base = OmegaConf.merge(base, OmegaConf.create({k: v for k, v in declared.items() if k != "select"}))  # type: ignore[assignment]
+        except OmegaConfBaseException as exc:
+            raise ConfigError(f"task '{selection['task']}' declares {selection['learner']} defaults that do not fit: "
+                              f"{str(exc).splitlines()[0]}") from exc
     if file_layer:
         stored = {k: v for k, v in file_layer.items() if k in classes or k == "seed"}
         for kind in SELECTORS:  # a section whose component is re-selected starts from defaults

@@ -207,3 +207,24 @@ def test_ppo_raises_the_return_on_reach_within_a_few_iterations(tmp_path, capsys
                   "learner.critic.hidden_dims=[64,64]", "seed=3", f"run.root={tmp_path}")
     returns = [r["mean_reward"] for r in metric_rows(run)]
     assert sum(returns[-3:]) / 3 > returns[0] + 0.5, returns
+
+
+def test_the_grasp_task_declares_what_ppo_trains_with_and_everything_else_sits_above_it(tmp_path):
+    """task=grasp learner=ppo takes tasks/grasp/learner_defaults/ppo.yaml: its reward and keys, under the command
+    line and a config file; preset=paper replaces it, preset=none leaves it out, another learner never sees it."""
+    registry = load_plugins().registry
+    cfg = compose(registry, ["task=grasp", "learner=ppo"])
+    assert cfg.selection["reward"] == "shaped_lift"
+    assert (cfg.task.objects.count, cfg.task.cameras.wrist, cfg.learner.actor.image_encoder) == (1, True, "keypoints")
+    assert cfg.learner.algorithm.learning_rate == 5e-4
+    mine = compose(registry, ["task=grasp", "learner=ppo", "reward=sparse_lift", "task.objects.count=3"])
+    assert (mine.selection["reward"], mine.task.objects.count, mine.task.cameras.wrist) == ("sparse_lift", 3, True)
+    stored = tmp_path / "config.yaml"
+    stored.write_text(compose(registry, ["task=grasp", "learner=ppo", "preset=none"]).to_yaml())
+    again = compose(registry, [f"config={stored}"])  # a run's config.yaml is a config file: it is kept as written
+    assert (again.selection["reward"], again.task.objects.count, again.task.cameras.wrist) == ("sparse_lift", 5, False)
+    paper = compose(registry, ["task=grasp", "preset=paper"])
+    assert (paper.selection["reward"], paper.task.objects.count, paper.learner.algorithm.learning_rate) == (
+        "sparse_lift", 5, 4e-4)
+    dagger = compose(registry, ["task=grasp", "learner=dagger"])
+    assert (dagger.selection["reward"], dagger.task.objects.count) == ("sparse_lift", 5)

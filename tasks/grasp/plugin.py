@@ -25,4 +25,5 @@ def skillforge_register_tasks(registrar) -> None:
 
     registrar.add("grasp", make_grasp, GraspConfig, "pick an object out of a tray with a top-down grasp and lift it",
                   robot="iiwa14", reward="sparse_lift", gym_id="skillforge/Grasp-v0",
-                  presets=Path(__file__).parent / "presets", upgrade=upgrade)
+                  presets=Path(__file__).parent / "presets", learner_defaults=Path(__file__).parent / "learner_defaults",
+                  upgrade=upgrade)
