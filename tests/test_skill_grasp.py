@@ -29,9 +29,10 @@ def test_scripted_pick_into_the_bin_with_a_retry(tmp_path, capsys):
 
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory) -> Path:
-    """A one-iteration ppo run at the default camera: an untrained policy, but a real checkpoint."""
+    """A one-iteration ppo run at the task's default camera (preset=none: not the views the task declares for ppo):
+    an untrained policy, but a real checkpoint."""
     root = tmp_path_factory.mktemp("trained")
-    assert main(["run", "task=grasp", "learner=ppo", "learner.num_envs=1", "learner.rollout_steps=20",
+    assert main(["run", "task=grasp", "learner=ppo", "preset=none", "learner.num_envs=1", "learner.rollout_steps=20",
                  "learner.max_iterations=1", "learner.eval_episodes=0", "learner.subprocess_envs=false",
                  "learner.progress=false", "trace=false", f"run.root={root}"]) == 0
     (summary,) = root.rglob("summary.json")
