@@ -26,9 +26,9 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
-from bench_grasp_throughput import load_kuka_diverse_object_env  # noqa: E402
+from bench_grasp_throughput import load_kuka_diverse_object_env
 
-from skillforge.eval_report import wilson_interval  # noqa: E402
+from skillforge.eval_report import wilson_interval
 
 OURS = {  # label: task overrides
     "ours, 5 random objects (task default)": [],
