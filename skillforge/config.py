@@ -155,10 +155,10 @@ def load_preset(registry: Registry, chosen: dict[str, Any], name: str) -> dict[s
 
 def declared_defaults(registry: Registry, chosen: dict[str, Any]) -> dict[str, Any]:
     """What the chosen task declares for the chosen learner (``registrar.add(..., learner_defaults=FOLDER)``:
-    ``FOLDER/<learner>.yaml``): a partial config laid over the components' own defaults and under everything else
-    (a config file, ``preset=``, the command line). Its ``select`` picks components not chosen otherwise (the reward
-    the task trains that learner with). ``preset=NAME`` replaces it and ``preset=none`` leaves it out, so a paper's
-    preset stays the paper's."""
+    ``FOLDER/<learner>.yaml``): a partial config laid over the components' own defaults, under the command line. Its
+    ``select`` picks components not chosen otherwise (the reward the task trains that learner with). A config file
+    (``config=``, a stored run's) is read as it is written, without it: an older run's file may lack keys that this
+    would fill. ``preset=NAME`` replaces it and ``preset=none`` leaves it out, so a paper's preset stays the paper's."""
     if not chosen.get("task") or not chosen.get("learner"):
         return {}
     task, learner = registry.get("task", chosen["task"]), registry.get("learner", chosen["learner"])
@@ -325,7 +325,7 @@ def compose(registry: Registry, overrides: list[str], base_config: dict[str, Any
             raise ConfigError(f"select.{kind}={name!r} is no component name; give a name (skillforge list {kind}s)")
     preset_name = cli.pop("preset", None)
     preset = load_preset(registry, chosen, preset_name) if preset_name not in (None, "none") else {}
-    declared = declared_defaults(registry, chosen) if preset_name is None else {}
+    declared = declared_defaults(registry, chosen) if preset_name is None and not file_layer else {}
     selection, specs = _select(registry, chosen, need_learner)
     for short, full in shorthands(specs).items():
         if short in cli:

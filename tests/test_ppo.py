@@ -211,7 +211,8 @@ def test_ppo_raises_the_return_on_reach_within_a_few_iterations(tmp_path, capsys
 
 def test_the_grasp_task_declares_what_ppo_trains_with_and_everything_else_sits_above_it(tmp_path):
     """task=grasp learner=ppo takes tasks/grasp/learner_defaults/ppo.yaml: its reward and keys, under the command
-    line and a config file; preset=paper replaces it, preset=none leaves it out, another learner never sees it."""
+    line; a config file is read as written; preset=paper replaces it, preset=none leaves it out, another learner
+    never sees it."""
     registry = load_plugins().registry
     cfg = compose(registry, ["task=grasp", "learner=ppo"])
     assert cfg.selection["reward"] == "shaped_lift"
@@ -223,6 +224,10 @@ def test_the_grasp_task_declares_what_ppo_trains_with_and_everything_else_sits_a
     stored.write_text(compose(registry, ["task=grasp", "learner=ppo", "preset=none"]).to_yaml())
     again = compose(registry, [f"config={stored}"])  # a run's config.yaml is a config file: it is kept as written
     assert (again.selection["reward"], again.task.objects.count, again.task.cameras.wrist) == ("sparse_lift", 5, False)
+    partial = tmp_path / "partial.yaml"  # keys a file leaves out keep the components' defaults, not the declared ones
+    partial.write_text("select: {task: grasp, learner: ppo}\nlearner: {max_iterations: 3}\n")
+    mine = compose(registry, [f"config={partial}"])
+    assert (mine.selection["reward"], mine.task.cameras.wrist, mine.learner.max_iterations) == ("sparse_lift", False, 3)
     paper = compose(registry, ["task=grasp", "preset=paper"])
     assert (paper.selection["reward"], paper.task.objects.count, paper.learner.algorithm.learning_rate) == (
         "sparse_lift", 5, 4e-4)

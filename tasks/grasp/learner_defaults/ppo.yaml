@@ -1,5 +1,5 @@
 # What `skillforge run task=grasp learner=ppo` trains with when nothing else is said: the grasp task declares it
-# (tasks/grasp/plugin.py, learner_defaults=). It sits under a config file and the command line; preset=paper
+# (tasks/grasp/plugin.py, learner_defaults=). It sits under the command line and is not read under config=FILE; preset=paper
 # replaces it (the paper's Table 2 as the paper ran it) and preset=none leaves it out.
 # PPO from scratch, made to learn in the time a user has (docs/lab/ppo-from-scratch.md, session of 23 December):
 # - shaped_lift: the distance to the object every step, then grasp, lift and success, not the sparse lift alone;
