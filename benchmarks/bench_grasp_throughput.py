@@ -65,7 +65,7 @@ class Bench:
 
 
 class OurGraspEnv(Bench):
-    def __init__(self, episodes: int, overrides: list[str]) -> None:
+    def __init__(self, episodes: int, overrides: list[str], seed: int = 0) -> None:
         super().__init__(episodes)
         import skillforge  # noqa: F401  (headless rendering defaults)
         from skillforge.config import compose
@@ -75,7 +75,7 @@ class OurGraspEnv(Bench):
         registry = load_plugins().registry
         self.cfg = compose(registry, ["task=grasp", "learner=scripted", *overrides])
         self.env = build_env(self.cfg)
-        self.env.reset(seed=0)  # seeded once; later resets draw from its generator, as a learner's do
+        self.env.reset(seed=seed)  # seeded once; later resets draw from its generator, as a learner's do
         self.overrides = overrides
 
     def episode(self, rng: np.random.Generator) -> int:
@@ -95,7 +95,7 @@ class OurGraspEnv(Bench):
 
 
 class PybulletKukaDiverseObjectEnv(Bench):
-    def __init__(self, episodes: int) -> None:
+    def __init__(self, episodes: int, num_objects: int = 5, seed: int = 0) -> None:
         super().__init__(episodes)
         import contextlib
         import io
@@ -105,9 +105,10 @@ class PybulletKukaDiverseObjectEnv(Bench):
             env_class = load_kuka_diverse_object_env()  # prints gym's deprecation banner and its current_dir
         # One env for all repeats: its reset rebuilds the whole world, and its __del__ disconnects the
         # default physics client, which would cut off an env made after it.
-        self.env = env_class(renders=False, isDiscrete=False, maxSteps=20, numObjects=5, width=48, height=48)
-        np.random.seed(0)  # it samples objects with numpy's global generator and places them with `random`
-        random.seed(0)
+        self.env = env_class(renders=False, isDiscrete=False, maxSteps=20, numObjects=num_objects, width=48,
+                             height=48)
+        np.random.seed(seed)  # it samples objects with numpy's global generator and places them with `random`
+        random.seed(seed)
 
     def episode(self, rng: np.random.Generator) -> int:
         self.env.reset()
