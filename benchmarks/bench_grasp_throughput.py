@@ -127,8 +127,16 @@ class PybulletKukaDiverseObjectEnv(Bench):
 
 
 def _task_summary(task: Any) -> dict[str, Any]:
-    keys = ("objects", "num_objects", "image_size", "cameras", "max_steps", "control_dt", "pool_size", "pool_episodes")
-    return {k: getattr(task, k) for k in keys}
+    """The keys that set what a step costs, by their dotted names (the grasp config's sections)."""
+    keys = ("objects.set", "objects.count", "objects.pool_size", "objects.pool_episodes", "cameras.image_size",
+            "cameras.count", "cameras.wrist", "max_steps", "control_dt")
+    summary = {}
+    for key in keys:
+        value = task
+        for part in key.split("."):
+            value = getattr(value, part)
+        summary[key] = value
+    return summary
 
 
 def load_kuka_diverse_object_env() -> type:
