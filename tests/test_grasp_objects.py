@@ -142,8 +142,9 @@ def test_sample_draws_distinct_objects_reproducibly():
 
 
 def _every_tool():
-    """The 18 tools of Table 1 and the six of the selection set."""
-    return [*load_object_set("tools_all"), *(load_object_set("tools_select").get(n) for n in SELECTION_TOOLS)]
+    """The 18 tools of Table 1, the six of the selection set, the validation shapes and the held-out tools."""
+    return [*load_object_set("tools_all"), *(load_object_set("tools_select").get(n) for n in SELECTION_TOOLS),
+            *load_object_set("tools_shapes"), *load_object_set("tools_heldout")]
 
 
 def test_every_tool_rests_as_drawn_with_its_exact_mass():

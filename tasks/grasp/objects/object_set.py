@@ -13,10 +13,11 @@ from typing import overload
 import numpy as np
 
 from skillforge.errors import ConfigError
-from skillforge.tasks.grasp.objects import random_objects, tools
+from skillforge.tasks.grasp.objects import random_objects, tools, tools_heldout, tools_shapes
 from skillforge.tasks.grasp.objects.model import ObjectModel
 
-SPECS = ("random", "random_heldout", "tools", "tools_all", "tools_train", "tools_select", "dir:PATH")
+SPECS = ("random", "random_heldout", "tools", "tools_all", "tools_train", "tools_select", "tools_shapes",
+         "tools_heldout", "dir:PATH")
 
 
 class ObjectSet:
@@ -77,7 +78,7 @@ class ObjectSet:
 
 def load_object_set(spec: str, *, seed: int = 0, mesh_scale: float = 1.0, density: float = 600.0,
                     revision: int = 1) -> ObjectSet:
-    """The object set named by ``spec``: random, random_heldout, tools, tools_all, tools_train, tools_select or dir:PATH.
+    """The object set named by ``spec``: one of SPECS (random, random_heldout, the tool sets, or dir:PATH).
 
     ``seed`` and ``revision`` pick the procedural family (random sets only); ``mesh_scale`` (file units to metres) and
     ``density`` (kg/m³, for files that give no mass) apply to ``dir:`` folders only.
@@ -97,6 +98,10 @@ def load_object_set(spec: str, *, seed: int = 0, mesh_scale: float = 1.0, densit
         names = {"tools": tools.TEST_TOOLS, "tools_all": tools.ALL_TOOLS, "tools_train": tools.TRAIN_TOOLS,
                  "tools_select": tools.TRAIN_TOOLS + tools.SELECTION_TOOLS}[spec]
         return ObjectSet(spec, names, tools.tool)
+    if spec == "tools_shapes":
+        return ObjectSet(spec, tools_shapes.SHAPE_TOOLS, tools_shapes.tool)
+    if spec == "tools_heldout":
+        return ObjectSet(spec, tools_heldout.HELDOUT_TOOLS, tools_heldout.tool)
     if spec.startswith("dir:"):
         from skillforge.tasks.grasp.objects.mesh_dir import load_mesh_dir
 
