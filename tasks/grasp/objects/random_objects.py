@@ -3,7 +3,8 @@
 The paper trains on 900 random objects and tests on tools it never saw; indices 0-899 are the training
 set and 900-999 are held out. Objects are built on demand (no files, nothing downloaded): random
 convex hulls, bent bars (L, V, U, Z), branched bars (T, +, F), dumbbells and mallets, blob chains
-and flat plates; revision 2 (``task.objects.random_revision=2``) adds bladed objects, thin blades on compact bodies.
+and flat plates; revision 2 (``task.objects.random_revision=2``) adds bladed objects, thin blades on compact bodies;
+revision 3 adds blades with cranked handles, cranked bars, long flat bodies and hollow frames.
 
 Every object stays graspable by an 88 mm jaw: all bars are at most 50 mm thick, all knobs and blobs at
 most 70 mm across, and a hull's middle dimension is at most 70 mm (it rests on its flat side and shows
@@ -275,6 +276,117 @@ def _bladed(rng: np.random.Generator, colour: _Materials) -> list[GeomPart]:
     return parts
 
 
+def _offset_blade(rng: np.random.Generator, colour: _Materials) -> list[GeomPart]:
+    """A thin flat blade with a handle on a cranked shank: trowels, offset scrapers and spatulas. Revision 3.
+
+    The blade (2-4 mm) lies on the floor and may be wider than the jaw; the handle rises from the shank
+    above the blade's plane and slopes down to rest its far end on the floor, as a trowel lies on a table.
+    """
+    from scipy.spatial import ConvexHull
+
+    length, width = rng.uniform(0.05, 0.15), rng.uniform(0.03, 0.12)
+    thickness = rng.uniform(0.002, 0.004)
+    taper = rng.uniform(0.3, 1.0)  # 1: a rectangle, lower: towards a triangle (the tip narrower than the heel)
+    corners = np.array([(0.0, width / 2), (length, taper * width / 2), (length, -taper * width / 2),
+                        (0.0, -width / 2)])
+    corners += rng.uniform(-0.004, 0.004, corners.shape)
+    blade = plate(corners[ConvexHull(corners).vertices], 0.0, thickness, **colour())
+    radius = rng.uniform(0.009, 0.018)
+    rise = rng.uniform(0.01, 0.045)  # how far the handle's root sits above the blade's plane
+    handle_length = rng.uniform(0.07, min(0.13, 0.25 - length))  # within 30 cm: no scaling thins the blade
+    heel = np.array([rng.uniform(0.0, 0.3) * length, rng.uniform(-0.2, 0.2) * width, thickness])
+    turn = rng.uniform(-0.3, 0.3)  # the handle need not point along the blade
+    back = np.array([-np.cos(turn), np.sin(turn), 0.0])
+    root = heel + back * rng.uniform(0.015, 0.04) + np.array([0.0, 0.0, rise + radius - thickness])
+    end = root + back * handle_length
+    end[2] = radius  # the far end rests on the floor
+    shank_radius = rng.uniform(0.003, 0.006)
+    shank = rod(heel + np.array([0.0, 0.0, shank_radius - thickness]), root, shank_radius, **colour())
+    handle = rod(root, end, radius, kind="capsule" if rng.uniform() < 0.5 else "cylinder", **colour())
+    return [blade, shank, handle]
+
+
+def _cranked(rng: np.random.Generator, colour: _Materials) -> list[GeomPart]:
+    """A long bar with a crank (a short diagonal step to a parallel end) and sometimes a bent claw at the far
+    end: pry bars, goosenecks, offset wrenches, cat's paws. The bars are flat (thin and up to 45 mm wide) or
+    round. Revision 3."""
+    flat = rng.uniform() < 0.5
+    if flat:
+        thickness, width = rng.uniform(0.004, 0.012), rng.uniform(0.012, 0.045)
+    else:
+        thickness = width = rng.uniform(0.01, 0.03)
+
+    def segment(start: np.ndarray, end: np.ndarray, style: dict) -> GeomPart:
+        if not flat:
+            return rod(start + (0, 0, thickness / 2), end + (0, 0, thickness / 2), thickness / 2,
+                       kind="cylinder" if rng.uniform() < 0.5 else "capsule", **style)
+        direction = (end - start) / np.linalg.norm(end - start)
+        a, b = start - direction * width / 2 * 0.6, end + direction * width / 2 * 0.6  # joints overlap
+        return block((a + b) / 2 + (0, 0, thickness / 2), (np.linalg.norm(b - a), width, thickness),
+                     yaw=float(np.arctan2(direction[1], direction[0])), **style)
+
+    style = colour()
+    main = rng.uniform(0.10, 0.24)
+    step = rng.uniform(0.015, 0.05) * rng.choice([-1, 1])
+    step_length = rng.uniform(0.02, 0.05)
+    points = [np.array([0.0, 0.0, 0.0]), np.array([main, 0.0, 0.0]), np.array([main + step_length, step, 0.0]),
+              np.array([main + step_length + rng.uniform(0.02, 0.06), step, 0.0])]
+    parts = [segment(points[i], points[i + 1], style) for i in range(3)]
+    if rng.uniform() < 0.5:  # a claw bent back at the far end
+        bend = rng.choice([-1, 1]) * rng.uniform(np.radians(50), np.radians(120))
+        claw = points[3] + rng.uniform(0.02, 0.05) * np.array([np.cos(bend), np.sin(bend) * np.sign(step), 0.0])
+        parts.append(segment(points[3], claw, style))
+    return parts
+
+
+def _long_flat(rng: np.random.Generator, colour: _Materials) -> list[GeomPart]:
+    """A long flat body 18-30 cm: levels, rules, straightedges, floats and files, sometimes with a grip or a
+    raised block on it (a level's vial). Lying on a face, 2-60 mm tall, 12-70 mm wide. Revision 3."""
+    length = rng.uniform(0.18, SIZE_RANGE[1])
+    width = rng.uniform(0.012, MAX_KNOB)
+    height = rng.uniform(0.002, 0.012) if rng.uniform() < 0.4 else rng.uniform(0.012, 0.06)
+    parts = [block((0.0, 0.0, height / 2), (length, width, height), **colour())]
+    extras = int(rng.integers(0, 3))
+    for _ in range(extras):
+        if rng.uniform() < 0.5:  # a grip along part of it, as wide as the body or narrower
+            grip_length = rng.uniform(0.05, 0.12)
+            x = rng.uniform(-0.5, 0.5) * (length - grip_length)
+            grip_height = rng.uniform(0.008, 0.03)
+            parts.append(block((x, 0.0, height + grip_height / 2 - 0.001),
+                               (grip_length, width * rng.uniform(0.5, 1.0), grip_height), **colour()))
+        else:  # a block on or through it: a vial housing, an end cap
+            size = rng.uniform(0.01, 0.04, 3) * (1.0, 1.0, 0.6)
+            x = rng.uniform(-0.5, 0.5) * length
+            parts.append(block((x, 0.0, min(size[2], height) / 2 + height / 2),
+                               (size[0], min(width, size[1]) + 0.002, max(size[2], height)), **colour()))
+    return parts
+
+
+def _frame(rng: np.random.Generator, colour: _Materials) -> list[GeomPart]:
+    """A hollow frame of 3-4 bars around an empty middle, or 3 bars open on one side (a U): saw frames,
+    squares, guards and brackets. The bars are boxes 5-25 mm thick, the frame 8-28 cm across. Revision 3."""
+    sides = int(rng.integers(3, 5))
+    span, depth = rng.uniform(0.08, 0.28), rng.uniform(0.05, 0.16)
+    if sides == 3 and rng.uniform() < 0.6:  # a triangle (a square's body)
+        corners = np.array([(0.0, 0.0), (span, 0.0), (rng.uniform(0.0, 0.3) * span, depth)])
+        closed = True
+    else:  # a rectangle or trapezoid, closed or open on one side
+        inset = rng.uniform(0.0, 0.25) * span
+        corners = np.array([(0.0, 0.0), (span, 0.0), (span - inset, depth), (inset, depth)])
+        closed = sides == 4 or rng.uniform() < 0.3
+    height = rng.uniform(0.005, 0.025)
+    parts = []
+    count = len(corners) if closed else len(corners) - 1
+    for i in range(count):
+        a, b = corners[i], corners[(i + 1) % len(corners)]
+        thickness = rng.uniform(0.006, 0.025)
+        direction = (b - a) / np.linalg.norm(b - a)
+        a, b = a - direction * thickness / 2, b + direction * thickness / 2
+        parts.append(block((*((a + b) / 2), height / 2), (np.linalg.norm(b - a), thickness, height),
+                           yaw=float(np.arctan2(direction[1], direction[0])), **colour()))
+    return parts[:4]
+
+
 _SIDES = ((1.0, 0.0, 0.0, 0.0), (np.sqrt(0.5), np.sqrt(0.5), 0.0, 0.0), (np.sqrt(0.5), 0.0, np.sqrt(0.5), 0.0))
 
 
@@ -290,19 +402,27 @@ def _quat_mul(a: tuple[float, ...], b: tuple[float, ...]) -> tuple[float, float,
 FAMILIES: dict[str, float] = {"hull": 0.3, "chain": 0.2, "branch": 0.15, "dumbbell": 0.15, "cluster": 0.1,
                               "flat": 0.1}
 BLADED_SHARE = 0.15  # revision 2: bladed objects, the other families scaled down to make room
-REVISIONS = (1, 2)
+# Revision 3: revision 1 and four shapes its families barely draw (no bladed objects: revision 2's lowered
+# the scissors), the others scaled down to make room.
+SHAPE_SHARES: dict[str, float] = {"offset_blade": 0.09, "cranked": 0.09, "long_flat": 0.09, "frame": 0.09}
+REVISIONS = (1, 2, 3)
 BUILDERS: dict[str, Callable[[np.random.Generator, _Materials], list[GeomPart]]] = {
     "hull": _hull, "chain": _chain, "branch": _branch, "dumbbell": _dumbbell, "cluster": _cluster,
-    "flat": _flat, "bladed": _bladed,
+    "flat": _flat, "bladed": _bladed, "offset_blade": _offset_blade, "cranked": _cranked, "long_flat": _long_flat,
+    "frame": _frame,
 }
 
 
 def family_shares(revision: int) -> dict[str, float]:
     """Each family's share of the objects. Revision 1 is the family every result before bladed objects used;
     revision 2 adds thin blades on compact bodies (the parts of revision 1 are all at least 5 mm thick and
-    12 mm wide, so a student never had to read an axis from a line 1-2 px wide)."""
+    12 mm wide, so a student never had to read an axis from a line 1-2 px wide); revision 3 adds offset blades,
+    cranked bars, long flat bodies and hollow frames to revision 1."""
     if revision == 1:
         return FAMILIES
     if revision == 2:
         return {**{name: share * (1.0 - BLADED_SHARE) for name, share in FAMILIES.items()}, "bladed": BLADED_SHARE}
+    if revision == 3:
+        rest = 1.0 - sum(SHAPE_SHARES.values())
+        return {**{name: share * rest for name, share in FAMILIES.items()}, **SHAPE_SHARES}
     raise ValueError(f"unknown random family revision {revision}; valid: {', '.join(map(str, REVISIONS))}")
