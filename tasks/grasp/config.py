@@ -20,15 +20,16 @@ class ObjectsConfig:
 
     SHORTHAND: ClassVar[str] = "set"  # task.objects=tools means task.objects.set=tools
 
-    set: str = setting("random", "object set: random, random_heldout, tools, tools_all, tools_train, tools_select or "
-                              "dir:PATH")
+    set: str = setting("random", "object set: random, random_heldout, tools, tools_all, tools_train, tools_select, "
+                              "tools_shapes, tools_heldout or dir:PATH")
     count: int = setting(5, "objects from the set dropped into the tray", at_least=1)
     distractors: int = setting(0, "extra objects from the 'random' set; lifting one does not count as success", at_least=0)
     mesh_scale: float = setting(1.0, "dir: sets only: mesh file units to metres", above=0)
     density: float = setting(600.0, "dir: sets only: kg/m^3 for files that give no mass", above=0)
     family_seed: int = setting(0, "which procedural family the random sets are")
     random_revision: int = setting(1, "the random family's revision: 1 as every result before it, 2 adds bladed objects "
-                                   "(thin blades on compact bodies)")
+                                   "(thin blades on compact bodies), 3 adds offset blades, cranked bars, long flat "
+                                   "bodies and hollow frames to 1")
     pool_size: int = setting(10, "objects compiled into the model at once; each episode draws count of them", at_least=1)
     pool_episodes: int = setting(5, "episodes before a new pool is drawn from the set and compiled (1: every episode)", at_least=1)
     settle_time: float = setting(0.3, "seconds the dropped objects settle at reset", at_least=0)
