@@ -47,6 +47,9 @@ def turn_needed(yaw: float, current: float) -> float:
     return wrap_angle(error + np.pi) if abs(error) > np.pi / 2 else error
 
 
+_RECENTRE_TRIES = 4  # a jaw moved onto what it spans may reach another part; it moves again at most this often
+
+
 def _in_jaw(points: np.ndarray, centre: np.ndarray, axis: np.ndarray, across: np.ndarray) -> np.ndarray:
     rel = points[:, :2] - centre
     return (np.abs(rel @ axis) < PAD_HALF_WIDTH) & (np.abs(rel @ across) < FINGER_REACH)
@@ -58,16 +61,26 @@ def grasp_at(own: np.ndarray, others: np.ndarray, centre: np.ndarray, axis: np.n
 
     ``own`` are all surface points of the object (world), so another of its parts where a finger would
     land widens what the jaw must span; points of ``others`` (the other objects) there block it.
+    The jaw is centred on what it spans; a part that then comes under a finger is spanned too (or the grasp is
+    refused), so a finger never lands on a part just beyond the first look.
     """
     across = np.array([-axis[1], axis[0]])
     between = _in_jaw(own, centre, axis, across)
     if between.sum() < 3:
         return None
-    side = (own[between, :2] - centre) @ across
-    lo, hi = side.min(), side.max()
-    if hi - lo > MAX_JAW_WIDTH:
+    xy = centre
+    for _ in range(_RECENTRE_TRIES):  # centre the jaw on what it spans, until nothing more comes within reach
+        side = (own[between, :2] - centre) @ across
+        lo, hi = side.min(), side.max()
+        if hi - lo > MAX_JAW_WIDTH:
+            return None
+        xy = centre + 0.5 * (lo + hi) * across
+        reached = _in_jaw(own, xy, axis, across)
+        if not (reached & ~between).any():
+            break
+        between |= reached
+    else:
         return None
-    xy = centre + 0.5 * (lo + hi) * across
     z = own[between, 2]
     lever = float(np.clip(z.max() - z.min(), 0.003, 0.03))
     blocked = int(_in_jaw(others, xy, axis, across).sum()) if len(others) else 0

@@ -1,7 +1,7 @@
 """Points on the surface of compiled geoms, in their body's frame: what the scripted expert reasons over.
 
-Sampled about every 6 mm (capped per edge) so cross-sections of boxes and cylinders are as visible as
-those of meshes; for meshes, the vertices plus face centroids and edge midpoints.
+Sampled about every 6 mm (capped per edge), meshes included: a long thin face (a square's band, a blade's
+edge) has points all along it, so the expert sees it under a finger.
 """
 
 from __future__ import annotations
@@ -50,13 +50,24 @@ def _ellipsoid(radii: np.ndarray) -> np.ndarray:
     return np.concatenate(rows) * radii
 
 
+_MAX_PER_FACE_EDGE = 12  # a triangle's grid steps along its longest edge
+
+
 def _mesh(model: mujoco.MjModel, mesh: int) -> np.ndarray:
+    """The vertices and a barycentric grid on every face, about SPACING apart."""
     start, count = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
     verts = model.mesh_vert[start:start + count].astype(float)
     fstart, fcount = model.mesh_faceadr[mesh], model.mesh_facenum[mesh]
     tris = verts[model.mesh_face[fstart:fstart + fcount]]  # (n, 3, 3)
-    mids = 0.5 * (tris + np.roll(tris, 1, axis=1))
-    return np.concatenate([verts, tris.mean(axis=1), mids.reshape(-1, 3)])
+    points = [verts, tris.mean(axis=1)]
+    longest = np.linalg.norm(tris - np.roll(tris, 1, axis=1), axis=2).max(axis=1)
+    steps = np.clip(np.ceil(longest / SPACING), 1, _MAX_PER_FACE_EDGE).astype(int)
+    for k in np.unique(steps):
+        i, j = np.meshgrid(np.arange(k + 1), np.arange(k + 1), indexing="ij")
+        keep = i + j <= k
+        weights = np.stack([i[keep], j[keep], k - i[keep] - j[keep]], axis=1) / k  # (m, 3) barycentric
+        points.append(np.einsum("mv,fvc->fmc", weights, tris[steps == k]).reshape(-1, 3))
+    return np.concatenate(points)
 
 
 def geom_surface(model: mujoco.MjModel, geom: int) -> np.ndarray:
