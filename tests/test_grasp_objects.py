@@ -1,5 +1,6 @@
 """The grasp task's object sets: procedural family, construction tools, user folders, and how they simulate."""
 
+import collections
 import colorsys
 import hashlib
 import json
@@ -61,7 +62,7 @@ def _grasp_width(obj: ObjectModel, min_pad_length: float = 0.02) -> float:
     return best
 
 
-@pytest.fixture(scope="module", params=[1, 2], ids=["revision1", "revision2"])
+@pytest.fixture(scope="module", params=[1, 2, 3], ids=["revision1", "revision2", "revision3"])
 def random_family(request):
     return [*load_object_set("random", revision=request.param), *load_object_set("random_heldout", revision=request.param)]
 
@@ -74,8 +75,27 @@ def test_revision_1_is_the_family_every_earlier_result_used_and_revision_2_adds_
     assert 0.1 < len(bladed) / len(revised) < 0.2
     thinnest = min(float(p.bounds[1][2] - p.bounds[0][2]) for o in bladed for p in o.parts)
     assert thinnest < 0.004  # blades 3-6 mm thick: thinner than any part of revision 1
-    with pytest.raises(ConfigError, match=r"revision 3 is unknown \(task.objects.random_revision\); valid: 1, 2"):
-        load_object_set("random", revision=3)
+    with pytest.raises(ConfigError, match=r"revision 4 is unknown \(task.objects.random_revision\); valid: 1, 2, 3"):
+        load_object_set("random", revision=4)
+
+
+def test_revision_3_adds_the_four_shape_families_and_no_blades():
+    families = collections.Counter(o.description.split(" (")[0].split()[-1] for o in load_object_set("random", revision=3))
+    for family in ("offset_blade", "cranked", "long_flat", "frame"):
+        assert 0.05 < families[family] / 900 < 0.13, family
+    assert "bladed" not in families and set(families) >= {"hull", "chain", "branch", "dumbbell", "cluster", "flat"}
+
+
+def test_revision_3_shapes_rest_as_drawn_on_the_floor():
+    """Raised handles rest their far end on the floor, frames lie on all their bars: nothing tips or sinks."""
+    shapes = [o for o in load_object_set("random", revision=3)[:160]
+              if o.description.split(" (")[0].split()[-1] in ("offset_blade", "cranked", "long_flat", "frame")]
+    assert len(shapes) > 40
+    for obj in shapes:
+        model, data = _drop(obj)
+        assert np.abs(data.qvel).max() < 0.02, obj.name
+        assert np.degrees(np.arccos(np.clip(data.xmat[1][8], -1, 1))) < 10, obj.name
+        assert abs(data.qpos[2] - obj.half_height) < 0.008, obj.name
 
 
 def test_random_sets_are_deterministic_for_a_seed_and_differ_across_seeds():
@@ -255,7 +275,8 @@ def test_every_tool_fits_the_tray_the_jaw_and_the_grip_force():
 
 
 def test_unknown_specs_and_names_fail_in_one_line():
-    with pytest.raises(ConfigError, match="valid: random, random_heldout, tools, tools_all, tools_train, tools_select, dir:PATH"):
+    valid = "random, random_heldout, tools, tools_all, tools_train, tools_select, tools_shapes, tools_heldout, dir:PATH"
+    with pytest.raises(ConfigError, match=f"valid: {valid}"):
         load_object_set("toolz")
     with pytest.raises(ConfigError, match="did you mean hammer"):
         load_object_set("tools").get("hamer")
@@ -352,3 +373,29 @@ def test_a_missing_folder_and_wrong_units_are_named(tmp_path):
     trimesh.creation.box((0.1, 0.04, 0.03)).export(tmp_path / "block.obj")
     with pytest.raises(SceneError, match="block.obj is 100 m across.*mesh_scale"):
         load_object_set(f"dir:{tmp_path}", mesh_scale=1000.0)
+
+
+def test_the_shape_validation_set_has_two_tools_in_each_of_four_kinds():
+    from skillforge.tasks.grasp.objects.tools_shapes import SHAPE_CATEGORIES
+
+    assert SHAPE_CATEGORIES == {"offset_blade": ("pointing_trowel", "notched_trowel"),
+                                "bent_bar": ("nail_puller", "hex_key_large"),
+                                "long_flat": ("box_level", "steel_rule"),
+                                "frame": ("coping_saw", "speed_square")}
+    shapes = load_object_set("tools_shapes")
+    assert len(shapes) == 8 and {shapes.get(n).category for n in shapes.names()} == set(SHAPE_CATEGORIES)
+    assert not set(shapes.names()) & {*load_object_set("tools_all").names(), *load_object_set("tools_select").names()}
+
+
+def test_the_heldout_set_has_two_tools_in_each_of_four_kinds():
+    from skillforge.tasks.grasp.objects.tools_heldout import HELDOUT_CATEGORIES
+
+    assert HELDOUT_CATEGORIES == {"offset_blade": ("margin_trowel", "tuck_pointer"),
+                                  "bent_bar": ("cats_paw", "flat_pry_bar"),
+                                  "long_flat": ("torpedo_level", "magnesium_float"),
+                                  "frame": ("junior_hacksaw", "rebar_stirrup")}
+    heldout = load_object_set("tools_heldout")
+    assert len(heldout) == 8 and {heldout.get(n).category for n in heldout.names()} == set(HELDOUT_CATEGORIES)
+    others = {*load_object_set("tools_all").names(), *load_object_set("tools_select").names(),
+              *load_object_set("tools_shapes").names()}
+    assert not set(heldout.names()) & others

@@ -2,7 +2,9 @@
 
 ``load_object_set("random")`` (training, indices 0-899), ``"random_heldout"`` (900-999), ``"tools"`` (the
 six test tools), ``"tools_all"`` (all 18), ``"tools_train"`` (the 12 others), ``"tools_select"`` (those 12 and six
-more flat and clamp tools, for choosing between policies) or ``"dir:PATH"`` (a folder of OBJ/STL/MJCF files). Every object rests in its own frame's orientation with its origin at the centre of
+more flat and clamp tools, for choosing between policies), ``"tools_shapes"`` (eight validation tools in four
+kinds the others lack: offset blades, bent bars, long flat bodies, frames), ``"tools_heldout"`` (eight more of
+those kinds that no choice looks at) or ``"dir:PATH"`` (a folder of OBJ/STL/MJCF files). Every object rests in its own frame's orientation with its origin at the centre of
 its bounding box; ``add_to_body`` puts it into an ``MjSpec``.
 """
 
