@@ -9,6 +9,7 @@ from skillforge.plugin_manager import load_plugins
 from skillforge.tasks.grasp.expert import (
     GraspPose,
     choose_grasp,
+    grasp_at,
     nearest_good_grasp,
     scripted_grasp,
     soft_saturate,
@@ -102,3 +103,39 @@ def test_the_expert_lifts_every_test_tool_with_slack_or_the_wide_cost(setting):
         assert all(lifted), dict(zip(TEST_TOOLS, lifted))
     finally:
         env.close()
+
+
+def _bar_points(y_low: float, y_high: float) -> np.ndarray:
+    """Surface points of a bar along x (-5 to 5 cm) between ``y_low`` and ``y_high``, 1 cm tall."""
+    x, y, z = np.meshgrid(np.linspace(-0.05, 0.05, 21), np.linspace(y_low, y_high, 6), [0.0, 0.01])
+    return np.c_[x.ravel(), y.ravel(), z.ravel()]
+
+
+def test_a_jaw_centred_on_what_it_spans_takes_in_a_part_that_comes_under_a_finger_or_refuses():
+    """Across x at the origin: a 1 cm bar and one 4-5 cm away are spanned; centred on both (at 2.25 cm), the
+    fingers reach 8 cm out, so a bar at -3 cm would now be under a finger and the 8 cm span is too wide."""
+    near = np.vstack([_bar_points(-0.005, 0.005), _bar_points(0.04, 0.05)])
+    axis, origin, com = np.array([1.0, 0.0]), np.zeros(2), np.zeros(2)
+    both = grasp_at(near, np.zeros((0, 3)), origin, axis, com)
+    assert both is not None and both.width == pytest.approx(0.055) and both.xy[1] == pytest.approx(0.0225)
+    beyond = np.vstack([near, _bar_points(-0.03, -0.025)])  # outside the first look (5.8 cm), inside the second
+    assert grasp_at(beyond, np.zeros((0, 3)), origin, axis, com) is None
+
+
+def test_mesh_faces_are_sampled_along_their_length_not_only_at_corners_and_midpoints():
+    """A 25 cm band drawn as a mesh has expert points all along it (about every 2 cm: the grid inside a face is
+    capped at 12 steps), not only at its corners and edge midpoints 12.5 cm apart."""
+    import mujoco
+
+    from skillforge.tasks.grasp.objects.model import ObjectModel
+    from skillforge.tasks.grasp.objects.parts import plate
+    from skillforge.tasks.grasp.surface import geom_surface
+
+    band = plate([(-0.125, -0.01), (0.125, -0.01), (0.125, 0.01), (-0.125, 0.01)], 0.0, 0.004)
+    spec = mujoco.MjSpec()
+    ObjectModel(name="band", category="flat", parts=(band,), mass=0.1, friction=(0.6, 0.005, 0.0001),
+                description="a 25 cm band").add_to_body(spec, spec.worldbody.add_body(name="band"), prefix="b/")
+    model = spec.compile()
+    points = geom_surface(model, model.geom("b/geom0").id)
+    top = points[points[:, 2] > points[:, 2].max() - 1e-6]
+    assert np.diff(np.unique(top[:, 0].round(5))).max() < 0.022  # under the pad's 24 mm
