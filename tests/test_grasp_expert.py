@@ -112,14 +112,16 @@ def _bar_points(y_low: float, y_high: float) -> np.ndarray:
 
 
 def test_a_jaw_centred_on_what_it_spans_takes_in_a_part_that_comes_under_a_finger_or_refuses():
-    """Across x at the origin: a 1 cm bar and one 4-5 cm away are spanned; centred on both (at 2.25 cm), the
-    fingers reach 8 cm out, so a bar at -3 cm would now be under a finger and the 8 cm span is too wide."""
+    """Across x at the origin: a 1 cm bar and one 4-5 cm away are spanned, and the jaw moves to 2.25 cm. Its
+    fingers then reach 8 cm out, onto a bar at 6-7 cm the first look (to 5.8 cm) missed: that bar is spanned too,
+    or, a little further out, the span is too wide and the grasp is refused."""
     near = np.vstack([_bar_points(-0.005, 0.005), _bar_points(0.04, 0.05)])
-    axis, origin, com = np.array([1.0, 0.0]), np.zeros(2), np.zeros(2)
-    both = grasp_at(near, np.zeros((0, 3)), origin, axis, com)
+    axis, origin, com, none = np.array([1.0, 0.0]), np.zeros(2), np.zeros(2), np.zeros((0, 3))
+    both = grasp_at(near, none, origin, axis, com)
     assert both is not None and both.width == pytest.approx(0.055) and both.xy[1] == pytest.approx(0.0225)
-    beyond = np.vstack([near, _bar_points(-0.03, -0.025)])  # outside the first look (5.8 cm), inside the second
-    assert grasp_at(beyond, np.zeros((0, 3)), origin, axis, com) is None
+    three = grasp_at(np.vstack([near, _bar_points(0.062, 0.068)]), none, origin, axis, com)
+    assert three is not None and three.width == pytest.approx(0.073) and three.xy[1] == pytest.approx(0.0315)
+    assert grasp_at(np.vstack([near, _bar_points(0.066, 0.076)]), none, origin, axis, com) is None  # 81 mm
 
 
 def test_mesh_faces_are_sampled_along_their_length_not_only_at_corners_and_midpoints():
