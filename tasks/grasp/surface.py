@@ -1,7 +1,7 @@
 """Points on the surface of compiled geoms, in their body's frame: what the scripted expert reasons over.
 
-Sampled about every 6 mm (capped per edge), meshes included: a long thin face (a square's band, a blade's
-edge) has points all along it, so the expert sees it under a finger.
+Sampled about every 6 mm (capped per edge); on a mesh, a grid on every face of at most 12 steps along its longest
+edge (2 cm apart on a 25 cm band), so a long thin face has points all along it and the expert sees it under a finger.
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ _MAX_PER_FACE_EDGE = 12  # a triangle's grid steps along its longest edge
 
 
 def _mesh(model: mujoco.MjModel, mesh: int) -> np.ndarray:
-    """The vertices and a barycentric grid on every face, about SPACING apart."""
+    """The vertices and a barycentric grid on every face: SPACING apart, or 12 steps on a face longer than that."""
     start, count = model.mesh_vertadr[mesh], model.mesh_vertnum[mesh]
     verts = model.mesh_vert[start:start + count].astype(float)
     fstart, fcount = model.mesh_faceadr[mesh], model.mesh_facenum[mesh]
