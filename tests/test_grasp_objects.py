@@ -375,27 +375,21 @@ def test_a_missing_folder_and_wrong_units_are_named(tmp_path):
         load_object_set(f"dir:{tmp_path}", mesh_scale=1000.0)
 
 
-def test_the_shape_validation_set_has_two_tools_in_each_of_four_kinds():
-    from skillforge.tasks.grasp.objects.tools_shapes import SHAPE_CATEGORIES
+@pytest.mark.parametrize("spec, module, table, kinds, others", [
+    ("tools_shapes", "tools_shapes", "SHAPE_CATEGORIES",
+     {"offset_blade": ("pointing_trowel", "notched_trowel"), "bent_bar": ("nail_puller", "hex_key_large"),
+      "long_flat": ("box_level", "steel_rule"), "frame": ("coping_saw", "speed_square")},
+     ("tools_all", "tools_select")),
+    ("tools_heldout", "tools_heldout", "HELDOUT_CATEGORIES",
+     {"offset_blade": ("margin_trowel", "tuck_pointer"), "bent_bar": ("cats_paw", "flat_pry_bar"),
+      "long_flat": ("torpedo_level", "magnesium_float"), "frame": ("junior_hacksaw", "rebar_stirrup")},
+     ("tools_all", "tools_select", "tools_shapes")),
+])
+def test_the_shape_and_heldout_sets_have_two_tools_in_each_of_four_kinds_shared_with_no_other_set(
+        spec, module, table, kinds, others):
+    import importlib
 
-    assert SHAPE_CATEGORIES == {"offset_blade": ("pointing_trowel", "notched_trowel"),
-                                "bent_bar": ("nail_puller", "hex_key_large"),
-                                "long_flat": ("box_level", "steel_rule"),
-                                "frame": ("coping_saw", "speed_square")}
-    shapes = load_object_set("tools_shapes")
-    assert len(shapes) == 8 and {shapes.get(n).category for n in shapes.names()} == set(SHAPE_CATEGORIES)
-    assert not set(shapes.names()) & {*load_object_set("tools_all").names(), *load_object_set("tools_select").names()}
-
-
-def test_the_heldout_set_has_two_tools_in_each_of_four_kinds():
-    from skillforge.tasks.grasp.objects.tools_heldout import HELDOUT_CATEGORIES
-
-    assert HELDOUT_CATEGORIES == {"offset_blade": ("margin_trowel", "tuck_pointer"),
-                                  "bent_bar": ("cats_paw", "flat_pry_bar"),
-                                  "long_flat": ("torpedo_level", "magnesium_float"),
-                                  "frame": ("junior_hacksaw", "rebar_stirrup")}
-    heldout = load_object_set("tools_heldout")
-    assert len(heldout) == 8 and {heldout.get(n).category for n in heldout.names()} == set(HELDOUT_CATEGORIES)
-    others = {*load_object_set("tools_all").names(), *load_object_set("tools_select").names(),
-              *load_object_set("tools_shapes").names()}
-    assert not set(heldout.names()) & others
+    assert getattr(importlib.import_module(f"skillforge.tasks.grasp.objects.{module}"), table) == kinds
+    tools = load_object_set(spec)
+    assert len(tools) == 8 and {tools.get(n).category for n in tools.names()} == set(kinds)
+    assert not set(tools.names()) & {name for other in others for name in load_object_set(other).names()}

@@ -11,7 +11,7 @@ only meets the outside. Hollow tubes and loops would need many convex pieces for
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 from skillforge.tasks.grasp.objects.model import GeomPart, ObjectModel, centered
 from skillforge.tasks.grasp.objects.parts import block, disc, faceted_rod, oval, plate, rod
@@ -50,8 +50,14 @@ SELECTION_TOOLS = tuple(name for names in SELECTION_CATEGORIES.values() for name
 
 def tool(name: str) -> ObjectModel:
     """Build one tool by name (see ``ALL_TOOLS`` and ``SELECTION_TOOLS``)."""
-    parts, mass, friction, description = _DRAWINGS[name]()
-    category = next(c for table in (CATEGORIES, SELECTION_CATEGORIES) for c, names in table.items() if name in names)
+    return build_tool(name, _DRAWINGS, CATEGORIES, SELECTION_CATEGORIES)
+
+
+def build_tool(name: str, drawings: Mapping[str, Callable[[], Drawing]],
+               *categories: Mapping[str, tuple[str, ...]]) -> ObjectModel:
+    """Tool ``name`` from its drawing, in the category of the first table listing it: how every tool set builds."""
+    parts, mass, friction, description = drawings[name]()
+    category = next(c for table in categories for c, names in table.items() if name in names)
     return ObjectModel(name=name, category=category, parts=centered(parts), mass=mass,
                        friction=(friction, 0.005, 0.0001), description=description)
 

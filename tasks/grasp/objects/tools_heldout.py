@@ -16,9 +16,9 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from skillforge.tasks.grasp.objects.model import GeomPart, ObjectModel, centered
+from skillforge.tasks.grasp.objects.model import GeomPart, ObjectModel
 from skillforge.tasks.grasp.objects.parts import block, disc, faceted_rod, plate, rod
-from skillforge.tasks.grasp.objects.tools import ALUMINIUM, DARK_STEEL, RED_GRIP, STEEL, WOOD, Drawing
+from skillforge.tasks.grasp.objects.tools import ALUMINIUM, DARK_STEEL, RED_GRIP, STEEL, WOOD, Drawing, build_tool
 
 MAGNESIUM = {"rgba": (0.70, 0.71, 0.70, 1.0), "relative_density": 1740.0}
 VIAL_GREEN = {"rgba": (0.45, 0.85, 0.25, 1.0), "relative_density": 1000.0}  # spirit in an acrylic vial
@@ -35,10 +35,7 @@ HELDOUT_TOOLS: tuple[str, ...] = tuple(name for names in HELDOUT_CATEGORIES.valu
 
 def tool(name: str) -> ObjectModel:
     """Build one held-out tool by name (see ``HELDOUT_TOOLS``)."""
-    parts, mass, friction, description = _DRAWINGS[name]()
-    category = next(c for c, names in HELDOUT_CATEGORIES.items() if name in names)
-    return ObjectModel(name=name, category=category, parts=centered(parts), mass=mass,
-                       friction=(friction, 0.005, 0.0001), description=description)
+    return build_tool(name, _DRAWINGS, HELDOUT_CATEGORIES)
 
 
 def _strip(start: Sequence[float], end: Sequence[float], width: float, thickness: float, **style: Any) -> GeomPart:

@@ -17,9 +17,18 @@ from collections.abc import Callable
 import mujoco
 import numpy as np
 
-from skillforge.tasks.grasp.objects.model import GeomPart, ObjectModel, centered, quat_to_mat
+from skillforge.tasks.grasp.objects.model import GeomPart, ObjectModel, quat_to_mat
 from skillforge.tasks.grasp.objects.parts import Vec, block, disc, faceted_rod, plate, rod
-from skillforge.tasks.grasp.objects.tools import ALUMINIUM, DARK_STEEL, RED_GRIP, RUBBER_GRIP, STEEL, WOOD, Drawing
+from skillforge.tasks.grasp.objects.tools import (
+    ALUMINIUM,
+    DARK_STEEL,
+    RED_GRIP,
+    RUBBER_GRIP,
+    STEEL,
+    WOOD,
+    Drawing,
+    build_tool,
+)
 
 BRASS = {"rgba": (0.78, 0.62, 0.28, 1.0), "relative_density": 8500.0}
 VIAL = {"rgba": (0.55, 0.85, 0.25, 1.0), "relative_density": 1200.0}  # acrylic vial blocks, seen through the windows
@@ -36,10 +45,7 @@ SHAPE_TOOLS: tuple[str, ...] = tuple(name for names in SHAPE_CATEGORIES.values()
 
 def tool(name: str) -> ObjectModel:
     """Build one validation-shape tool by name (see ``SHAPE_TOOLS``)."""
-    parts, mass, friction, description = _DRAWINGS[name]()
-    category = next(c for c, names in SHAPE_CATEGORIES.items() if name in names)
-    return ObjectModel(name=name, category=category, parts=centered(parts), mass=mass,
-                       friction=(friction, 0.005, 0.0001), description=description)
+    return build_tool(name, _DRAWINGS, SHAPE_CATEGORIES)
 
 
 def _rolled(parts: list[GeomPart], angle: float) -> list[GeomPart]:
