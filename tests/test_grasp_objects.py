@@ -84,6 +84,8 @@ def test_revision_3_adds_the_four_shape_families_and_no_blades():
     for family in ("offset_blade", "cranked", "long_flat", "frame"):
         assert 0.05 < families[family] / 900 < 0.13, family
     assert "bladed" not in families and set(families) >= {"hull", "chain", "branch", "dumbbell", "cluster", "flat"}
+    first = load_object_set("random", revision=3)[:40]  # the family the lab's revision-3 candidate trained on
+    assert hashlib.sha256("".join(o.fingerprint() for o in first).encode()).hexdigest()[:16] == "10c04d73ecee58a2"
 
 
 def test_revision_3_shapes_rest_as_drawn_on_the_floor():
