@@ -7,7 +7,14 @@ which does not depend on another env's timing; and, as before, (step with it - s
 tile_oracle, which does and moves by tens of percent between runs here. The episode start (one translation of
 every demonstration frame, then cached per context) is reported apart.
 
+The rows "scored in the learner" are ``learner.batch_rewards`` (the default of the learners): ``--envs`` envs pay
+0 a step (``LearnerScoredReward``) and the learner's process scores their frames of each step in one batch
+(``TrackingBatch.flush``, timed); the share is that time over the envs' steps. ``--vector`` also steps the
+training envs themselves (``--envs`` worker processes, as a PPO run collects) with the reward in the workers and
+in the learner, and reports env steps per second of each.
+
     python benchmarks/reward_cost.py --steps 80 --episodes 3 --repeats 5
+    python benchmarks/reward_cost.py --steps 80 --episodes 2 --repeats 3 --vector
 """
 
 from __future__ import annotations
@@ -18,6 +25,7 @@ import time
 import numpy as np
 import torch
 
+from skillforge.plugins.learners.policies.workers import SCORED_STEP_KEY, LearnerScoredReward
 from skillforge.testing import make_env
 
 TRANSLATOR = ["reward.translator=pretrained:tile-translator", "reward.from_stroke=thread"]
@@ -69,11 +77,85 @@ def time_round(env, episodes: int, steps: int, clock: RewardClock) -> tuple[floa
     return float(np.median(step_times)), float(np.median(reset_times)), in_steps / max(total - in_steps, 1e-12)
 
 
+def time_learner_round(envs: list, batch, episodes: int, steps: int, seed: int) -> float:
+    """``batch``'s flush time over the ``envs``' step time (they pay 0), ``episodes`` episodes of random actions."""
+    rng = np.random.default_rng(seed)
+    stepping = scoring = 0.0
+    for k in range(episodes):
+        for i, env in enumerate(envs):
+            obs, _ = env.reset(seed=k * len(envs) + i)
+            batch.start(i, *env.reward_context(), obs)
+        batch.flush()
+        for _ in range(steps):
+            for i, env in enumerate(envs):
+                t = time.perf_counter()
+                obs, _, _, _, info = env.step(rng.uniform(-1, 1, 7).astype(np.float32))
+                stepping += time.perf_counter() - t
+                batch.score(i, obs, info[SCORED_STEP_KEY])
+            t = time.perf_counter()
+            batch.flush()
+            scoring += time.perf_counter() - t
+    return scoring / stepping
+
+
+def learner_rows(args: argparse.Namespace) -> None:
+    print(f"\n| reward, scored in the learner ({args.envs} envs a batch) | its time over the envs' steps |")
+    print("|---|---|")
+    for name, extra in REWARDS.items():
+        if name == "tile_oracle":
+            continue
+        built = [make_env("tile", *SEGMENT, f"task.max_steps={args.steps}", *extra) for _ in range(args.envs)]
+        batch = built[0].unwrapped.reward_fn.batch_scorer(args.envs)
+        envs = [LearnerScoredReward(env) for env in built]
+        time_learner_round(envs, batch, 1, 1, 0)  # plan the pooled contexts and translate their goals once
+        shares = [time_learner_round(envs, batch, args.episodes, args.steps, r) for r in range(args.repeats)]
+        print(f"| {name} | {np.median(shares) * 100:.1f} % (rounds {min(shares) * 100:.1f}-"
+              f"{max(shares) * 100:.1f} %) |")
+
+
+def vector_rows(args: argparse.Namespace) -> None:
+    """Env steps per second of the example's reward in ``--envs`` worker processes, scored there or here."""
+    from skillforge.config import compose
+    from skillforge.env_factory import EnvFactory, build_env
+    from skillforge.plugin_manager import load_plugins
+    from skillforge.plugins.learners.policies.observations import ObservationLayout
+    from skillforge.plugins.learners.policies.vec_env import TrainingEnvs
+    from skillforge.plugins.learners.policies.workers import make_vector_env
+
+    name = "lfd, timing=nearest (examples/tile_install.yaml)"
+    config = compose(load_plugins().registry, ["task=tile", *SEGMENT, f"task.max_steps={args.steps}",
+                                               *REWARDS[name]], need_learner=False)
+    reward = build_env(config).unwrapped.reward_fn
+    rates: dict[str, list[float]] = {"in the workers": [], "in the learner": []}
+    for r in range(args.repeats + 1):  # round 0 warms the caches (plans, goals) and is not counted
+        for where, counted in rates.items():
+            here = where == "in the learner"
+            vector = make_vector_env(EnvFactory(config.to_dict()), list(range(args.envs)), learner_scored_reward=here)
+            envs = TrainingEnvs(vector, ObservationLayout.from_space(vector.single_observation_space),
+                                seeds=[1000 * r + i for i in range(args.envs)], max_episode_length=args.steps,
+                                reward_batch=reward.batch_scorer(args.envs) if here else None)
+            rng = np.random.default_rng(r)
+            count = args.episodes * args.steps
+            t = time.perf_counter()
+            for _ in range(count):
+                envs.step(torch.as_tensor(rng.uniform(-1, 1, (args.envs, 7)), dtype=torch.float32))
+            seconds = time.perf_counter() - t
+            envs.close()
+            if r:
+                counted.append(count * args.envs / seconds)
+    print(f"\n| reward of examples/tile_install.yaml, {args.envs} worker processes | env steps / s (median) | rounds |")
+    print("|---|---|---|")
+    for where, values in rates.items():
+        print(f"| {where} | {np.median(values):.1f} | {', '.join(f'{v:.1f}' for v in values)} |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=80)
     parser.add_argument("--episodes", type=int, default=3)
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--envs", type=int, default=4, help="envs a batch (the example's learner.num_envs)")
+    parser.add_argument("--vector", action="store_true", help="also step the training envs in worker processes")
     args = parser.parse_args()
     torch.set_num_threads(1)  # as in the learners' env workers (plugins/learners/policies/workers.py)
     envs = {name: make_env("tile", *SEGMENT, f"task.max_steps={args.steps}", *extra)
@@ -96,6 +178,9 @@ def main() -> None:
         reset = float(np.median([r for _, r, _ in values]))
         print(f"| {name} | {np.median(steps) * 1000:.2f} | {inside * 100:.1f} % | {against * 100:+.1f} % "
               f"| {reset * 1000:.1f} |")
+    learner_rows(args)
+    if args.vector:
+        vector_rows(args)
 
 
 if __name__ == "__main__":

@@ -55,3 +55,42 @@ def check_reward_fits(reward_name: str, reward: Reward, task_name: str, provided
             f"reward '{reward_name}' needs {', '.join(missing)}, which task '{task_name}' does not provide "
             f"(it provides {', '.join(provided)}); choose another reward=NAME"
         )
+
+
+class RewardBatch(Protocol):
+    """Scores many envs' steps at once (:class:`ScoredInBatches`): ``start`` and ``score`` queue, ``flush`` computes
+    every queued item in their order and returns the queued scores' rewards."""
+
+    def start(self, env: int, context_observation: Any, max_steps: int, first_observation: Any) -> None: ...
+
+    def score(self, env: int, observation: Any, step: int) -> None: ...
+
+    def flush(self) -> list[float]: ...
+
+
+@runtime_checkable
+class ScoredInBatches(Protocol):
+    """An :class:`ObservationReward` that a learner may compute in its own process, every env's frame of a step in
+    one batch, instead of in each env worker (a learned reward's encoder is most of its cost; a batch of frames
+    keeps its weights warm in the cache). The rewards must be those the env itself would give."""
+
+    def batch_scorer(self, num_envs: int) -> RewardBatch: ...
+
+
+class RewardInputs:
+    """Stands in for a :class:`ScoredInBatches` reward in an env whose learner scores the frames itself: keeps what
+    an episode's start gives the reward (the context's observation and the horizon), counts the steps it was asked
+    to score (a step that ends on a fault asks none) and pays 0 for each."""
+
+    def __init__(self, requires: tuple[str, ...] = ()) -> None:
+        self.requires = requires
+        self.context_observation: Any = None
+        self.max_steps = 0
+        self.scored = 0  # steps scored so far (the learner pays those)
+
+    def start_episode(self, first_observation: Any, max_steps: int) -> None:
+        self.context_observation, self.max_steps = first_observation, int(max_steps)
+
+    def score(self, quantities: dict[str, Any], observation: Any, step: int) -> float:
+        self.scored += 1
+        return 0.0

@@ -42,6 +42,7 @@ from skillforge.plugins.learners.policies.observations import ObservationLayout,
 from skillforge.plugins.learners.policies.vec_env import TrainingEnvs, summarize
 from skillforge.plugins.learners.policies.workers import make_vector_env
 from skillforge.provenance import provenance
+from skillforge.reward import ScoredInBatches
 
 EVAL_SEED_OFFSET = 10_000  # evaluation episodes use seeds no training env starts from
 
@@ -142,11 +143,14 @@ class TrainingSession:
     def make_envs(self) -> TrainingEnvs:
         n = self.config.num_envs
         indices = [self.rank * n + i for i in range(n)]  # env i of rank r: global index r*n + i
-        vector = make_vector_env(self.ctx.env_factory, indices, subprocess=self.config.subprocess_envs,
-                                 start_method=self.config.start_method, expert_labels=self.expert_labels)
         task = self.ctx.env.unwrapped
+        reward = getattr(task, "reward_fn", None)
+        batch = reward.batch_scorer(n) if self.config.batch_rewards and isinstance(reward, ScoredInBatches) else None
+        vector = make_vector_env(self.ctx.env_factory, indices, subprocess=self.config.subprocess_envs,
+                                 start_method=self.config.start_method, expert_labels=self.expert_labels,
+                                 learner_scored_reward=batch is not None)
         max_steps = task.max_episode_steps if isinstance(task, RobotTaskEnv) else 0
-        return TrainingEnvs(vector, self.layout, [self.ctx.seed + i for i in indices], max_steps)
+        return TrainingEnvs(vector, self.layout, [self.ctx.seed + i for i in indices], max_steps, reward_batch=batch)
 
     def update_threads(self) -> int:
         if self.config.torch_threads > 0:

@@ -17,7 +17,8 @@ from rsl_rl.env import VecEnv
 from tensordict import TensorDict
 
 from skillforge.plugins.learners.policies.observations import ObservationLayout
-from skillforge.plugins.learners.policies.workers import EXPERT_KEY
+from skillforge.plugins.learners.policies.workers import CONTEXT_KEY, EXPERT_KEY, SCORED_STEP_KEY
+from skillforge.reward import RewardBatch
 
 SUCCESS_KEY = "/episode/success_rate"  # extras["log"] key: rsl-rl writes "/"-keys to TensorBoard as they are
 
@@ -52,7 +53,7 @@ class TrainingEnvs(VecEnv):
     """A gymnasium vector env as rsl-rl's ``VecEnv``: TensorDict observations, done flags, time-outs."""
 
     def __init__(self, envs: gymnasium.vector.VectorEnv, layout: ObservationLayout, seeds: list[int],
-                 max_episode_length: int, device: str = "cpu") -> None:
+                 max_episode_length: int, device: str = "cpu", reward_batch: RewardBatch | None = None) -> None:
         self.envs = envs
         self.layout = layout
         self.num_envs = envs.num_envs
@@ -64,7 +65,12 @@ class TrainingEnvs(VecEnv):
         self.cfg: dict[str, Any] = {}
         self.stats = EpisodeStats()
         self._returns = np.zeros(self.num_envs)
+        self.reward_batch = reward_batch  # the envs' reward, scored here (workers built with learner_scored_reward)
         obs, info = envs.reset(seed=seeds)
+        if reward_batch is not None:
+            for e in range(self.num_envs):
+                reward_batch.start(e, *info[CONTEXT_KEY][e], _one(obs, e))
+            reward_batch.flush()
         self._take(obs, info)
 
     def _take(self, obs: dict[str, np.ndarray], info: dict[str, Any]) -> None:
@@ -87,6 +93,8 @@ class TrainingEnvs(VecEnv):
         batch = actions.detach().to("cpu", torch.float32).numpy().reshape(self.num_envs, *self.action_shape)
         obs, rewards, terminated, truncated, info = self.envs.step(batch)
         done = terminated | truncated
+        if self.reward_batch is not None:
+            rewards = rewards + self._scored_here(obs, done, info)
         self.episode_length_buf += 1
         self._returns += rewards
         extras: dict[str, Any] = {"time_outs": torch.from_numpy(truncated & ~terminated).to(self.device)}
@@ -99,6 +107,25 @@ class TrainingEnvs(VecEnv):
         self._take(obs, info)
         rewards_t = torch.as_tensor(rewards, dtype=torch.float32, device=self.device)
         return self._obs, rewards_t, torch.from_numpy(done).to(self.device, torch.long), extras
+
+    def _scored_here(self, obs: dict[str, np.ndarray], done: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        """The step's rewards from ``reward_batch``: each env's frame after its action (an ended episode's last
+        one), then the next episode's start where one ended, in one batch."""
+        final = info.get("final_info", {})
+        scored: list[int] = []
+        for e in range(self.num_envs):
+            if done[e]:
+                step, observation = int(final[SCORED_STEP_KEY][e]), info["final_obs"][e]
+            else:
+                step, observation = int(info[SCORED_STEP_KEY][e]), _one(obs, e)
+            if step >= 0:
+                self.reward_batch.score(e, observation, step)
+                scored.append(e)
+            if done[e]:
+                self.reward_batch.start(e, *info[CONTEXT_KEY][e], _one(obs, e))
+        rewards = np.zeros(self.num_envs)
+        rewards[scored] = self.reward_batch.flush()
+        return rewards
 
     def state(self) -> dict[str, Any]:
         """What a resume needs to continue these envs exactly: each worker's episode so far (``Replayable``),
@@ -115,6 +142,10 @@ class TrainingEnvs(VecEnv):
         if EXPERT_KEY in results[0][1]:
             info[EXPERT_KEY] = np.stack([np.asarray(r[1][EXPERT_KEY]) for r in results])
         self._take(obs, info)
+        if self.reward_batch is not None:  # each episode goes on from its frame now, as in its worker
+            for e, context in enumerate(self.envs.call("reward_context")):
+                self.reward_batch.start(e, *context, _one(obs, e))
+            self.reward_batch.flush()
         self._returns = np.asarray(state["returns"], dtype=np.float64)
         self.episode_length_buf = torch.as_tensor(state["lengths"], dtype=torch.long)
         self.stats.values = np.asarray(state["stats"], dtype=np.float64)
@@ -122,6 +153,11 @@ class TrainingEnvs(VecEnv):
     def close(self, terminate: bool = False) -> None:
         """``terminate`` kills the workers instead of waiting for a step they may be in."""
         self.envs.close(terminate=terminate)
+
+
+def _one(obs: dict[str, np.ndarray], env: int) -> dict[str, np.ndarray]:
+    """Env ``env``'s observation of a batch (the arrays are views: a reward reads them at once)."""
+    return {key: value[env] for key, value in obs.items()}
 
 
 def _faults(info: dict[str, Any], done: np.ndarray) -> int:

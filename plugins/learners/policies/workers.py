@@ -21,6 +21,8 @@ import numpy as np
 from gymnasium.vector import AsyncVectorEnv, AutoresetMode, SyncVectorEnv
 
 EXPERT_KEY = "expert_action"  # info key of the expert's action for the observation returned with it
+CONTEXT_KEY = "reward_context"  # reset info of a learner-scored reward: (the context's observation, the horizon)
+SCORED_STEP_KEY = "reward_step"  # step info of a learner-scored reward: the step to score, -1 for none
 
 
 class ExpertLabels(gymnasium.Wrapper):
@@ -49,6 +51,35 @@ class ExpertLabels(gymnasium.Wrapper):
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
         return obs, reward, terminated, truncated, self._labelled(info)
+
+
+class LearnerScoredReward(gymnasium.Wrapper):
+    """The env's reward (a :class:`skillforge.reward.ScoredInBatches`) is paid by the learner, not here: the env
+    pays 0 a step (:class:`skillforge.reward.RewardInputs`) and says in its infos what the learner needs to score
+    the frames it returns: at a reset the context's observation and the horizon (``CONTEXT_KEY``), at a step the
+    step's number, or -1 where the env did not score it (a fault, ``SCORED_STEP_KEY``)."""
+
+    def __init__(self, env: gymnasium.Env) -> None:
+        super().__init__(env)
+        from skillforge.reward import RewardInputs
+
+        task = env.unwrapped
+        self.inputs = RewardInputs(getattr(task.reward_fn, "requires", ()))
+        task.reward_fn = self.inputs
+
+    def reward_context(self) -> tuple[Any, int]:
+        """The current episode's context observation and horizon (a resumed run's learner asks after a restore)."""
+        return self.inputs.context_observation, self.inputs.max_steps
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        return obs, {**info, CONTEXT_KEY: self.reward_context()}
+
+    def step(self, action):
+        scored = self.inputs.scored
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        step = int(self.env.unwrapped.step_count) if self.inputs.scored > scored else -1
+        return obs, reward, terminated, truncated, {**info, SCORED_STEP_KEY: step}
 
 
 class Replayable(gymnasium.Wrapper):
@@ -107,6 +138,7 @@ class WorkerEnv:
     factory: Callable[[int], gymnasium.Env]
     index: int
     expert_labels: bool = False
+    learner_scored_reward: bool = False
 
     def __call__(self) -> gymnasium.Env:
         if multiprocessing.parent_process() is not None:  # not in the learner (gymnasium builds one env there)
@@ -116,16 +148,20 @@ class WorkerEnv:
             if "torch" in sys.modules:
                 sys.modules["torch"].set_num_threads(1)
         env = self.factory(self.index)
+        if self.learner_scored_reward:
+            env = LearnerScoredReward(env)
         return Replayable(ExpertLabels(env) if self.expert_labels else env, self.index)
 
 
 def make_vector_env(factory: Callable[[int], gymnasium.Env], indices: list[int], *, subprocess: bool = True,
-                    start_method: str = "forkserver", expert_labels: bool = False) -> gymnasium.vector.VectorEnv:
+                    start_method: str = "forkserver", expert_labels: bool = False,
+                    learner_scored_reward: bool = False) -> gymnasium.vector.VectorEnv:
     """Envs ``indices`` of a run, each built by ``factory(i)`` in its own worker (or here if not ``subprocess``).
 
-    ``expert_labels`` wraps each in :class:`ExpertLabels` (the task needs an ``expert_action()``).
+    ``expert_labels`` wraps each in :class:`ExpertLabels` (the task needs an ``expert_action()``),
+    ``learner_scored_reward`` in :class:`LearnerScoredReward` (the learner scores the reward's frames).
     """
-    fns = [WorkerEnv(factory, i, expert_labels) for i in indices]
+    fns = [WorkerEnv(factory, i, expert_labels, learner_scored_reward) for i in indices]
     if not subprocess:
         return SyncVectorEnv(fns, copy=False, autoreset_mode=AutoresetMode.SAME_STEP)
     return AsyncVectorEnv(fns, shared_memory=True, copy=False, context=start_method,

@@ -158,9 +158,14 @@ class TranslatedDemos:
     @torch.no_grad()
     def encode(self, image: torch.Tensor) -> torch.Tensor:
         """En_s(O^l_t): the features ``(F,)`` of the robot's frame, as the networks take it ``(3, H, W)``."""
+        return self.encode_batch(image[None])[0]
+
+    @torch.no_grad()
+    def encode_batch(self, images: torch.Tensor) -> torch.Tensor:
+        """En_s of many frames at once: ``(N, 3, H, W)`` -> ``(N, F)``."""
         if self._features is None:
-            self._features = frozen_features(self.model.encoder, image[None])
-        return self._features(image[None])[0]
+            self._features = frozen_features(self.model.encoder, images[:1])
+        return self._features(images)
 
 
 def frozen_features(encoder: torch.nn.Module, example: torch.Tensor) -> torch.nn.Module:

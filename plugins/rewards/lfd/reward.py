@@ -44,11 +44,12 @@ class TrackingReward:
 
     requires: tuple[str, ...] = ()
 
-    def __init__(self, config: TrackingRewardConfig, name: str = "lfd") -> None:
+    def __init__(self, config: TrackingRewardConfig, name: str = "lfd", demos: TranslatedDemos | None = None) -> None:
         check_reward_config(name, config)
         self.config, self.name = config, name
-        self.demos = TranslatedDemos(config.translator, demos=config.demos, from_stroke=config.from_stroke,
-                                     untrained=config.untrained, seed=config.seed, device=config.device)
+        self.demos = demos if demos is not None else TranslatedDemos(
+            config.translator, demos=config.demos, from_stroke=config.from_stroke, untrained=config.untrained,
+            seed=config.seed, device=config.device)  # ``demos``: another reward's, shared (batch.py's per-env copies)
         self.goal: Goal | None = None
         self.horizon = 1
         self.last_terms: dict[str, float] = {}  # the step's feature and image terms, before weighting
@@ -70,28 +71,48 @@ class TrackingReward:
         """The episode's state before its first action: with ``difference`` the first step is scored against it
         (a tile seated by the first action earns its whole change)."""
         if self.config.difference:
-            self._previous = self._value(observation, 0)
+            self.observe_start_image(self.image(observation))
 
     def score(self, quantities: dict[str, Any], observation: Any, step: int) -> float:
-        value = self._value(observation, step)
+        return self.score_image(self.image(observation), step)
+
+    def batch_scorer(self, num_envs: int) -> Any:
+        """:class:`skillforge.reward.ScoredInBatches`: this reward for ``num_envs`` envs, scored in the learner."""
+        from skillforge.plugins.rewards.lfd.batch import TrackingBatch
+
+        return TrackingBatch(self, num_envs)
+
+    # ---- the same on frames as the networks take them (batch.py encodes many at once) --------------------
+    def image(self, observation: Any) -> torch.Tensor:
+        """The observation's frame as the networks take it: ``(3, H, W)`` in [-1, 1]."""
+        return frames_to_tensor(self._frame(observation), self.demos.device)
+
+    def observe_start_image(self, image: torch.Tensor, features: torch.Tensor | None = None) -> None:
+        """``observe_start`` on the start frame's ``image`` (and its encoding ``features``, if made already)."""
+        if self.config.difference:
+            self._previous = self._value(image, 0, features)
+
+    def score_image(self, image: torch.Tensor, step: int, features: torch.Tensor | None = None) -> float:
+        """``score`` on the step's ``image`` (and its encoding ``features``, if made already)."""
+        value = self._value(image, step, features)
         if not self.config.difference:
             return value
         previous, self._previous = self._previous, value
         return 0.0 if previous is None else value - previous
 
-    def _value(self, observation: Any, step: int) -> float:
-        """The tracking score of ``observation`` at ``step`` (eqs. 8-10, or the nearest goal frames' progress)."""
+    def _value(self, image: torch.Tensor, step: int, features: torch.Tensor | None = None) -> float:
+        """The tracking score of ``image`` at ``step`` (eqs. 8-10, or the nearest goal frames' progress)."""
         if self.goal is None:
             raise RuntimeError(f"reward '{self.name}' scored a step before its episode started (start_episode)")
-        frame = self._frame(observation)
         c = self.config
-        image = frames_to_tensor(frame, self.demos.device)  # (3, H, W) in [-1, 1], once for both terms
+        if c.feature_weight and features is None:
+            features = self.demos.encode(image)
         if c.timing == "nearest":
-            return self._progress(image)
+            return self._progress(image, features)
         k = self.goal_index(step)
         total, terms = 0.0, {}
         if c.feature_weight:
-            z = self.demos.encode(image)
+            z = features
             terms["feature"] = -float(torch.mean((z - self.goal.features[k]) ** 2))  # eq. (8)
             total += c.feature_weight * terms["feature"]
         if c.image_weight:
@@ -100,14 +121,13 @@ class TrackingReward:
         self.last_terms = terms
         return total * (1.0 + c.late_weight * k / max(1, self.goal.frames - 1))
 
-    def _progress(self, image: torch.Tensor) -> float:
+    def _progress(self, image: torch.Tensor, z: torch.Tensor | None) -> float:
         """``timing=nearest``: eq. (10)'s distance to every goal frame, and the soft-nearest frames' share of the way
         (0: the window's first frame, 1: its last). Needs no clock: a frame that looks like the demonstrations'
         last ones scores near 1 whichever step it comes at."""
         c = self.config
         distance = torch.zeros(self.goal.frames)
         if c.feature_weight:
-            z = self.demos.encode(image)
             distance += c.feature_weight * torch.mean((self.goal.features - z) ** 2, dim=1)
         if c.image_weight:  # |g - x|^2 = |g|^2 - 2 g.x + |x|^2: one product with the goal's frames, no copies of them
             flat, norms = self._goal_pixels
