@@ -172,6 +172,12 @@ def test_an_ensemble_export_acts_with_its_members_mean_clipped_action(ppo_run, t
     assert [m["iteration"] for m in torch.load(grown, weights_only=True)["skillforge"]["members"]] == [2, 3, 2]
     expected = np.mean([np.clip(load_policy(path).act(obs), -1, 1) for path in [*members, members[0]]], axis=0)
     np.testing.assert_allclose(load_policy(grown).act(obs), expected, rtol=1e-6, atol=1e-7)
+    assert export_main([str(grown), str(tmp_path / "second.pt"), "--members", "1"]) == 0  # one member alone
+    second = load_policy(tmp_path / "second.pt")
+    assert second.card["members"] == 1
+    np.testing.assert_array_equal(second.act(obs), load_policy(members[1]).act(obs))
+    assert export_main([str(grown), str(tmp_path / "none.pt"), "--members", "3"]) == 2  # grown holds 0 to 2
+    assert not (tmp_path / "none.pt").exists()
     other = torch.load(members[1], weights_only=True)
     other["skillforge"]["view"] = {"camera": {**other["skillforge"]["view"]["camera"], "fovy": 30.0}}
     torch.save(other, tmp_path / "other_view.pt")

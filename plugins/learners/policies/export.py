@@ -10,6 +10,9 @@ mean of their actions (the runs must share the task view and the network):
 
 An ensemble source (a file or ``pretrained:NAME``) adds all its members: ``pretrained:grasp runs/grasp-dagger/C``.
 ``--evaluation eval.json`` (what ``skillforge eval`` wrote) puts that table into the file, for ``skillforge show``.
+``--members 0`` keeps only those members (counted over all the sources'), to judge one member alone:
+
+    .venv/bin/python -m skillforge.plugins.learners.policies.export pretrained:grasp member0.pt --members 0
 """
 
 from __future__ import annotations
@@ -41,12 +44,12 @@ def export_policy(source: Path, target: Path, evaluation: dict[str, Any] | None 
 
 
 def export_ensemble(sources: list[Path], target: Path, rule: str = "mean",
-                    evaluation: dict[str, Any] | None = None) -> Path:
+                    evaluation: dict[str, Any] | None = None, keep: list[int] | None = None) -> Path:
     """One policy-only file holding the actors of several runs of one recipe (seeds, say): it acts with the mean
     of their actions. The members must see the same observations, from the same task view, through the same
     network; the file's config and metadata are the first member's, and ``members`` lists each member's origin,
     iterations and config. A source that is an ensemble already adds all its members. ``rule`` is how they
-    combine (``policy.EnsembleActor``)."""
+    combine (``policy.EnsembleActor``); ``keep`` lists the members to write (all by default)."""
     if rule not in ENSEMBLE_RULES:
         raise CheckpointError(f"ensemble rule {rule!r} is not one of {', '.join(ENSEMBLE_RULES)}")
     payloads = [read_checkpoint(path, for_training=False) for path in sources]
@@ -63,6 +66,12 @@ def export_ensemble(sources: list[Path], target: Path, rule: str = "mean",
             members.append({"exported_from": str(path), "iteration": meta["iteration"], "config": meta.get("config"),
                             "provenance": meta.get("provenance")})
             state_dicts.append(payload["actor_state_dict"])
+    if keep is not None:
+        outside = [k for k in keep if not 0 <= k < len(state_dicts)]
+        if outside or not keep:
+            raise CheckpointError(f"--members {','.join(map(str, keep))}: the sources hold {len(state_dicts)} "
+                                  f"members, 0 to {len(state_dicts) - 1}")
+        members, state_dicts = [members[k] for k in keep], [state_dicts[k] for k in keep]
     meta = {**first, "policy_only": True, "exported_from": str(sources[0]), "export_provenance": provenance()}
     if evaluation is not None:
         meta["evaluation"] = {k: v for k, v in evaluation.items() if k in EVALUATION_KEYS}
@@ -100,10 +109,14 @@ def main(argv: list[str] | None = None) -> int:
                         help="how an ensemble's members combine: their mean action, or the member action nearest "
                              "the others")
     parser.add_argument("--evaluation", type=Path, help="an eval.json of this policy, kept in the file")
+    parser.add_argument("--members", help="comma-separated members to keep, counted from 0 over the sources' "
+                                          "(default: all)")
     args = parser.parse_args(argv)
     try:
         evaluation = json.loads(args.evaluation.read_text()) if args.evaluation else None
-        print(export_ensemble([resolve_checkpoint(s) for s in args.sources], args.target, args.rule, evaluation))
+        keep = [int(k) for k in args.members.split(",")] if args.members else None
+        print(export_ensemble([resolve_checkpoint(s) for s in args.sources], args.target, args.rule, evaluation,
+                              keep))
     except (OSError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
