@@ -7,7 +7,7 @@ which does not depend on another env's timing; and, as before, (step with it - s
 tile_oracle, which does and moves by tens of percent between runs here. The episode start (one translation of
 every demonstration frame, then cached per context) is reported apart.
 
-The rows "scored in the learner" are ``learner.batch_rewards`` (the default of the learners): ``--envs`` envs pay
+The rows "scored in the learner" are ``learner.batch_rewards=true``: ``--envs`` envs pay
 0 a step (``LearnerScoredReward``) and the learner's process scores their frames of each step in one batch
 (``TrackingBatch.flush``, timed); the share is that time over the envs' steps. ``--vector`` also steps the
 training envs themselves (``--envs`` worker processes, as a PPO run collects) with the reward in the workers and

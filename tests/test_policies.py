@@ -179,6 +179,11 @@ def test_an_ensemble_export_acts_with_its_members_mean_clipped_action(ppo_run, t
     assert export_main([str(grown), str(tmp_path / "none.pt"), "--members", "3"]) == 2  # grown holds 0 to 2
     assert not (tmp_path / "none.pt").exists()
     other = torch.load(members[1], weights_only=True)
+    other["skillforge"]["model"]["actor"]["distribution_cfg"]["init_std"] = 0.15  # explores otherwise, acts alike
+    torch.save(other, tmp_path / "narrower.pt")
+    assert load_policy(export_ensemble([members[0], tmp_path / "narrower.pt"], tmp_path / "mixed.pt")).card[
+        "members"] == 2
+    other = torch.load(members[1], weights_only=True)
     other["skillforge"]["view"] = {"camera": {**other["skillforge"]["view"]["camera"], "fovy": 30.0}}
     torch.save(other, tmp_path / "other_view.pt")
     with pytest.raises(CheckpointError, match=r"trained with task.camera=.*fovy': 30.0"):

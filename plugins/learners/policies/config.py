@@ -27,9 +27,9 @@ class SessionConfig:
     num_envs: int = setting(2, "envs per process, each in its own worker process", at_least=1)
     subprocess_envs: bool = setting(True, "step envs in worker processes (false: in this process, for debugging)")
     start_method: str = setting("forkserver", "how env workers start: forkserver | spawn | fork", choices=START_METHODS)
-    batch_rewards: bool = setting(True, "score a reward learned from video here, every env's frame of a step in one "
-                                        "batch, instead of in each env worker (the same rewards; false: in the "
-                                        "workers)")
+    batch_rewards: bool = setting(False, "score a reward learned from video here, every env's frame of a step in one "
+                                         "batch, instead of in each env worker: the same rewards, 19 against 34 % "
+                                         "of a step's time, but it runs while the workers wait (docs/lab/tile-rl.md)")
     save_every: int = setting(50, "write checkpoints/model_<iter>.pt every N iterations (and at the end)", at_least=1)
     eval_episodes: int = setting(2, "traced deterministic episodes with env 0 at every checkpoint (0: none)",
                                  at_least=0)

@@ -85,9 +85,20 @@ def export_ensemble(sources: list[Path], target: Path, rule: str = "mean",
     return write_policy_file(target, {**file, "skillforge": plain(meta)})
 
 
+def _acting(meta: dict[str, Any], key: str) -> Any:
+    """``meta[key]`` as it bears on how a member acts: a model's exploration std is left out (members act with
+    their means; PPO on top of DAgger starts from a narrower std than DAgger's)."""
+    value = comparable(meta.get(key))
+    if key == "model" and isinstance(value, dict):
+        actor = dict(value.get("actor") or {})
+        distribution = {k: v for k, v in (actor.get("distribution_cfg") or {}).items() if k != "init_std"}
+        value = {**value, "actor": {**actor, "distribution_cfg": distribution}}
+    return value
+
+
 def _check_member(path: Path, meta: dict[str, Any], first_path: Path, first: dict[str, Any]) -> None:
     for key in ("spaces", "model"):
-        if comparable(meta.get(key)) != comparable(first.get(key)):
+        if _acting(meta, key) != _acting(first, key):
             raise CheckpointError(f"ensemble member {path} has other {key} than {first_path}; members must be "
                                   "runs of one task view and one network (differing only in seed, say)")
     view, first_view = meta.get("view") or {}, first.get("view") or {}
