@@ -20,6 +20,8 @@ import gymnasium
 import numpy as np
 from gymnasium.vector import AsyncVectorEnv, AutoresetMode, SyncVectorEnv
 
+from skillforge.reward import RewardInputs
+
 EXPERT_KEY = "expert_action"  # info key of the expert's action for the observation returned with it
 CONTEXT_KEY = "reward_context"  # reset info of a learner-scored reward: (the context's observation, the horizon)
 SCORED_STEP_KEY = "reward_step"  # step info of a learner-scored reward: the step to score, -1 for none
@@ -61,8 +63,6 @@ class LearnerScoredReward(gymnasium.Wrapper):
 
     def __init__(self, env: gymnasium.Env) -> None:
         super().__init__(env)
-        from skillforge.reward import RewardInputs
-
         task = env.unwrapped
         self.inputs = RewardInputs(getattr(task.reward_fn, "requires", ()))
         task.reward_fn = self.inputs

@@ -1,10 +1,12 @@
 """The learned rewards scored in the learner's process: one encoding batch for every env's frame of a step.
 
 In an env worker a reward encodes one frame a step, between the physics and the render that leave the caches cold
-(about 1.5 ms a 48 x 48 frame inside a step against 0.9 ms in a tight loop, docs/lab/tile-rl.md). Here the
-workers pay nothing and the learner encodes the step's frames together while the workers wait for their actions.
-Each env keeps its own episode (its goal, the last score for ``difference``) in a :class:`TrackingReward` that
-shares the translator, so the numbers are the env's own to float rounding (tests/test_lfd_rewards.py).
+(about 1.5 ms a 48 x 48 frame inside a step against 0.9 ms in a tight loop). Here the workers pay nothing and the
+learner encodes the step's frames together: 19 against 34 % of a step's time. But it does so while the workers wait
+for their actions, so on 2 cores the training envs did not collect faster (145 against 165 steps/s), and
+``learner.batch_rewards`` is off by default (docs/lab/tile-rl.md, session 9). Each env keeps its own episode (its
+goal, the last score for ``difference``) in a :class:`TrackingReward` that shares the translator, so the numbers
+are the env's own to float rounding (tests/test_batched_rewards.py).
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ class TrackingBatch:
         queue, self._queue = self._queue, []
         if not queue:
             return []
-        frames = np.stack([self.episodes[env]._frame(obs) for _, env, obs, _, _ in queue])
+        frames = np.stack([self.episodes[env].frame(obs) for _, env, obs, _, _ in queue])
         images = frames_to_tensor(frames, self.demos.device)
         features = self.demos.encode_batch(images) if self.encodes else [None] * len(queue)
         rewards: list[float] = []

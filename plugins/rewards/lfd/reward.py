@@ -59,7 +59,7 @@ class TrackingReward:
 
     # ---- ObservationReward ----------------------------------------------------------------------
     def start_episode(self, first_observation: Any, max_steps: int) -> None:
-        self.goal = self.demos.goal(self._frame(first_observation), images=self.config.image_weight > 0)
+        self.goal = self.demos.goal(self.frame(first_observation), images=self.config.image_weight > 0)
         if self.goal.images is not None:  # timing=nearest's distances to every goal frame, one product a step
             flat = self.goal.images.reshape(self.goal.frames, -1)
             self._goal_pixels = (flat, (flat * flat).sum(dim=1))
@@ -85,7 +85,7 @@ class TrackingReward:
     # ---- the same on frames as the networks take them (batch.py encodes many at once) --------------------
     def image(self, observation: Any) -> torch.Tensor:
         """The observation's frame as the networks take it: ``(3, H, W)`` in [-1, 1]."""
-        return frames_to_tensor(self._frame(observation), self.demos.device)
+        return frames_to_tensor(self.frame(observation), self.demos.device)
 
     def observe_start_image(self, image: torch.Tensor, features: torch.Tensor | None = None) -> None:
         """``observe_start`` on the start frame's ``image`` (and its encoding ``features``, if made already)."""
@@ -144,7 +144,8 @@ class TrackingReward:
         frames = self.goal.frames if self.goal is not None else self.demos.goal_frames
         return int(min(frames - 1, round(step / self.horizon * (frames - 1))))
 
-    def _frame(self, observation: Any) -> np.ndarray:
+    def frame(self, observation: Any) -> np.ndarray:
+        """The observation's camera frame, checked: uint8 H x W x 3 at the translator's size."""
         frame = observation.get(self.config.image_key) if isinstance(observation, dict) else observation
         size = self.demos.image_size
         if frame is None:
