@@ -249,6 +249,30 @@ def test_a_dagger_run_imitates_with_a_falling_expert_share_and_writes_a_policy_p
     assert ppo_rows[0]["phase"] == "ppo" and abs(ppo_rows[0]["action_std"] - 0.2) < 0.05
 
 
+def test_init_starts_dagger_from_a_trained_policy_and_refuses_one_that_does_not_fit(tmp_path, capsys):
+    """learner.init: a second DAgger run goes on from the first one's actor (a rate of 1e-12 moves nothing, so the
+    weights it saves are the ones it loaded); another network is refused before a run directory exists."""
+    from skillforge.plugins.learners.policies.checkpoint import read_checkpoint
+
+    args = [*REACH, "learner.max_iterations=1", "learner.updates=2", "trace=false"]
+    assert main(["run", *args, f"run.root={tmp_path}"]) == 0
+    source = Path(capsys.readouterr().out.strip().splitlines()[-1])
+    assert main(["run", *args, f"init={source}", "learner.learning_rate=1e-12", f"run.root={tmp_path}"]) == 0
+    out, err = capsys.readouterr()
+    assert f"actor from learner.init={source}" in err
+    start = read_checkpoint(source / "checkpoints" / "latest.pt")["actor_state_dict"]
+    trained = read_checkpoint(Path(out.strip().splitlines()[-1]) / "checkpoints" / "latest.pt")["actor_state_dict"]
+    weights = [k for k in start if "std" not in k and "normalizer" not in k]
+    assert weights and all(torch.allclose(start[k], trained[k], atol=1e-6) for k in weights)
+    code = main(["run", *args, f"init={source}", "learner.actor.hidden_dims=[64]", f"run.root={tmp_path / 'none'}"])
+    err = capsys.readouterr().err
+    assert code == 2 and "has another actor network (hidden_dims)" in err and err.count("\n") == 1
+    code = main(["run", *args, f"init={source}", "learner.init_member=3", f"run.root={tmp_path / 'none'}"])
+    err = capsys.readouterr().err
+    assert code == 2 and "is one actor, not an ensemble; drop learner.init_member=3" in err
+    assert not (tmp_path / "none").exists()
+
+
 def test_a_resumed_dagger_run_goes_on_exactly_as_the_uninterrupted_one(tmp_path, capsys):
     """4 iterations straight against a run stopped by its budget after 1 and resumed for 3 more (the expert's
     share and the rate follow max_iterations, so both runs declare 4): the same metrics and weights, because the

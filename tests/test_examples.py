@@ -149,10 +149,10 @@ def test_the_second_stage_recipe_starts_ppo_from_the_shipped_dagger_policy():
     from skillforge.config import compose
     from skillforge.env_factory import build_env
     from skillforge.plugin_manager import load_plugins
+    from skillforge.plugins.learners.policies.init import load_init, read_init
     from skillforge.plugins.learners.policies.networks import actor_model
     from skillforge.plugins.learners.policies.observations import ObservationLayout
     from skillforge.plugins.learners.policies.policy import build_actor
-    from skillforge.plugins.learners.ppo.init import load_init, read_init
 
     cfg = compose(load_plugins().registry, [f"config={ROOT / 'examples' / 'grasp_tools_ppo.yaml'}",
                                             "init=pretrained:grasp", "learner.init_member=0"])

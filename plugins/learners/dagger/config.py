@@ -33,6 +33,10 @@ class DaggerConfig(SessionConfig):
                                       "commits, e.g. where the grasp closes) against 1 for the others")
     last_steps: int = setting(1, "how many of each episode's last actions get last_weight (2: also the move "
                                  "before it)")
+    init: str | None = setting(None, "start the actor from a trained policy instead of at random: a run directory, a "
+                                  "policy file or pretrained:NAME (its network must match learner.actor); the "
+                                  "aggregated data set starts empty, so this goes on imitating on this run's objects")
+    init_member: int | None = setting(None, "with learner.init an ensemble: which member's actor to start from")
     actor: ActorConfig = field(default_factory=ActorConfig)
 
 

@@ -24,6 +24,12 @@ class DaggerLearner:
                               f"'{getattr(task, 'task_name', type(task).__name__)}' has none "
                               "(skillforge.capabilities.ExpertTask: expert_action() and expert_skill); "
                               "choose another learner=")
+        if self.config.init:  # the policy must load and fit this actor before the run directory exists
+            from skillforge.plugins.learners.policies.init import read_init
+            from skillforge.plugins.learners.policies.observations import ObservationLayout
+
+            read_init(self.config, ObservationLayout.from_space(env.observation_space),
+                      int(env.action_space.shape[0]), "DAgger")
 
     def run(self, ctx: LearnerContext) -> dict[str, Any]:
         from skillforge.plugins.learners.dagger.training import DaggerTraining

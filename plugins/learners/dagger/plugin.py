@@ -19,4 +19,4 @@ def skillforge_register_learners(registrar) -> None:
 
     registrar.add("dagger", make_dagger, DaggerConfig,
                   "DAgger: imitate the task's scripted expert from the policy's own observations (worker envs)",
-                  shorthands={"resume": "resume"})
+                  shorthands={"resume": "resume", "init": "init"})

@@ -38,7 +38,11 @@ class DaggerTraining(TrainingSession):
         self._actor: torch.nn.Module | None = None
         self.dagger: Dagger | None = None
         self.owns_process_group = False
-        self.read_resume()
+        self.init_state = None
+        if self.read_resume() is None and config.init:
+            from skillforge.plugins.learners.policies.init import read_init
+
+            self.init_state = read_init(config, self.layout, self.num_actions, "DAgger")
 
     @property
     def actor(self) -> torch.nn.Module:
@@ -101,6 +105,12 @@ class DaggerTraining(TrainingSession):
             actor.load_state_dict(self.resumed["actor_state_dict"], strict=True)
             dagger.optimizer.load_state_dict(self.resumed["optimizer_state_dict"])
             self._restore_dagger(dagger)
+        elif self.init_state is not None:
+            from skillforge.plugins.learners.policies.init import load_init
+
+            load_init(actor, self.init_state, cfg.actor.init_std)
+            if self.main:
+                print(f"actor from learner.init={cfg.init}", file=sys.stderr)
         broadcast_module(actor)  # every rank starts from rank 0's actor, and averages its gradients
         threads = self.update_threads()
         for index in range(self.start_iteration, cfg.max_iterations):

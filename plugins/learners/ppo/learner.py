@@ -26,10 +26,10 @@ class PPOLearner:
     def prepare(self, plugins, env) -> None:
         """A ``learner.init`` policy must load and fit this actor before the run directory exists."""
         if self.config.init:
-            from skillforge.plugins.learners.ppo.init import read_init
+            from skillforge.plugins.learners.policies.init import read_init
 
             layout = ObservationLayout.from_space(env.observation_space)
-            read_init(self.config, layout, int(env.action_space.shape[0]))
+            read_init(self.config, layout, int(env.action_space.shape[0]), "PPO")
 
     def run(self, ctx: LearnerContext) -> dict[str, Any]:
         from skillforge.plugins.learners.ppo.training import PPOTraining

@@ -30,9 +30,9 @@ class PPOTraining(TrainingSession):
         self.runner: SkillforgeRunner | None = None
         self.init_state = None
         if self.read_resume() is None and config.init:
-            from skillforge.plugins.learners.ppo.init import read_init
+            from skillforge.plugins.learners.policies.init import read_init
 
-            self.init_state = read_init(config, self.layout, self.num_actions)
+            self.init_state = read_init(config, self.layout, self.num_actions, "PPO")
 
     @property
     def actor(self) -> torch.nn.Module:
@@ -61,7 +61,7 @@ class PPOTraining(TrainingSession):
         if self.resumed is not None:
             runner.restore(self.resumed, self.start_iteration)
         elif self.init_state is not None:
-            from skillforge.plugins.learners.ppo.init import load_init
+            from skillforge.plugins.learners.policies.init import load_init
 
             load_init(runner.alg.get_policy(), self.init_state, self.config.actor.init_std)
             if self.main:

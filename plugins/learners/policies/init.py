@@ -1,25 +1,27 @@
-"""``learner.init``: PPO's actor starts from a trained policy (a DAgger run, say) instead of at random.
+"""``learner.init``: a learner's actor starts from a trained policy instead of at random.
 
+PPO starts from a DAgger run, say, and DAgger from a shipped policy to go on imitating on a wider object family.
 The policy's network must be the one ``learner.actor`` describes (same encoder, layers, observation
 groups), or the weights cannot load; a mismatch is refused before the run directory exists, with the
 overrides that match. The loaded actor keeps its weights and normalizer and gets ``learner.actor.init_std``
-as its std, so PPO explores around what was imitated; the critic starts fresh.
+as its std, so PPO explores around what was imitated; PPO's critic starts fresh.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Protocol
 
 import torch
 
 from skillforge.errors import CheckpointError
 from skillforge.plugins.learners.policies.checkpoint import read_checkpoint, resolve_checkpoint
+from skillforge.plugins.learners.policies.config import ActorConfig
 from skillforge.plugins.learners.policies.networks import actor_model, comparable
 from skillforge.plugins.learners.policies.observations import ObservationLayout, layout_from_description
-from skillforge.plugins.learners.ppo.config import PPOConfig
 
 
-def read_init(config: PPOConfig, layout: ObservationLayout, num_actions: int) -> dict[str, torch.Tensor]:
+def read_init(config: InitKeys, layout: ObservationLayout, num_actions: int,
+              learner: str = "the learner") -> dict[str, torch.Tensor]:
     """The actor state ``learner.init`` names, checked against this run's actor; raises a one-line error."""
     path = resolve_checkpoint(str(config.init))
     payload = read_checkpoint(path, for_training=False)
@@ -28,10 +30,13 @@ def read_init(config: PPOConfig, layout: ObservationLayout, num_actions: int) ->
     if states is not None:
         member = config.init_member
         if member is None or not 0 <= member < len(states):
-            raise CheckpointError(f"learner.init={config.init} is an ensemble of {len(states)} members and PPO trains "
-                                  f"one actor; choose one with learner.init_member=0..{len(states) - 1}")
+            raise CheckpointError(f"learner.init={config.init} is an ensemble of {len(states)} members and {learner} "
+                                  f"trains one actor; choose one with learner.init_member=0..{len(states) - 1}")
         state = states[member]
     else:
+        if config.init_member not in (None, 0):
+            raise CheckpointError(f"learner.init={config.init} is one actor, not an ensemble; drop "
+                                  f"learner.init_member={config.init_member}")
         state = payload["actor_state_dict"]
     wanted = actor_model(config.actor, layout, num_actions)
     have = meta["model"]
@@ -46,6 +51,14 @@ def read_init(config: PPOConfig, layout: ObservationLayout, num_actions: int) ->
                               f"match it with {fix}" if fix else f"learner.init={config.init} has another actor "
                               f"network ({', '.join(differ)})")
     return state
+
+
+class InitKeys(Protocol):
+    """What ``read_init`` reads of a learner's config (``PPOConfig`` and ``DaggerConfig`` have them)."""
+
+    init: str | None
+    init_member: int | None
+    actor: ActorConfig
 
 
 def _differences(have: dict[str, Any], wanted: dict[str, Any]) -> list[str]:
