@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import multiprocessing as mp
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -146,6 +147,8 @@ def evaluate(source: str, factory: EnvFactory, cfg: EvalConfig, *, plugins: Plug
     rest = [j for j in jobs if j not in traced_set]
     by_trial: dict[str, list[dict[int, bool]]] = {s: [{} for _ in plan.cases] for s in sources}
     started = time.perf_counter()
+    if progress:  # what is about to run, before the bar: a policy's own training family can be hundreds of cases
+        print(what_runs(plan, cfg, len(sources)), file=sys.stderr)
     bar = tqdm(total=len(jobs), desc="trials", unit="trial", disable=not progress)
 
     def record(job: Job, ok: bool) -> None:
@@ -191,6 +194,17 @@ def evaluate(source: str, factory: EnvFactory, cfg: EvalConfig, *, plugins: Plug
     (out / "eval.md").write_text(markdown_table(result, plan.case_kind, plan.group_kind))
     bar_chart(result, out / "eval.png", plan.case_kind)
     return result, out
+
+
+def what_runs(plan: EvalPlan, cfg: EvalConfig, policies: int) -> str:
+    """One line: the cases, trials and episodes an evaluation is about to run, and how to run fewer."""
+    cases = len(plan.cases)
+    line = (f"evaluating {plan.description or 'the task'}: {cases} {plan.case_kind}{'s' if cases != 1 else ''} x "
+            f"{cfg.trials} trials{' x 2 (the random policy beside)' if policies > 1 else ''} = "
+            f"{cases * cfg.trials * policies} episodes")
+    if cases * cfg.trials * policies > 5000:
+        line += " (fewer: trials=N, baseline=false" + (", task.objects=SET" if plan.case_kind == "object" else "") + ")"
+    return line
 
 
 def _run_traced(jobs: list[Job], env, policies, plan: EvalPlan, run: RunContext, plugins: Plugins, record,

@@ -113,3 +113,21 @@ def test_the_shipped_checkpoint_reproduces_its_results_table_within_the_interval
         lo, hi = wilson_interval(published, 100)
         lo, hi = min(lo, (published - 1) / 100), max(hi, (published + 1) / 100)
         assert lo <= result["per_object"][tool]["success_rate"] <= hi, (tool, published)
+
+
+def test_an_evaluation_says_what_it_is_about_to_run_and_how_to_run_less_when_it_is_long():
+    """A policy's own training family is the default set: hundreds of objects at 100 trials each is hours, so the
+    line before the bar counts the episodes and names the keys that cut them."""
+    from skillforge.capabilities import EvalCase, EvalPlan
+    from skillforge.evaluation import EvalConfig, what_runs
+
+    def plan(n: int) -> EvalPlan:
+        return EvalPlan(cases=tuple(EvalCase(name=f"o{i}", group="g") for i in range(n)), case_kind="object",
+                        description="objects `random`")
+
+    short = what_runs(plan(6), EvalConfig(trials=100), policies=2)
+    assert short == ("evaluating objects `random`: 6 objects x 100 trials x 2 (the random policy beside) = "
+                     "1200 episodes")
+    long = what_runs(plan(300), EvalConfig(trials=100), policies=1)
+    assert "300 objects x 100 trials = 30000 episodes" in long
+    assert long.endswith("(fewer: trials=N, baseline=false, task.objects=SET)")
