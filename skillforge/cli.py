@@ -186,7 +186,9 @@ def _describe_policy(source: str, plugins) -> str:
         table = markdown_table(evaluation, evaluation.get("case_kind", "object"), evaluation.get("group_kind", "category"))
         parts += ["evaluation (stored in the file):", table.rstrip()]
     if policy.config:
-        parts.append(yaml.safe_dump({"trained with": policy.config}, sort_keys=False, default_flow_style=None,
+        heading = "runs with (the training config, deployed_with applied)" if card.get("deployed_with") else \
+            "trained with"
+        parts.append(yaml.safe_dump({heading: policy.config}, sort_keys=False, default_flow_style=None,
                                     width=110).rstrip())
     return "\n".join(parts)
 

@@ -203,6 +203,37 @@ def test_export_takes_shipped_policies_by_name_and_refuses_a_directory_target(pp
     assert latest.read_bytes() == before
 
 
+def test_export_deploys_a_task_key_other_than_the_training_runs_and_says_so(ppo_run, tmp_path, capsys):
+    """--task KEY=VALUE: the file's config (what eval builds the task from) takes the value, deployed_with keeps
+    the training value, a table measured with the old value is dropped, and a camera or unknown key is refused."""
+    evaluation = tmp_path / "eval.json"
+    evaluation.write_text('{"source": "x", "success_rate": 0.5}')
+    first = tmp_path / "first.pt"
+    assert export_main([str(ppo_run), str(first), "--evaluation", str(evaluation)]) == 0
+    deployed = tmp_path / "deployed.pt"
+    assert export_main([str(first), str(deployed), "--task", "success_radius=0.05", "--task", "max_steps=9"]) == 0
+    policy = load_policy(deployed)
+    assert policy.config["task"]["success_radius"] == 0.05 and policy.config["task"]["max_steps"] == 9
+    assert policy.card["deployed_with"] == {"task.success_radius": {"value": 0.05, "trained_with": 0.02},
+                                            "task.max_steps": {"value": 9, "trained_with": 6}}
+    assert policy.card["evaluation"] is None
+    from skillforge.cli import _describe_policy
+
+    shown = _describe_policy(str(deployed), load_plugins())
+    assert "runs with (the training config, deployed_with applied)" in shown and "trained with:" not in shown
+    again = tmp_path / "again.pt"  # a second deployment keeps what it was trained with
+    assert export_main([str(deployed), str(again), "--task", "task.success_radius=0.03"]) == 0
+    assert load_policy(again).card["deployed_with"]["task.success_radius"] == {"value": 0.03, "trained_with": 0.02}
+    capsys.readouterr()
+    assert export_main([str(first), str(tmp_path / "bad.pt"), "--task", "camera.fovy=40"]) == 2
+    assert "a camera key changes what the policy sees" in capsys.readouterr().err
+    assert export_main([str(first), str(tmp_path / "bad.pt"), "--task", "nope=1"]) == 2
+    assert "--task nope: the policy's task config has no such key" in capsys.readouterr().err
+    assert export_main([str(first), str(tmp_path / "bad.pt"), "--task", "max_steps"]) == 2
+    assert "write KEY=VALUE" in capsys.readouterr().err
+    assert not (tmp_path / "bad.pt").exists()
+
+
 def test_a_medoid_ensemble_takes_one_members_action_the_one_nearest_the_others(ppo_run, tmp_path):
     """Two members aiming left and one right: the mean lands between them, the medoid on a left aim."""
 

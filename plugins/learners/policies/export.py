@@ -13,11 +13,19 @@ An ensemble source (a file or ``pretrained:NAME``) adds all its members: ``pretr
 ``--members 0`` keeps only those members (counted over all the sources'), to judge one member alone:
 
     .venv/bin/python -m skillforge.plugins.learners.policies.export pretrained:grasp member0.pt --members 0
+
+``--task KEY=VALUE`` deploys the policy with a task key other than its training run's (not a camera key: the view
+is what it learnt to see). The file's config, which eval and the skills build the task from, takes the value;
+``deployed_with`` records the key, the value and the training value, and ``skillforge show`` prints it:
+
+    .venv/bin/python -m skillforge.plugins.learners.policies.export pretrained:grasp grasp.pt \
+        --task actions.grasp_height=0.0155
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import sys
 from pathlib import Path
@@ -44,12 +52,14 @@ def export_policy(source: Path, target: Path, evaluation: dict[str, Any] | None 
 
 
 def export_ensemble(sources: list[Path], target: Path, rule: str = "mean",
-                    evaluation: dict[str, Any] | None = None, keep: list[int] | None = None) -> Path:
+                    evaluation: dict[str, Any] | None = None, keep: list[int] | None = None,
+                    deploy: dict[str, Any] | None = None) -> Path:
     """One policy-only file holding the actors of several runs of one recipe (seeds, say): it acts with the mean
     of their actions. The members must see the same observations, from the same task view, through the same
     network; the file's config and metadata are the first member's, and ``members`` lists each member's origin,
     iterations and config. A source that is an ensemble already adds all its members. ``rule`` is how they
-    combine (``policy.EnsembleActor``); ``keep`` lists the members to write (all by default)."""
+    combine (``policy.EnsembleActor``); ``keep`` lists the members to write (all by default); ``deploy`` maps
+    dotted task keys to the values the file's config takes instead of the training run's (``deployed_task``)."""
     if rule not in ENSEMBLE_RULES:
         raise CheckpointError(f"ensemble rule {rule!r} is not one of {', '.join(ENSEMBLE_RULES)}")
     payloads = [read_checkpoint(path, for_training=False) for path in sources]
@@ -73,6 +83,9 @@ def export_ensemble(sources: list[Path], target: Path, rule: str = "mean",
                                   f"members, 0 to {len(state_dicts) - 1}")
         members, state_dicts = [members[k] for k in keep], [state_dicts[k] for k in keep]
     meta = {**first, "policy_only": True, "exported_from": str(sources[0]), "export_provenance": provenance()}
+    if deploy:
+        meta.update(deployed_task(meta, deploy))
+        meta.pop("evaluation", None)  # the source's table was measured with the training values
     if evaluation is not None:
         meta["evaluation"] = {k: v for k, v in evaluation.items() if k in EVALUATION_KEYS}
     file: dict[str, Any] = {"actor_state_dict": state_dicts[0]}
@@ -83,6 +96,29 @@ def export_ensemble(sources: list[Path], target: Path, rule: str = "mean",
         meta.pop("members", None)
         meta.pop("ensemble_rule", None)
     return write_policy_file(target, {**file, "skillforge": plain(meta)})
+
+
+def deployed_task(meta: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
+    """``config`` with the task keys changed and ``deployed_with`` saying from what (earlier deployments kept);
+    an unknown key or a camera key is refused with the key named."""
+    config = copy.deepcopy(meta.get("config") or {})
+    deployed = dict(meta.get("deployed_with") or {})
+    for key, value in changes.items():
+        *parents, leaf = key.removeprefix("task.").split(".")
+        node = config.get("task")
+        for parent in parents:
+            node = node.get(parent) if isinstance(node, dict) else None
+        if not isinstance(node, dict) or leaf not in node:
+            raise CheckpointError(f"--task {key}: the policy's task config has no such key (skillforge show SRC "
+                                  "prints the keys it was trained with)")
+        if parents[:1] in (["camera"], ["cameras"]):
+            raise CheckpointError(f"--task {key}: a camera key changes what the policy sees; train it with the view "
+                                  "it is to run with instead")
+        name = f"task.{key.removeprefix('task.')}"
+        trained = deployed.get(name, {}).get("trained_with", node[leaf])
+        node[leaf] = value
+        deployed[name] = {"value": value, "trained_with": trained}
+    return {"config": config, "deployed_with": deployed}
 
 
 def _acting(meta: dict[str, Any], key: str) -> Any:
@@ -122,12 +158,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--evaluation", type=Path, help="an eval.json of this policy, kept in the file")
     parser.add_argument("--members", help="comma-separated members to keep, counted from 0 over the sources' "
                                           "(default: all)")
+    parser.add_argument("--task", action="append", default=[], metavar="KEY=VALUE",
+                        help="deploy with this task key instead of the training run's (repeatable; recorded in the "
+                             "file as deployed_with)")
     args = parser.parse_args(argv)
     try:
         evaluation = json.loads(args.evaluation.read_text()) if args.evaluation else None
         keep = [int(k) for k in args.members.split(",")] if args.members else None
+        deploy = dict(_key_value(pair) for pair in args.task)
         print(export_ensemble([resolve_checkpoint(s) for s in args.sources], args.target, args.rule, evaluation,
-                              keep))
+                              keep, deploy))
     except (OSError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -137,5 +177,15 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def _key_value(pair: str) -> tuple[str, Any]:
+    import yaml
+
+    key, sep, value = pair.partition("=")
+    if not sep or not key:
+        raise ValueError(f"--task {pair}: write KEY=VALUE, e.g. --task actions.grasp_height=0.0155")
+    return key, yaml.safe_load(value)
+
+
 if __name__ == "__main__":
     sys.exit(main())
+

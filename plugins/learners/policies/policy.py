@@ -49,7 +49,7 @@ class TrainedPolicy:
             "provenance": meta.get("provenance") or {"note": f"written before provenance was recorded "
                                                              f"({meta.get('legacy_format', 'format 1')})"},
             "exported_from": meta.get("exported_from"), "exported_by": meta.get("export_provenance"),
-            "evaluation": meta.get("evaluation"),
+            "deployed_with": meta.get("deployed_with"), "evaluation": meta.get("evaluation"),
         }
 
     def act(self, obs: dict[str, np.ndarray]) -> np.ndarray:
