@@ -8,7 +8,9 @@
 #   .venv/bin/skillforge eval OUT.pt task.objects=tools trials=100
 #
 # Extra keys for every member go in SKILLFORGE_OVERRIDES, e.g. SKILLFORGE_OVERRIDES="run.root=/data/runs";
-# SKILLFORGE_JOBS members train at once (default 2).
+# SKILLFORGE_JOBS members train at once (default 2). The ensemble is deployed with the task keys in
+# SKILLFORGE_DEPLOY (default "actions.grasp_height=0.0155", as pretrained:grasp is: the members train at 18 mm and
+# close at 15.5, docs/RESULTS.md; SKILLFORGE_DEPLOY= keeps the training values).
 set -euo pipefail
 
 if [[ $# -lt 1 || "$1" != *.pt ]]; then
@@ -55,4 +57,6 @@ for seed in "${seeds[@]}"; do
   [[ -d "$run_dir" ]] || { echo "member seed=$seed wrote no run directory (last line: $run_dir)" >&2; exit 1; }
   runs+=("$run_dir")
 done
-"$bin/python" -m skillforge.plugins.learners.policies.export "${runs[@]}" "$target"
+deploy=()
+for pair in ${SKILLFORGE_DEPLOY-actions.grasp_height=0.0155}; do deploy+=(--task "$pair"); done
+"$bin/python" -m skillforge.plugins.learners.policies.export "${runs[@]}" "$target" "${deploy[@]}"

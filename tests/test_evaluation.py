@@ -77,13 +77,13 @@ def test_an_eval_recording_names_each_trial_says_which_it_holds_and_ends_with_th
 
 
 RESULTS_TABLE = {  # docs/RESULTS.md, pretrained:grasp: successes of 100 seeded trials per tool
-    "hammer": 98, "pipe": 100, "scissors": 100, "clamp": 99, "rebar": 100, "cordless_drill": 77}
+    "hammer": 98, "pipe": 100, "scissors": 99, "clamp": 100, "rebar": 100, "cordless_drill": 78}
 # the same seeds replayed with exactly these versions give exactly these counts on the CPU they were replayed on:
-# the floating-point paths differ between processors, and a trajectory near a grasp's edge with them. On a fresh
-# install of 19 December 2026 (a machine whose CPU was not recorded): scissors 99, clamp 100, drill 78; on a fresh
-# machine of 23 December 2026 (AMD EPYC) the same commit replayed clamp 99 and drill 76, twice.
+# the floating-point paths differ between processors, and a trajectory near a grasp's edge with them. The table is
+# the file as deployed since 24 December 2026 (the grasp at 15.5 mm), measured on an AMD EPYC; the file as it was
+# before (18 mm) replayed 98 / 100 / 100 / 99 / 100 / 77 where it was measured and clamp 99, drill 76 on an AMD EPYC.
 MEASURED_ON = {"mujoco": "4.1.0", "daqp": "0.11.0", "qpsolvers": "4.13.0"}
-REPLAYS = {"AMD EPYC": {"hammer": 98, "pipe": 100, "scissors": 99, "clamp": 99, "rebar": 100, "cordless_drill": 76}}
+REPLAYS = {"AMD EPYC": {"hammer": 98, "pipe": 100, "scissors": 99, "clamp": 100, "rebar": 100, "cordless_drill": 78}}
 
 
 def _cpu_model() -> str:

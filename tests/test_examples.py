@@ -136,6 +136,8 @@ def test_the_ensemble_script_trains_a_member_per_seed_and_exports_them_as_one_po
     members = read_checkpoint(target, for_training=False)["skillforge"]["members"]
     assert [m["config"]["seed"] for m in members] == [0, 1]
     policy = load_policy(str(target), load_plugins())
+    assert policy.config["task"]["actions"]["grasp_height"] == 0.0155  # deployed as pretrained:grasp is
+    assert [m["config"]["task"]["actions"]["grasp_height"] for m in members] == [0.018, 0.018]  # trained at 18 mm
     assert policy.actor(policy.layout.zeros(2)).shape == (2, 3)  # the mean of the two members' actions
     usage = subprocess.run(["bash", str(script)], capture_output=True, text=True, check=False)
     assert usage.returncode == 2 and "usage: bash examples/train_grasp_ensemble.sh OUT.pt" in usage.stderr
