@@ -110,7 +110,9 @@ def test_show_prints_a_shipped_policys_card_with_its_learner_provenance_and_tabl
     assert main(["show", "pretrained:grasp"]) == 0
     out = capsys.readouterr().out
     assert "learner: dagger" in out and "members: 6" in out and "commit:" in out
-    assert "| cordless_drill | drill | 100 | 77.0% |" in out and "trained with:" in out
+    assert "| cordless_drill | drill | 100 | 78.0% |" in out
+    assert "task.actions.grasp_height: {value: 0.0155, trained_with: 0.018}" in out  # closes lower than trained
+    assert "runs with (the training config, deployed_with applied):" in out
 
 
 def test_evaluation_puts_a_tasks_training_aids_back_to_their_defaults(registry):

@@ -96,7 +96,17 @@ def test_the_grasp_recipe_is_what_trained_the_shipped_checkpoint():
     recipe = yaml.safe_load((ROOT / "examples" / "grasp_tools.yaml").read_text())
     meta = read_checkpoint(resolve_checkpoint("pretrained:grasp"), for_training=False)["skillforge"]
     members = meta.get("members") or [meta]  # an ensemble's members, or the one run
-    assert meta["learner"] == "dagger" and load_policy("pretrained:grasp", load_plugins()).config == members[0]["config"]
+    import copy
+
+    deployed = copy.deepcopy(members[0]["config"])  # the file runs with the training config but for deployed_with
+    for key, change in meta.get("deployed_with", {}).items():
+        *parents, leaf = key.split(".")
+        node = deployed
+        for part in parents:
+            node = node[part]
+        assert node[leaf] == change["trained_with"]
+        node[leaf] = change["value"]
+    assert meta["learner"] == "dagger" and load_policy("pretrained:grasp", load_plugins()).config == deployed
     assert sorted(member["config"]["seed"] for member in members) == [0, 1, 2, 3, 4, 5]
 
     def leaves(section, prefix=""):
