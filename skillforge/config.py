@@ -206,14 +206,21 @@ def without_learner(config: dict[str, Any], registry: Registry | None = None) ->
         return out
     section = copy.deepcopy(out["task"])
     for key, default in training_aids(registry.get("task", task).config_cls).items():
-        *parents, leaf = key.split(".")
-        node = section
-        for parent in parents:
-            node = node.get(parent) if isinstance(node, dict) else None
-        if isinstance(node, dict) and leaf in node:
+        node, leaf = holder(section, key)
+        if node is not None:
             node[leaf] = default
     out["task"] = section
     return out
+
+
+def holder(section: dict[str, Any], dotted: str) -> tuple[dict[str, Any] | None, str]:
+    """The dict in ``section`` that holds ``dotted``'s last part, and that part (None where the path has no such
+    key): ``holder(task, "actions.grasp_height")`` -> ``(task["actions"], "grasp_height")``."""
+    *parents, leaf = dotted.split(".")
+    node: Any = section
+    for parent in parents:
+        node = node.get(parent) if isinstance(node, dict) else None
+    return (node, leaf) if isinstance(node, dict) and leaf in node else (None, leaf)
 
 
 def shorthands(specs: dict[str, ComponentSpec | None]) -> dict[str, str]:

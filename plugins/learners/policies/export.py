@@ -31,7 +31,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from skillforge.errors import CheckpointError, SkillforgeError
+from skillforge.config import holder, parse_overrides
+from skillforge.errors import CheckpointError, ConfigError, SkillforgeError
 from skillforge.plugins.learners.policies.checkpoint import (
     plain,
     read_checkpoint,
@@ -104,14 +105,11 @@ def deployed_task(meta: dict[str, Any], changes: dict[str, Any]) -> dict[str, An
     config = copy.deepcopy(meta.get("config") or {})
     deployed = dict(meta.get("deployed_with") or {})
     for key, value in changes.items():
-        *parents, leaf = key.removeprefix("task.").split(".")
-        node = config.get("task")
-        for parent in parents:
-            node = node.get(parent) if isinstance(node, dict) else None
-        if not isinstance(node, dict) or leaf not in node:
+        node, leaf = holder(config.get("task") or {}, key.removeprefix("task."))
+        if node is None:
             raise CheckpointError(f"--task {key}: the policy's task config has no such key (skillforge show SRC "
                                   "prints the keys it was trained with)")
-        if parents[:1] in (["camera"], ["cameras"]):
+        if key.removeprefix("task.").split(".")[0] in ("camera", "cameras"):
             raise CheckpointError(f"--task {key}: a camera key changes what the policy sees; train it with the view "
                                   "it is to run with instead")
         name = f"task.{key.removeprefix('task.')}"
@@ -165,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         evaluation = json.loads(args.evaluation.read_text()) if args.evaluation else None
         keep = [int(k) for k in args.members.split(",")] if args.members else None
-        deploy = dict(_key_value(pair) for pair in args.task)
+        deploy = _task_keys(args.task)
         print(export_ensemble([resolve_checkpoint(s) for s in args.sources], args.target, args.rule, evaluation,
                               keep, deploy))
     except (OSError, ValueError) as exc:
@@ -177,13 +175,15 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _key_value(pair: str) -> tuple[str, Any]:
+def _task_keys(pairs: list[str]) -> dict[str, Any]:
+    """``--task`` pairs split as overrides are, each value read as YAML (0.0155 a float, true a bool)."""
     import yaml
 
-    key, sep, value = pair.partition("=")
-    if not sep or not key:
-        raise ValueError(f"--task {pair}: write KEY=VALUE, e.g. --task actions.grasp_height=0.0155")
-    return key, yaml.safe_load(value)
+    try:
+        return {key: yaml.safe_load(value) for key, value in parse_overrides(pairs).items()}
+    except (ConfigError, yaml.YAMLError) as exc:
+        raise ValueError(f"--task: {str(exc).splitlines()[0]}; write KEY=VALUE, e.g. --task "
+                         "actions.grasp_height=0.0155") from exc
 
 
 if __name__ == "__main__":
