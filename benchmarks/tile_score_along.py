@@ -102,8 +102,9 @@ def main() -> None:
             for share in shares:
                 start_under_cell(task, float(share))
                 image = frames_to_tensor(frames(), reward.demos.device)
-                row.append(reward._progress(image))
-                distance = torch.mean((goal.features - reward.demos.encode(image)) ** 2, dim=1)
+                features = reward.demos.encode(image)
+                row.append(reward._progress(image, features))
+                distance = torch.mean((goal.features - features) ** 2, dim=1)
                 near.append(int(distance.argmin()) / (goal.frames - 1))
                 pixels.append(frames.tile_pixels())
             scores.append(row)
