@@ -87,6 +87,27 @@ def test_a_target_without_a_visible_cell_fails_every_method():
     assert all(not j.success(100.0).any() and not j.cell_found.any() for j in judged.values())
 
 
+def test_a_known_target_cell_is_judged_where_the_simulator_puts_it_even_where_no_cell_shows():
+    """learner.judge.cell=known: with several empty cells (task.grid.open_beyond) the frame cannot say which one is
+    the target, so the judge takes the target's projected centre instead of detecting it."""
+    first = np.full((1, 48, 48, 3), 128, np.uint8)  # no empty cell to detect
+    final = np.full((1, 48, 48, 3), 220, np.uint8)
+    final[0, 10:22, 20:32] = (230, 60, 200)  # the tile, centred at (26, 16)
+    sources = Sources(first=first, final=final, views=["iso"], ids=["demo_0000"])
+    on, off = (Targets(view="iso", first=first, final=final, cells=np.array([c])) for c in ([26.5, 16.0], [40.0, 40.0]))
+    identity = lambda a, b, c: (a, b)
+    assert judge_view(on, sources, identity)["translator"].success(3.0).tolist() == [[True]]
+    assert judge_view(off, sources, identity)["translator"].success(3.0).tolist() == [[False]]
+    assert not judge_view(Targets(view="iso", first=first, final=final), sources, identity)["translator"].cell_found.any()
+
+
+def test_an_open_grid_with_the_papers_judge_is_refused_before_a_run(tmp_path, capsys):
+    args = ["run", "task=tile", "learner=context_translation", "task.grid.open_beyond=true", f"run.root={tmp_path}"]
+    assert main(args) != 0
+    assert "learner.judge.cell=known" in capsys.readouterr().err
+    assert not any(tmp_path.rglob("config.yaml"))
+
+
 def test_the_shipped_translator_still_installs_tiles_in_held_out_contexts(tmp_path, capsys):
     """A slice of docs/RESULTS.md's table: the first 2 of its 20 held-out contexts (seed 10000), every view."""
     capsys.readouterr()

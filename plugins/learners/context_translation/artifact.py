@@ -44,7 +44,7 @@ class TranslatorArtifact:
                      "preset": self.translation_config.preset, "demos": len(set(self.sources.ids)),
                      "views": self.views, "dataset": payload.get("dataset"), "best_step": self.best_step,
                      "validation_success_rate": max(v.get("score", float("nan")) for v in validation),
-                     "judge": {"threshold_px": self.judge.threshold_px},
+                     "judge": {"threshold_px": self.judge.threshold_px, "cell": self.judge.cell},
                      "held_out": payload.get("held_out") or "not evaluated in the file; run skillforge eval",
                      "demos_source": learner.get("demos") or "filmed by the run"}
 
@@ -65,7 +65,7 @@ class TranslatorArtifact:
         options = DemosConfig(n=cfg.contexts, validation=0, seed=cfg.seed, purpose="eval",
                               views=tuple(self.views), workers=cfg.workers, progress=progress, viewing_size=0)
         held_out = open_dataset(generate(factory, task, options, out))
-        targets = [targets_of(held_out, list(held_out.ids), v) for v in self.views]
+        targets = [targets_of(held_out, list(held_out.ids), v, self.judge.cell) for v in self.views]
         result = assess(self.model, self.sources, targets, self.judge, out,
                         title=f"{self.source}: {len(set(self.sources.ids))} demos into held-out contexts "
                               f"(seed {cfg.seed})",

@@ -41,10 +41,14 @@ def sources_from_videos(videos: np.ndarray, index: np.ndarray, view_of: list[str
                    views=view_of, ids=[ids[k] for k in index])
 
 
-def targets_of(dataset: DemoDataset, ids: list[str] | tuple[str, ...], view: str) -> Targets:
-    """The contexts ``ids`` in ``view``: first frames, and their own demonstrations' final frames."""
+def targets_of(dataset: DemoDataset, ids: list[str] | tuple[str, ...], view: str, cell: str = "detected") -> Targets:
+    """The contexts ``ids`` in ``view``: first frames and their own demonstrations' final frames; with
+    ``cell="known"`` also the target cells' projected centres from the dataset's ground truth."""
     videos = np.stack([dataset.images(i, view) for i in ids])
-    return Targets(view=view, first=videos[:, 0], final=videos[:, -1])
+    cells = None
+    if cell == "known":
+        cells = np.asarray([dataset.truth(i)["cell_px"][view] for i in ids], dtype=float)
+    return Targets(view=view, first=videos[:, 0], final=videos[:, -1], cells=cells)
 
 
 def translator_fn(model: ContextTranslator):
@@ -111,5 +115,5 @@ def _grid(model: ContextTranslator, sources: Sources, targets: list[Targets], ju
             caption = f"{'success' if want else 'failure'}: {sources.ids[n]} ({sources.views[n]}) into context {c} " \
                       f"({t.view}): {why}"
             rows.append(trial_row(sources.final[n], t.first[c], translated, None if t.final is None else t.final[c],
-                                  caption, want))
+                                  caption, want, None if t.cells is None else t.cells[c]))
     write_grid(rows, path, title)

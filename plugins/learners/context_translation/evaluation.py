@@ -29,11 +29,14 @@ THRESHOLDS_PX = (1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)  # the threshold curve'
 @dataclass(frozen=True)
 class Targets:
     """Held-out target contexts in one view: first frames (C, S, S, 3), and their own demonstrations' final frames
-    (the ground-truth method; None when there are none)."""
+    (the ground-truth method; None when there are none). ``cells`` (C, 2): each target cell's projected centre as
+    the simulator knows it, which the judge then takes as the cell (``learner.judge.cell=known``); None: the cell
+    is detected in the first frame, as the paper's judge does."""
 
     view: str
     first: np.ndarray
     final: np.ndarray | None = None
+    cells: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -68,6 +71,12 @@ def _distance(tile: Detection | None, cell: Detection | None) -> float:
     return float("inf") if tile is None or cell is None else tile.distance_to(cell)
 
 
+def known_cell(center: np.ndarray) -> Detection:
+    """The target cell at its known projected centre (column, row), as a one-pixel detection."""
+    col, row = float(center[0]), float(center[1])
+    return Detection(center=(col, row), box=(int(col), int(row), int(col) + 1, int(row) + 1), area=1.0)
+
+
 def _judge_pairs(first: np.ndarray, final: np.ndarray, cell: Detection | None) -> tuple[np.ndarray, np.ndarray]:
     return (np.array([_distance(detect_tile(im), cell) for im in final]),
             np.array([_distance(detect_tile(im), cell) for im in first]))
@@ -79,7 +88,7 @@ def judge_view(targets: Targets, sources: Sources, translate: TranslateFn | None
     rows: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {m: [] for m in METHODS}
     cells = []
     for c in range(contexts):
-        cell = detect_cell(targets.first[c])
+        cell = detect_cell(targets.first[c]) if targets.cells is None else known_cell(targets.cells[c])
         cells.append(cell is not None)
         if translate is not None:
             rows["translator"].append(_judge_pairs(*translate(sources.first, sources.final, targets.first[c]), cell))

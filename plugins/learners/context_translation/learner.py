@@ -35,6 +35,10 @@ class ContextTranslationLearner:
         self.resume_state = None  # learner.resume's training state, read and checked by prepare
 
     def prepare(self, plugins, env) -> None:
+        grid = getattr(getattr(env.unwrapped, "config", None), "grid", None)
+        if getattr(grid, "open_beyond", False) and self.config.judge.cell == "detected":
+            raise ConfigError("task.grid.open_beyond leaves several cells empty, and the paper's judge cannot tell "
+                              "from the first frame which one is the target; set learner.judge.cell=known")
         if self.config.resume:
             self.resume_state = self._read_resume()
             return
@@ -89,7 +93,7 @@ class ContextTranslationLearner:
         step = max(1, len(sources.final) // MAX_VALIDATION_SOURCES)
         validation_sources = dataclasses.replace(sources, first=sources.first[::step], final=sources.final[::step],
                                                  views=sources.views[::step], ids=sources.ids[::step])
-        validation_targets = [targets_of(dataset, validation_ids, v) for v in views]
+        validation_targets = [targets_of(dataset, validation_ids, v, cfg.judge.cell) for v in views]
         config = translation_config(cfg)
         run = ctx.run
 
@@ -134,7 +138,7 @@ class ContextTranslationLearner:
                               summary)
         if cfg.eval_contexts:
             held_out = open_dataset(self._film(ctx, task, "eval", views))
-            targets = [targets_of(held_out, list(held_out.ids), v) for v in views]
+            targets = [targets_of(held_out, list(held_out.ids), v, cfg.judge.cell) for v in views]
             table = assess(result.model, sources, targets, cfg.judge, run.run_dir / "eval",
                            title=f"context translation, {len(train_ids)} demos, held-out contexts "
                                  f"(seed {cfg.eval_seed})",

@@ -26,6 +26,10 @@ class JudgeConfig:
                                        "cell's centre, at 48 x 48 (fixed before any result was read; "
                                        "docs/lab/tile-translation.md)")
     bootstrap: int = setting(2000, "bootstrap resamples of the contexts behind every 95 % interval")
+    cell: str = setting("detected", "where the target cell is: detected in the target's first frame (the paper's "
+                                    "judge), or known, its projected centre from the simulator, for scenes with "
+                                    "several empty cells (task.grid.open_beyond), where the frame does not say which "
+                                    "one is the target", choices=("detected", "known"))
 
 
 @dataclass(kw_only=True)

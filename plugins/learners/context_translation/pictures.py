@@ -7,6 +7,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from skillforge.plugins.learners.context_translation.evaluation import known_cell
 from skillforge.tasks.tile.detector import detect_cell, detect_tile, draw_detections
 
 COLUMNS = ("source final", "target first", "translated final", "ground truth final")
@@ -20,9 +21,11 @@ def _label(image: np.ndarray, text: str, colour: tuple[int, int, int] = (0, 0, 0
 
 
 def trial_row(source_final: np.ndarray, target_first: np.ndarray, translated_final: np.ndarray,
-              truth_final: np.ndarray | None, caption: str, ok: bool) -> np.ndarray:
-    """One trial: the four frames, boxes drawn as the judge saw them (red tile, green cell)."""
-    cell = detect_cell(target_first)
+              truth_final: np.ndarray | None, caption: str, ok: bool,
+              known: np.ndarray | None = None) -> np.ndarray:
+    """One trial: the four frames, boxes drawn as the judge saw them (red tile, green cell; ``known``: the cell's
+    known centre, ``learner.judge.cell=known``)."""
+    cell = detect_cell(target_first) if known is None else known_cell(known)
     frames = [draw_detections(source_final, detect_tile(source_final), None, SCALE),
               draw_detections(target_first, None, cell, SCALE),
               draw_detections(translated_final, detect_tile(translated_final), cell, SCALE)]
