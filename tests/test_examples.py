@@ -177,3 +177,24 @@ def test_the_second_stage_recipe_starts_ppo_from_the_shipped_dagger_policy():
     actor = build_actor(actor_model(cfg.learner.actor, layout, 3), layout, "cpu")
     load_init(actor, state, cfg.learner.actor.init_std)  # strict: every tensor fits
     assert abs(float(actor.distribution.std_param.mean()) - 0.15) < 1e-6
+
+
+def test_the_tile_chain_films_translates_trains_and_evaluates_from_one_script(tmp_path):
+    """examples/tile_chain.sh, at toy sizes: each stage's run lands under OUT_DIR and eval.json is the eval's."""
+    script = ROOT / "examples" / "tile_chain.sh"
+    env = {**os.environ, "SKILLFORGE_BIN": str(Path(sys.executable).parent), "DEMOS_N": "4", "DEMOS_VALIDATION": "1",
+           "TRANSLATOR_STEPS": "4", "EVAL_TRIALS": "1", "EVAL_SEED": "5",
+           "SKILLFORGE_TASK": "task.context_pool=2",
+           "TRANSLATOR_KEYS": "learner.validate_every=4 learner.eval_contexts=0 learner.progress=false "
+                              "learner.train.batch_size=4",
+           "POLICY_KEYS": "learner.max_iterations=1 learner.rollout_steps=16 learner.num_envs=1 "
+                          "learner.eval_episodes=0 learner.progress=false"}
+    subprocess.run(["bash", str(script), str(tmp_path / "chain")], env=env, check=True, timeout=900,
+                   capture_output=True)
+    report = json.loads((tmp_path / "chain" / "eval.json").read_text())
+    assert report["trials"] == 1 and set(report["per_view"]) == {"iso", "bottom"}
+    assert 0.0 <= report["success_rate"] <= 1.0 and "random" in json.dumps(report)
+    runs = sorted(p.parent.parent.name for p in (tmp_path / "chain").glob("*/*/config.yaml"))
+    assert runs == ["tile-context_translation", "tile-ppo"], runs
+    usage = subprocess.run(["bash", str(script)], capture_output=True, text=True, check=False)
+    assert usage.returncode == 2 and "usage: bash examples/tile_chain.sh OUT_DIR" in usage.stderr
