@@ -10,7 +10,8 @@
 #   bash examples/tile_chain.sh OUT_DIR
 #
 # Knobs (environment variables; the defaults are the documented recipe, docs/RESULTS.md):
-#   SKILLFORGE_TASK     task keys every stage gets, e.g. "task.grid.open_beyond=true" (default: none)
+#   SKILLFORGE_TASK     task keys every stage gets (default: none), e.g. "task.grid.open_beyond=true", which also
+#                       wants TRANSLATOR_KEYS="learner.judge.cell=known" (several cells are empty there)
 #   DEMOS_N=75 DEMOS_VALIDATION=20 DEMOS_SEED=0     the demonstrations (55 to fit: the paper's count)
 #   TRANSLATOR_STEPS=3000                           the translator's optimisation steps
 #   TRANSLATOR_KEYS                                 more learner.* keys for the translator run
