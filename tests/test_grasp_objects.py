@@ -166,7 +166,7 @@ def test_sample_draws_distinct_objects_reproducibly():
 def _every_tool():
     """The 18 tools of Table 1, the six of the selection set, the validation shapes and the held-out tools."""
     return [*load_object_set("tools_all"), *(load_object_set("tools_select").get(n) for n in SELECTION_TOOLS),
-            *load_object_set("tools_shapes"), *load_object_set("tools_heldout")]
+            *load_object_set("tools_shapes"), *load_object_set("tools_heldout"), *load_object_set("tools_fresh")]
 
 
 def test_every_tool_rests_as_drawn_with_its_exact_mass():
@@ -277,7 +277,8 @@ def test_every_tool_fits_the_tray_the_jaw_and_the_grip_force():
 
 
 def test_unknown_specs_and_names_fail_in_one_line():
-    valid = "random, random_heldout, tools, tools_all, tools_train, tools_select, tools_shapes, tools_heldout, dir:PATH"
+    valid = ("random, random_heldout, tools, tools_all, tools_train, tools_select, tools_shapes, tools_heldout, "
+             "tools_fresh, dir:PATH")
     with pytest.raises(ConfigError, match=f"valid: {valid}"):
         load_object_set("toolz")
     with pytest.raises(ConfigError, match="did you mean hammer"):
@@ -386,6 +387,10 @@ def test_a_missing_folder_and_wrong_units_are_named(tmp_path):
      {"offset_blade": ("margin_trowel", "tuck_pointer"), "bent_bar": ("cats_paw", "flat_pry_bar"),
       "long_flat": ("torpedo_level", "magnesium_float"), "frame": ("junior_hacksaw", "rebar_stirrup")},
      ("tools_all", "tools_select", "tools_shapes")),
+    ("tools_fresh", "tools_fresh", "FRESH_CATEGORIES",
+     {"offset_blade": ("concrete_edger", "gauging_trowel"), "bent_bar": ("brick_jointer", "rebar_hickey"),
+      "long_flat": ("flat_file", "aluminium_angle"), "frame": ("hacksaw", "wheel_spacer")},
+     ("tools_all", "tools_select", "tools_shapes", "tools_heldout")),
 ])
 def test_the_shape_and_heldout_sets_have_two_tools_in_each_of_four_kinds_shared_with_no_other_set(
         spec, module, table, kinds, others):

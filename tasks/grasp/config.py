@@ -21,7 +21,7 @@ class ObjectsConfig:
     SHORTHAND: ClassVar[str] = "set"  # task.objects=tools means task.objects.set=tools
 
     set: str = setting("random", "object set: random, random_heldout, tools, tools_all, tools_train, tools_select, "
-                              "tools_shapes, tools_heldout or dir:PATH")
+                              "tools_shapes, tools_heldout, tools_fresh or dir:PATH")
     count: int = setting(5, "objects from the set dropped into the tray", at_least=1)
     distractors: int = setting(0, "extra objects from the 'random' set; lifting one does not count as success", at_least=0)
     mesh_scale: float = setting(1.0, "dir: sets only: mesh file units to metres", above=0)

@@ -4,7 +4,7 @@
 six test tools), ``"tools_all"`` (all 18), ``"tools_train"`` (the 12 others), ``"tools_select"`` (those 12 and six
 more flat and clamp tools, for choosing between policies), ``"tools_shapes"`` (eight validation tools in four
 kinds the others lack: offset blades, bent bars, long flat bodies, frames), ``"tools_heldout"`` (eight more of
-those kinds that no choice looks at) or ``"dir:PATH"`` (a folder of OBJ/STL/MJCF files). Every object rests in its own frame's orientation with its origin at the centre of
+those kinds that no choice looks at), ``"tools_fresh"`` (eight more, drawn once that set had been read four times) or ``"dir:PATH"`` (a folder of OBJ/STL/MJCF files). Every object rests in its own frame's orientation with its origin at the centre of
 its bounding box; ``add_to_body`` puts it into an ``MjSpec``.
 """
 

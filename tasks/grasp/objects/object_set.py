@@ -13,11 +13,11 @@ from typing import overload
 import numpy as np
 
 from skillforge.errors import ConfigError
-from skillforge.tasks.grasp.objects import random_objects, tools, tools_heldout, tools_shapes
+from skillforge.tasks.grasp.objects import random_objects, tools, tools_fresh, tools_heldout, tools_shapes
 from skillforge.tasks.grasp.objects.model import ObjectModel
 
 SPECS = ("random", "random_heldout", "tools", "tools_all", "tools_train", "tools_select", "tools_shapes",
-         "tools_heldout", "dir:PATH")
+         "tools_heldout", "tools_fresh", "dir:PATH")
 
 
 class ObjectSet:
@@ -102,6 +102,8 @@ def load_object_set(spec: str, *, seed: int = 0, mesh_scale: float = 1.0, densit
         return ObjectSet(spec, tools_shapes.SHAPE_TOOLS, tools_shapes.tool)
     if spec == "tools_heldout":
         return ObjectSet(spec, tools_heldout.HELDOUT_TOOLS, tools_heldout.tool)
+    if spec == "tools_fresh":
+        return ObjectSet(spec, tools_fresh.FRESH_TOOLS, tools_fresh.tool)
     if spec.startswith("dir:"):
         from skillforge.tasks.grasp.objects.mesh_dir import load_mesh_dir
 
