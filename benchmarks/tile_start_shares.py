@@ -6,12 +6,12 @@ with the policy's deterministic action or with no motion. The seat settings are 
 examples/tile_install.yaml. Prints the installed count per share.
 
     MUJOCO_GL=egl python benchmarks/tile_start_shares.py RUN/checkpoints/model_75.pt --shares 0.95 0.9
+    MUJOCO_GL=egl python benchmarks/tile_start_shares.py none task.seat.max_yaw_deg=46 --slide --shares 0.65 0.8
 """
 
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
 
@@ -23,6 +23,21 @@ SEGMENT = ["reward=tile_oracle", "task.start=under_cell", "task.release=seat", "
            "task.seat.miss=hold", "task.seat.max_yaw_deg=10", "task.suction.max_force=1e9", "task.max_steps=80",
            "task.actions.move_scale=0.035", "task.actions.turn_scale=0.1", "task.actions.frame=tool",
            "task.views.render=false"]
+
+
+def straight_slide(task):
+    """A scripted yardstick: the tool moved so that the held tile slides level and straight over its cell's centre,
+    no turn; what is left of the way in from where a tile is already through the opening and level."""
+    def act(obs) -> np.ndarray:
+        cell, (tile_pos, _) = task.layout.cell_center(task.config), task.world.tile_pose(task.data)
+        move = np.zeros(3)
+        move[:2] = (cell - tile_pos)[:2]
+        distance = float(np.linalg.norm(move))
+        move *= min(1.0, distance / task.config.actions.move_scale) / max(distance, 1e-9)
+        action = np.zeros(7, np.float32)
+        action[:3] = task.controller.target_rot.T @ move  # the world-frame slide in the tool's axes
+        return action
+    return act
 
 
 def installed(env, act, seed: int, share: float) -> bool:
@@ -41,16 +56,18 @@ def installed(env, act, seed: int, share: float) -> bool:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("policy", type=Path, help="a tile PPO checkpoint or policy file")
+    parser.add_argument("policy", help="a tile PPO checkpoint or policy file; none: the scripted rows only")
     parser.add_argument("--shares", type=float, nargs="+", default=[1.0, 0.9, 0.75, 0.5, 0.0])
     parser.add_argument("--seeds", default="30000:30006", help="validation seeds, start:stop")
     parser.add_argument("--no-zero", action="store_true", help="skip the zero action's row")
+    parser.add_argument("--slide", action="store_true", help="add a scripted straight slide over the cell's row")
     parser.add_argument("overrides", nargs="*", help="more task overrides, as the run's (task.grid.open_beyond=true)")
     args = parser.parse_args()
     start, stop = map(int, args.seeds.split(":"))
     env = make_env("tile", *SEGMENT, *args.overrides)
-    policy = load_policy(args.policy)
-    rows = {"policy": policy.act} | ({} if args.no_zero else {"zero action": lambda obs: np.zeros(7, np.float32)})
+    rows = {} if args.policy == "none" else {"policy": load_policy(args.policy).act}
+    rows |= {} if args.no_zero else {"zero action": lambda obs: np.zeros(7, np.float32)}
+    rows |= {"straight slide": straight_slide(env.unwrapped)} if args.slide else {}
     print("| | " + " | ".join(f"{s:g}" for s in args.shares) + " |")
     print("|---|" + "---|" * len(args.shares))
     for name, act in rows.items():
