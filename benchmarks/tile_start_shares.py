@@ -1,6 +1,6 @@
 """A tile policy against the zero action from shares of the way along the learned segment (validation contexts).
 
-Each seed's context is reset as an evaluation (fresh, not the training pool), then the episode is started that
+Each seed's context is reset as an evaluation (fresh, not the training pool; ``--pooled``: one of the pool's), then the episode is started that
 share of the way along the scripted expert's learned segment (``start_under_cell``) and run for up to 80 steps
 with the policy's deterministic action or with no motion. The seat settings are those of
 examples/tile_install.yaml. Prints the installed count per share.
@@ -40,9 +40,9 @@ def straight_slide(task):
     return act
 
 
-def installed(env, act, seed: int, share: float) -> bool:
+def installed(env, act, seed: int, share: float, pooled: bool = False) -> bool:
     task = env.unwrapped
-    obs, _ = env.reset(seed=seed, options={"evaluation": True})
+    obs, _ = env.reset(seed=seed, options={} if pooled else {"evaluation": True})
     if share > 0:
         start_under_cell(task, share)
         task.controller.reset(task.arm_qpos())
@@ -61,6 +61,8 @@ def main() -> None:
     parser.add_argument("--seeds", default="30000:30006", help="validation seeds, start:stop")
     parser.add_argument("--no-zero", action="store_true", help="skip the zero action's row")
     parser.add_argument("--slide", action="store_true", help="add a scripted straight slide over the cell's row")
+    parser.add_argument("--pooled", action="store_true", help="reset as training episodes do: with task.context_pool=N "
+                        "each seed draws one of the pool's contexts (a policy's own training contexts)")
     parser.add_argument("overrides", nargs="*", help="more task overrides, as the run's (task.grid.open_beyond=true)")
     args = parser.parse_args()
     start, stop = map(int, args.seeds.split(":"))
@@ -71,7 +73,8 @@ def main() -> None:
     print("| | " + " | ".join(f"{s:g}" for s in args.shares) + " |")
     print("|---|" + "---|" * len(args.shares))
     for name, act in rows.items():
-        counts = [sum(installed(env, act, seed, share) for seed in range(start, stop)) for share in args.shares]
+        counts = [sum(installed(env, act, seed, share, args.pooled) for seed in range(start, stop))
+                  for share in args.shares]
         print(f"| {name} | " + " | ".join(f"{c} / {stop - start}" for c in counts) + " |")
 
 
