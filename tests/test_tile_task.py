@@ -119,6 +119,21 @@ def test_an_episode_can_start_with_the_tile_held_under_the_cell_and_the_expert_i
     assert info["success"] and task.step_count < 140
 
 
+def test_the_held_group_is_the_tiles_pose_in_the_target_cells_frame():
+    """``held``: the actor's view of the tile (where the cup took it, where the cell is), the critic's ``privileged``
+    world-frame pose turned into the grid's frame."""
+    env = make_env("tile", "task.start=under_cell", "task.views.render=false")
+    task = env.unwrapped
+    obs, _ = env.reset(seed=4)
+    yaw = task.layout.grid_yaw
+    to_cell = np.array([[np.cos(yaw), np.sin(yaw), 0.0], [-np.sin(yaw), np.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
+    held, privileged = obs["held"].reshape(3, 3), obs["privileged"].reshape(3, 3)
+    assert np.allclose(held, privileged @ to_cell.T, atol=1e-5)
+    assert env.observation_space["held"].contains(obs["held"])
+    tile_pos, _ = task.world.tile_pose(task.data)
+    assert np.isclose(np.linalg.norm(held[0]), np.linalg.norm(tile_pos - task.layout.cell_center(task.config)), atol=1e-5)
+
+
 def test_an_unknown_start_is_refused():
     with pytest.raises(ConfigError, match="task.start=.ceiling. is not one of cart, under_cell"):
         make_env("tile", "task.start=ceiling")

@@ -9,8 +9,10 @@ for a second after the cup let go.
 Action (7,): tool motion (dx, dy, dz) and rotation vector (world frame), scaled, and the cup (> 0: on; with
 ``task.release=at_end`` the cup holds until the last step instead).
 Observation (Dict): ``image`` (one view, uint8 SxSx3; the episode's view, see ``evaluation_cases``),
-``proprio`` (11: tool position - cell centre, the tool's x and z axes, cup engaged, step fraction) and
-``privileged`` (9: tile position - cell centre, its x and z axes), for an asymmetric critic.
+``proprio`` (11: tool position - cell centre, the tool's x and z axes, cup engaged, step fraction),
+``held`` (9: the held tile's position and x and z axes in the target cell's frame, what a robot knows from where
+its cup took the tile and where it located the cell; for an actor with ``learner.actor.observations=[proprio,held]``)
+and ``privileged`` (9: tile position - cell centre, its x and z axes, world frame), for an asymmetric critic.
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ from skillforge.tasks.tile.start_cache import StartCache
 
 _PROPRIO = 11
 _PRIVILEGED = 9
+_HELD = 9
 POOL_SEED = 1_000_000  # pooled contexts are drawn from seeds POOL_SEED + 0 .. context_pool - 1
 UNDER_CELL_TRIES = 5  # contexts drawn for a task.start=under_cell episode until the expert's carry can be planned
 
@@ -73,6 +76,7 @@ class TileEnv(RobotTaskEnv):
         self.observation_space = gymnasium.spaces.Dict({
             "image": gymnasium.spaces.Box(0, 255, (size, size, 3), np.uint8),
             "proprio": gymnasium.spaces.Box(-10.0, 10.0, (_PROPRIO,), np.float32),
+            "held": gymnasium.spaces.Box(-10.0, 10.0, (_HELD,), np.float32),
             "privileged": gymnasium.spaces.Box(-10.0, 10.0, (_PRIVILEGED,), np.float32),
         })
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (7,), np.float32)
@@ -483,8 +487,16 @@ class TileEnv(RobotTaskEnv):
         proprio = np.concatenate([self.tcp_pos() - cell, tool_rot[:, 0], tool_rot[:, 2],
                                   [float(self.suction_on), self.step_count / self.config.max_steps]])
         privileged = np.concatenate([tile_pos - cell, tile_rot[:, 0], tile_rot[:, 2]])
+        to_cell = self._cell_rotation().T  # world -> the cell's frame (x along the grid's runners, z up)
+        held = np.concatenate([to_cell @ (tile_pos - cell), to_cell @ tile_rot[:, 0], to_cell @ tile_rot[:, 2]])
         return {"image": image, "proprio": np.clip(proprio, -10, 10).astype(np.float32),
+                "held": np.clip(held, -10, 10).astype(np.float32),
                 "privileged": np.clip(privileged, -10, 10).astype(np.float32)}
+
+    def _cell_rotation(self) -> np.ndarray:
+        """The target cell's frame in the world: the grid's yaw about z."""
+        yaw = self.layout.grid_yaw if self.layout else 0.0
+        return Rotation.from_euler("z", yaw).as_matrix()
 
     # ---- capabilities (skillforge.capabilities) ----------------------------------------------
     @property
