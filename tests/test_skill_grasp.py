@@ -59,6 +59,22 @@ def test_a_policy_skill_refuses_a_camera_it_was_not_trained_with(trained, tmp_pa
     assert main([*args, f"skills=policy(checkpoint={trained}, check_view=false)"]) == 0  # on the user's word
 
 
+def test_a_policy_skill_refuses_a_task_without_the_keys_its_file_is_deployed_with(trained, tmp_path, capsys):
+    """export.py --task: eval builds the task from the file's config; a skills run from the command line, so the
+    deployment key must be passed there (pretrained:grasp closes at 15.5 mm, the task's default is 18)."""
+    from skillforge.plugins.learners.policies.export import main as export_main
+
+    deployed = tmp_path / "deployed.pt"
+    assert export_main([str(trained), str(deployed), "--task", "actions.grasp_height=0.0155"]) == 0
+    capsys.readouterr()
+    args = ["run", "task=grasp", "learner=skills", "episodes=1", "learner.progress=false", f"run.root={tmp_path}"]
+    assert main([*args, f"skills=policy(checkpoint={deployed})"]) != 0
+    error = capsys.readouterr().err
+    assert "task.actions.grasp_height=0.0155" in error and "task.actions.grasp_height=0.018" in error
+    assert main([*args, "task.actions.grasp_height=0.0155", f"skills=policy(checkpoint={deployed})"]) == 0
+    assert main([*args, f"skills=policy(checkpoint={deployed}, check_deployed=false)"]) == 0  # on the user's word
+
+
 FALLBACK_PICK = ("(open_gripper > move_to(above=nearest, height=0.1, yaw_offset=1.5708) > "
                  "move_to(above=nearest, height=0.0, yaw_offset=1.5708) > close_gripper(require_object=true) > lift(0.2)) | "
                  "(open_gripper > move_to(above=nearest, height=0.1) > move_to(above=nearest, height=0.0) > "

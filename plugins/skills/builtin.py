@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, is_dataclass
 
 import numpy as np
 
@@ -202,6 +202,9 @@ class PolicyConfig(SkillConfig):
     device: str = field(default="cpu", metadata={"help": "torch device"})
     check_view: bool = field(default=True, metadata={
         "help": "refuse to start when the task's camera or image keys differ from the policy's training run"})
+    check_deployed: bool = field(default=True, metadata={
+        "help": "refuse to start when a task key the policy file is deployed with (skillforge show prints its "
+                "deployed_with) has another value in this task"})
 
 
 _MISSING = object()
@@ -218,6 +221,17 @@ def _lookup(data: dict, dotted: str) -> object:
 def _cli(value: object) -> str:
     """A value as an override would write it (true, not True)."""
     return str(value).lower() if isinstance(value, bool) else str(value)
+
+
+def deployed_mismatch(deployed_with: dict, task_config: dict) -> dict[str, tuple]:
+    """Dotted ``task.`` keys a policy file is deployed with (``export.py --task``) whose value differs in this task's
+    config, as (deployed value, this task's); a key the task does not have is not compared."""
+    differ = {}
+    for key, entry in (deployed_with or {}).items():
+        now = _lookup(task_config, key.removeprefix("task."))
+        if now is not _MISSING and now != entry["value"]:
+            differ[key] = (entry["value"], now)
+    return differ
 
 
 def view_mismatch(trained_task: dict, view: dict) -> dict[str, tuple]:
@@ -256,7 +270,19 @@ class PolicySkill(Skill):
     def check_start(self, ex):
         if self.config.check_view and isinstance(ex.task, ImageView):
             self._check_view(ex.task.view_config())
+        if self.config.check_deployed and is_dataclass(getattr(ex.task, "config", None)):
+            self._check_deployed(asdict(ex.task.config))
         return "the task's episode is already over" if ex.episode_over else None
+
+    def _check_deployed(self, task_config: dict) -> None:
+        """``skillforge eval`` builds the task from the file's config, deployment keys and all; a skills run builds
+        it from the command line, so a key the policy is deployed with must be passed there too."""
+        differ = deployed_mismatch(self.policy.meta.get("deployed_with") or {}, task_config)
+        if differ:
+            fix = " ".join(f"{key}={_cli(deployed)}" for key, (deployed, _) in differ.items())
+            now = ", ".join(f"{key}={_cli(value)}" for key, (_, value) in differ.items())
+            raise SkillError(f"policy(checkpoint={self.config.checkpoint}) is deployed with {fix} and this task has "
+                             f"{now}; pass {fix}, or policy(..., check_deployed=false) to run it with this task's")
 
     def _check_view(self, view: dict) -> None:
         differ = view_mismatch(self.trained_task, view)
