@@ -201,6 +201,25 @@ def test_a_pooled_start_planned_once_is_loaded_from_disk_by_the_next_env_unchang
     assert np.array_equal(obs["proprio"], replanned["proprio"])
 
 
+def test_the_start_cache_key_holds_the_robot_files_bytes_not_where_the_checkout_lies(tmp_path):
+    """A clone in another folder shares the planned starts; a changed robot file does not."""
+    import shutil
+    from types import SimpleNamespace
+
+    from skillforge.tasks.tile.start_cache import plan_key
+
+    task = make_env("tile", "task.views.render=false").unwrapped
+    description = task.robot.description
+    moved = tmp_path / "elsewhere" / Path(description.mjcf_path).name
+    moved.parent.mkdir()
+    shutil.copy(description.mjcf_path, moved)
+    elsewhere = SimpleNamespace(config=task.config, robot=SimpleNamespace(
+        description=dataclasses.replace(description, mjcf_path=moved)))
+    assert plan_key(elsewhere) == plan_key(task)
+    moved.write_text(moved.read_text() + "<!-- changed -->")
+    assert plan_key(elsewhere) != plan_key(task)
+
+
 def test_with_release_seat_a_tile_held_within_its_seat_region_is_seated_and_one_outside_is_not():
     """task.release=seat: the expert brings the tile over its cell 8 mm off (which at_end leaves on the webs, see
     benchmarks/tile_tolerance.py) and holds it there; the segment's end centres, squares and lowers it."""

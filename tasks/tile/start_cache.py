@@ -51,8 +51,10 @@ def plan_key(env: TileEnv) -> str:
     """What a planned start depends on, as a short digest."""
     config = {k: v for k, v in dataclasses.asdict(env.config).items() if k not in AFTER_THE_START}
     robot = env.robot.description
-    what = {"format": FORMAT, "task": config, "robot": repr(robot), "source": _source_digest(),
-            "robot_model": hashlib.sha256(Path(robot.mjcf_path).read_bytes()).hexdigest(),
+    where = Path(robot.mjcf_path)  # the file's bytes count, not where the checkout is: a clone elsewhere shares plans
+    what = {"format": FORMAT, "task": config, "robot": repr(dataclasses.replace(robot, mjcf_path=where.name)),
+            "source": _source_digest(),
+            "robot_model": hashlib.sha256(where.read_bytes()).hexdigest(),
             "versions": {name: package_version(name) for name in PLANNING_PACKAGES}}
     return hashlib.sha256(json.dumps(what, sort_keys=True, default=repr).encode()).hexdigest()[:20]
 
