@@ -73,6 +73,10 @@ def test_a_policy_skill_refuses_a_task_without_the_keys_its_file_is_deployed_wit
     assert "task.actions.grasp_height=0.0155" in error and "task.actions.grasp_height=0.018" in error
     assert main([*args, "task.actions.grasp_height=0.0155", f"skills=policy(checkpoint={deployed})"]) == 0
     assert main([*args, f"skills=policy(checkpoint={deployed}, check_deployed=false)"]) == 0  # on the user's word
+    from skillforge.plugins.skills.builtin import deployed_mismatch
+
+    assert deployed_mismatch({"task.a.b": {"value": [1, 2]}}, {"a": {"b": (1, 2)}}) == {}  # a stored list is a tuple
+    assert deployed_mismatch({"task.a.b": {"value": 3}}, {"a": {"b": 4}}) == {"task.a.b": (3, 4)}
 
 
 FALLBACK_PICK = ("(open_gripper > move_to(above=nearest, height=0.1, yaw_offset=1.5708) > "

@@ -223,27 +223,33 @@ def _cli(value: object) -> str:
     return str(value).lower() if isinstance(value, bool) else str(value)
 
 
+def _plain(value: object) -> object:
+    """A tuple as the list a stored config holds."""
+    return list(value) if isinstance(value, tuple) else value
+
+
+def _differing(reference: dict, values: dict) -> dict[str, tuple]:
+    """Dotted keys of ``values`` whose value differs in the nested ``reference``, as (reference's, values'); a key
+    ``reference`` lacks is not compared."""
+    differ = {}
+    for key, value in values.items():
+        there = _lookup(reference, key)
+        if there is not _MISSING and _plain(there) != _plain(value):
+            differ[key] = (_plain(there), _plain(value))
+    return differ
+
+
 def deployed_mismatch(deployed_with: dict, task_config: dict) -> dict[str, tuple]:
     """Dotted ``task.`` keys a policy file is deployed with (``export.py --task``) whose value differs in this task's
     config, as (deployed value, this task's); a key the task does not have is not compared."""
-    differ = {}
-    for key, entry in (deployed_with or {}).items():
-        now = _lookup(task_config, key.removeprefix("task."))
-        if now is not _MISSING and now != entry["value"]:
-            differ[key] = (entry["value"], now)
-    return differ
+    wanted = {key.removeprefix("task."): entry["value"] for key, entry in (deployed_with or {}).items()}
+    return {f"task.{key}": (deployed, now) for key, (now, deployed) in _differing(task_config, wanted).items()}
 
 
 def view_mismatch(trained_task: dict, view: dict) -> dict[str, tuple]:
     """Keys of the task's view (``ImageView.view_config``, dotted) whose value differs in the training run's task
     section; a key the training run's config does not have is not compared."""
-    differ = {}
-    for key, now in view.items():
-        trained = _lookup(trained_task, key)
-        plain_now = list(now) if isinstance(now, tuple) else now
-        if trained is not _MISSING and plain_now != trained:
-            differ[key] = (trained, plain_now)
-    return differ
+    return _differing(trained_task, view)
 
 
 class PolicySkill(Skill):
