@@ -75,6 +75,19 @@ class ArmFrames:
         return frame
 
 
+def _walk(task, frames: ArmFrames, reward: TrackingReward, args) -> dict[float, float]:
+    """timing=tracked: the score at each share of the 0.05 grid, the tile walked there from ``--walk-from`` in steps
+    of ``--walk`` and scored at every step (the match follows the frames as in an episode)."""
+    scored = {}
+    for share in np.arange(args.walk_from, 1.0 + 1e-9, args.walk):
+        start_under_cell(task, float(share))
+        image = frames_to_tensor(frames(), reward.demos.device)
+        value = reward._progress(image, reward.demos.encode(image))
+        if abs(share / 0.05 - round(share / 0.05)) < 1e-6:
+            scored[round(float(share), 2)] = value
+    return scored
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", default="30000:30004", help="validation seeds, start:stop")
@@ -83,12 +96,18 @@ def main() -> None:
     parser.add_argument("--translator", default="pretrained:tile-translator")
     parser.add_argument("--untrained", action="store_true", help="an untrained translator of the same shape")
     parser.add_argument("--image-weight", type=float, default=0.005, help="as examples/tile_install.yaml")
+    parser.add_argument("--timing", choices=("nearest", "tracked"), default="nearest",
+                        help="tracked: walk the way in --walk steps from --walk-from, the match followed step by step")
+    parser.add_argument("--track-reach", type=float, default=0.05, help="reward.track_reach (timing=tracked)")
+    parser.add_argument("--walk", type=float, default=0.01, help="timing=tracked: the walk's step, a share of the way")
+    parser.add_argument("--walk-from", type=float, default=0.0, help="timing=tracked: where the walk starts")
     parser.add_argument("overrides", nargs="*", help="more task overrides (task.grid.open_beyond=true)")
     args = parser.parse_args()
     env = make_env("tile", *SEGMENT, *args.overrides)
     task = env.unwrapped
-    reward = TrackingReward(TrackingRewardConfig(translator=args.translator, from_stroke="thread", timing="nearest",
-                                                 image_weight=args.image_weight, untrained=args.untrained))
+    reward = TrackingReward(TrackingRewardConfig(translator=args.translator, from_stroke="thread", timing=args.timing,
+                                                 track_reach=args.track_reach, image_weight=args.image_weight,
+                                                 untrained=args.untrained))
     frames = ArmFrames(task, args.robot)
     shares = np.round(np.arange(0.0, 1.0001, 0.05), 2)
     scores, nearest, seen = [], [], []
@@ -99,11 +118,12 @@ def main() -> None:
             reward.start_episode(task.context_observation(obs), task.config.max_steps)
             goal = reward.goal
             row, near, pixels = [], [], []
+            walked = _walk(task, frames, reward, args) if args.timing == "tracked" else {}
             for share in shares:
                 start_under_cell(task, float(share))
                 image = frames_to_tensor(frames(), reward.demos.device)
                 features = reward.demos.encode(image)
-                row.append(reward._progress(image, features))
+                row.append(walked.get(float(share), np.nan) if walked else reward._progress(image, features))
                 distance = torch.mean((goal.features - features) ** 2, dim=1)
                 near.append(int(distance.argmin()) / (goal.frames - 1))
                 pixels.append(frames.tile_pixels())
@@ -112,7 +132,8 @@ def main() -> None:
             seen.append(pixels)
             print(f"{seed} {view:6s} " + " ".join(f"{v:.2f}" for v in row), flush=True)
     print("share         " + " ".join(f"{s:.2f}" for s in shares))
-    print("score (mean)  " + " ".join(f"{v:.2f}" for v in np.mean(scores, 0)))
+    print("score (mean)  " + " ".join(f"{v:.2f}" for v in np.mean(scores, 0)) +
+          (f"  (tracked, walked from {args.walk_from} in steps of {args.walk})" if args.timing == "tracked" else ""))
     print("nearest frame " + " ".join(f"{v:.2f}" for v in np.mean(nearest, 0)) + "  (feature term's arg-min)")
     print("tile pixels   " + " ".join(f"{v:4.0f}" for v in np.mean(seen, 0)) + f"  (of {frames.renderer.width ** 2})")
 

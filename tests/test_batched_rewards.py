@@ -23,6 +23,8 @@ TRANSLATOR = ["reward.translator=pretrained:tile-translator", "reward.from_strok
 FORMS = {  # the example's reward, and eqs. (8)-(10) on the clock
     "nearest, difference": ["reward=lfd", *TRANSLATOR, "reward.image_weight=0.005", "reward.timing=nearest",
                             "reward.difference=true"],
+    "tracked, difference": ["reward=lfd", *TRANSLATOR, "reward.image_weight=0.005", "reward.timing=tracked",
+                            "reward.difference=true"],
     "lfd on the clock": ["reward=lfd", *TRANSLATOR, "reward.image_weight=0.1"],
     "image tracking": ["reward=image_tracking", *TRANSLATOR],
 }

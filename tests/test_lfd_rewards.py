@@ -1,5 +1,7 @@
 """The rewards learned from video (eqs. 8-10) with the shipped translator, on real tile frames, and tile_oracle."""
 
+import itertools
+
 import numpy as np
 import pytest
 import torch
@@ -221,6 +223,26 @@ def test_timing_nearest_scores_how_far_along_the_demonstrations_a_frame_looks_wh
     changes.start_episode(first, 80)
     changes.observe_start({}, frames[2])
     assert changes.score({}, frames[24], 1) == pytest.approx(late - early, abs=1e-6)
+
+
+def test_timing_tracked_moves_the_match_at_most_track_reach_a_step_and_follows_a_demonstration(demo):
+    """reward.timing=tracked: the start frame is matched among all goal frames; after it a late frame cannot score
+    more than track_reach ahead of the last match, and a demonstration played frame by frame is followed to its
+    end. A new episode matches its first frame anew."""
+    first, frames = demo
+    nearest = TrackingReward(LfdConfig(translator=SHIPPED, image_weight=0.005, timing="nearest"))
+    nearest.start_episode(first, 80)
+    early, late = nearest.score({}, frames[2], 1), nearest.score({}, frames[24], 1)
+    reward = TrackingReward(LfdConfig(translator=SHIPPED, image_weight=0.005, timing="tracked", track_reach=0.1))
+    reward.start_episode(first, 80)
+    assert reward.score({}, frames[2], 1) == pytest.approx(early, abs=1e-6)
+    jumped = reward.score({}, frames[24], 2)
+    assert abs(jumped - early) <= 0.1 + 1e-6 < late - early
+    reward.start_episode(first, 80)
+    followed = [reward.score({}, frame, step) for step, frame in enumerate(frames, 1)]
+    assert followed[-1] > 0.8 and max(abs(b - a) for a, b in itertools.pairwise(followed)) <= 0.1 + 1e-6
+    reward.start_episode(first, 80)
+    assert reward.score({}, frames[24], 1) == pytest.approx(late, abs=1e-6)
 
 
 def test_the_fast_step_path_computes_the_equations_of_the_eager_networks(demo):

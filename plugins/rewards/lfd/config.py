@@ -30,10 +30,15 @@ class TrackingRewardConfig:
     timing: str = setting("time", "which goal frame a step is compared with: time (the one at the step's share of "
                                   "the episode, as eqs. 8-10's shared index t) or nearest (the score is how far "
                                   "along the demonstrations the nearest goal frames are, in [0, 1]: no clock, so an "
-                                  "episode may start part of the way in and end early)", choices=("time", "nearest"))
+                                  "episode may start part of the way in and end early) or tracked (nearest, "
+                                  "but among the goal frames within track_reach of the last step's match: the "
+                                  "score moves along the way as the robot does and cannot jump back or ahead)",
+                   choices=("time", "nearest", "tracked"))
     nearest_temperature: float = setting(0.1, "timing=nearest: the softness of 'nearest', as a share of the frames' "
                                               "mean distance above the nearest one's (small: the nearest alone)",
                                          above=0)
+    track_reach: float = setting(0.05, "timing=tracked: how far along the way (a share of it) the matched goal "
+                                       "frames may move in one step, back or ahead", above=0)
     difference: bool = setting(False, "reward the change of the score from the step before (the first step: from the "
                                       "episode's start state): "
                                       "the return becomes the last frame's score minus the first's, and what a "

@@ -20,6 +20,10 @@ What ours does where the text is silent, and why:
   goal frames nearest the robot's frame are (a soft arg-min over eq. 10's distance to every goal frame, as a share
   of the way). Eqs. 8-10 compare step t with goal frame t, which punishes an episode that starts part of the way
   in (reference-state starts) or ends early (a seated tile) for being ahead of the clock.
+- ``timing=tracked`` is ``nearest`` searched only within ``track_reach`` of the last step's match (the episode's
+  start frame is matched among all of them). Frames part of the way in can look more like earlier goal frames than
+  like their own (the tile half through the opening scores below where it entered, docs/lab/tile-rl.md, session
+  13); followed step by step the match cannot fall back there in one jump, nor leap ahead on a look-alike.
 - ``difference`` (off by default) rewards the change of that score from the step before instead (the first step
   is scored against the state the episode starts in, ``observe_start``): potential-based shaping, so an episode's
   return is its last frame's score minus its start's. What a context adds to every score alike (its lighting and colours, how well the translator knows it) then cancels;
@@ -56,6 +60,7 @@ class TrackingReward:
         self._previous: float | None = None  # the last step's tracking score (reward.difference)
         self._goal_pixels: tuple[torch.Tensor, torch.Tensor] | None = None  # the goal's frames flat, their |g|^2
         self._shares = torch.zeros(1)  # each goal frame's share of the way (timing=nearest)
+        self._at: float | None = None  # the last step's matched share of the way (timing=tracked)
 
     # ---- ObservationReward ----------------------------------------------------------------------
     def start_episode(self, first_observation: Any, max_steps: int) -> None:
@@ -66,6 +71,7 @@ class TrackingReward:
         self._shares = torch.linspace(0.0, 1.0, self.goal.frames)
         self.horizon = max(1, int(max_steps))
         self._previous: float | None = None
+        self._at = None
 
     def observe_start(self, quantities: dict[str, Any], observation: Any) -> None:
         """The episode's state before its first action: with ``difference`` the first step is scored against it
@@ -107,7 +113,7 @@ class TrackingReward:
         c = self.config
         if c.feature_weight and features is None:
             features = self.demos.encode(image)
-        if c.timing == "nearest":
+        if c.timing in ("nearest", "tracked"):
             return self._progress(image, features)
         k = self.goal_index(step)
         total, terms = 0.0, {}
@@ -133,10 +139,15 @@ class TrackingReward:
             flat, norms = self._goal_pixels
             x = image.reshape(-1)
             distance += c.image_weight * (norms - 2.0 * (flat @ x) + x @ x) / x.numel()
+        shares = self._shares
+        if c.timing == "tracked" and self._at is not None:
+            near = (shares - self._at).abs() <= c.track_reach + 1e-6
+            distance, shares = distance[near], shares[near]
         above = distance - distance.min()
         weights = torch.softmax(-above / (c.nearest_temperature * float(above.mean()) + 1e-12), dim=0)
         self.last_terms = {"distance": float(distance.min())}
-        return float(weights @ self._shares)
+        self._at = float(weights @ shares)
+        return self._at
 
     # ---- helpers --------------------------------------------------------------------------------
     def goal_index(self, step: int) -> int:
