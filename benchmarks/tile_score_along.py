@@ -96,6 +96,7 @@ def main() -> None:
     parser.add_argument("--translator", default="pretrained:tile-translator")
     parser.add_argument("--untrained", action="store_true", help="an untrained translator of the same shape")
     parser.add_argument("--image-weight", type=float, default=0.005, help="as examples/tile_install.yaml")
+    parser.add_argument("--feature-weight", type=float, default=1.0, help="0: the image term alone")
     parser.add_argument("--timing", choices=("nearest", "tracked"), default="nearest",
                         help="tracked: walk the way in --walk steps from --walk-from, the match followed step by step")
     parser.add_argument("--track-reach", type=float, default=0.05, help="reward.track_reach (timing=tracked)")
@@ -107,6 +108,7 @@ def main() -> None:
     task = env.unwrapped
     reward = TrackingReward(TrackingRewardConfig(translator=args.translator, from_stroke="thread", timing=args.timing,
                                                  track_reach=args.track_reach, image_weight=args.image_weight,
+                                                 feature_weight=args.feature_weight,
                                                  untrained=args.untrained))
     frames = ArmFrames(task, args.robot)
     shares = np.round(np.arange(0.0, 1.0001, 0.05), 2)

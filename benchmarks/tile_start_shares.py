@@ -40,7 +40,9 @@ def straight_slide(task):
     return act
 
 
-def installed(env, act, seed: int, share: float, pooled: bool = False) -> bool:
+def installed(env, act, seed: int, share: float, pooled: bool = False, ends: list | None = None) -> bool:
+    """Whether ``act`` installs the tile from ``share`` of the way in seed ``seed``'s context; ``ends`` collects the
+    episode's last quantities (where a failure stopped)."""
     task = env.unwrapped
     obs, _ = env.reset(seed=seed, options={} if pooled else {"evaluation": True})
     if share > 0:
@@ -51,7 +53,20 @@ def installed(env, act, seed: int, share: float, pooled: bool = False) -> bool:
         obs, _, terminated, truncated, info = env.step(np.asarray(act(obs), np.float32).reshape(7))
         if terminated or truncated:
             break
+    if ends is not None:
+        ends.append(info["quantities"])
     return bool(info["success"])
+
+
+def where_they_end(ends: list[dict]) -> str:
+    """The failed episodes' last state: how many ended with the tile above the grid, their median offset and tilt."""
+    failed = [q for q in ends if not q["success"]]
+    if not failed:
+        return "-"
+    above = sum(bool(q["tile_above_grid"]) for q in failed)
+    offset = np.median([q["tile_offset"] for q in failed]) * 1000
+    tilt = np.median([q["tile_tilt_deg"] for q in failed])
+    return f"{above}/{len(failed)} above, {offset:.0f} mm, {tilt:.0f}°"
 
 
 def main() -> None:
@@ -63,6 +78,8 @@ def main() -> None:
     parser.add_argument("--slide", action="store_true", help="add a scripted straight slide over the cell's row")
     parser.add_argument("--pooled", action="store_true", help="reset as training episodes do: with task.context_pool=N "
                         "each seed draws one of the pool's contexts (a policy's own training contexts)")
+    parser.add_argument("--where", action="store_true", help="a row per policy saying where the failed episodes "
+                        "ended: tile above the grid or not, median offset from the cell, median tilt")
     parser.add_argument("overrides", nargs="*", help="more task overrides, as the run's (task.grid.open_beyond=true)")
     args = parser.parse_args()
     start, stop = map(int, args.seeds.split(":"))
@@ -73,9 +90,12 @@ def main() -> None:
     print("| | " + " | ".join(f"{s:g}" for s in args.shares) + " |")
     print("|---|" + "---|" * len(args.shares))
     for name, act in rows.items():
-        counts = [sum(installed(env, act, seed, share, args.pooled) for seed in range(start, stop))
-                  for share in args.shares]
+        ends = [[] for _ in args.shares]
+        counts = [sum(installed(env, act, seed, share, args.pooled, ends[i]) for seed in range(start, stop))
+                  for i, share in enumerate(args.shares)]
         print(f"| {name} | " + " | ".join(f"{c} / {stop - start}" for c in counts) + " |")
+        if args.where:
+            print(f"| {name}: failures end | " + " | ".join(where_they_end(e) for e in ends) + " |")
 
 
 if __name__ == "__main__":
