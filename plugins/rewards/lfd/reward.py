@@ -130,7 +130,8 @@ class TrackingReward:
     def _progress(self, image: torch.Tensor, z: torch.Tensor | None) -> float:
         """``timing=nearest``: eq. (10)'s distance to every goal frame, and the soft-nearest frames' share of the way
         (0: the window's first frame, 1: its last). Needs no clock: a frame that looks like the demonstrations'
-        last ones scores near 1 whichever step it comes at."""
+        last ones scores near 1 whichever step it comes at. ``timing=tracked``: among the frames within
+        ``track_reach`` of the last match only (and the one nearest it, so that a small reach never leaves none)."""
         c = self.config
         distance = torch.zeros(self.goal.frames)
         if c.feature_weight:
@@ -141,7 +142,9 @@ class TrackingReward:
             distance += c.image_weight * (norms - 2.0 * (flat @ x) + x @ x) / x.numel()
         shares = self._shares
         if c.timing == "tracked" and self._at is not None:
-            near = (shares - self._at).abs() <= c.track_reach + 1e-6
+            gap = (shares - self._at).abs()
+            near = gap <= c.track_reach + 1e-6
+            near[gap.argmin()] = True
             distance, shares = distance[near], shares[near]
         above = distance - distance.min()
         weights = torch.softmax(-above / (c.nearest_temperature * float(above.mean()) + 1e-12), dim=0)
