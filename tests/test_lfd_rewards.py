@@ -243,6 +243,10 @@ def test_timing_tracked_moves_the_match_at_most_track_reach_a_step_and_follows_a
     assert followed[-1] > 0.8 and max(abs(b - a) for a, b in itertools.pairwise(followed)) <= 0.1 + 1e-6
     reward.start_episode(first, 80)
     assert reward.score({}, frames[24], 1) == pytest.approx(late, abs=1e-6)
+    tiny = TrackingReward(LfdConfig(translator=SHIPPED, image_weight=0.005, timing="tracked", track_reach=1e-4))
+    tiny.start_episode(first, 80)  # a reach under half a frame's spacing still keeps the frame nearest the match
+    held = tiny.score({}, frames[2], 1)
+    assert abs(tiny.score({}, frames[24], 2) - held) <= 0.5 / (tiny.goal.frames - 1) + 1e-6
 
 
 def test_the_fast_step_path_computes_the_equations_of_the_eager_networks(demo):
