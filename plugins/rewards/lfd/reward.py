@@ -23,7 +23,8 @@ What ours does where the text is silent, and why:
 - ``timing=tracked`` is ``nearest`` searched only within ``track_reach`` of the last step's match (the episode's
   start frame is matched among all of them). Frames part of the way in can look more like earlier goal frames than
   like their own (the tile half through the opening scores below where it entered, docs/lab/tile-rl.md, session
-  13); followed step by step the match cannot fall back there in one jump, nor leap ahead on a look-alike.
+  13); followed step by step the match cannot fall back there in one jump, nor leap ahead on a look-alike. On the
+  tile it removed that dip and the seated tile's jump to the last frames with it, so the recipe keeps ``nearest``.
 - ``difference`` (off by default) rewards the change of that score from the step before instead (the first step
   is scored against the state the episode starts in, ``observe_start``): potential-based shaping, so an episode's
   return is its last frame's score minus its start's. What a context adds to every score alike (its lighting and colours, how well the translator knows it) then cancels;
