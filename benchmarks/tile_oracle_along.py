@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from tile_score_along import SEGMENT
+from tile_score_along import SEGMENT, SHARES
 
 from skillforge.tasks.tile.start import start_under_cell
 from skillforge.testing import make_env
@@ -24,7 +24,7 @@ def main() -> None:
     args = parser.parse_args()
     env = make_env("tile", *SEGMENT, "task.views.render=false", *args.overrides)
     task = env.unwrapped
-    shares = np.round(np.arange(0.0, 1.0001, 0.05), 2)
+    shares = SHARES
     rows = []
     start, stop = map(int, args.seeds.split(":"))
     for seed in range(start, stop):

@@ -34,6 +34,8 @@ from skillforge.testing import make_env
 SEGMENT = ["reward=tile_oracle", "task.start=under_cell", "task.release=seat", "task.seat.when=inside",
            "task.seat.miss=hold", "task.seat.max_yaw_deg=10", "task.suction.max_force=1e9", "task.max_steps=80",
            "task.actions.move_scale=0.035", "task.actions.turn_scale=0.1", "task.actions.frame=tool"]
+SHARE_STEP = 0.05  # the printed shares of the way: 0, 0.05, .., 1
+SHARES = np.round(np.arange(0.0, 1.0 + 1e-9, SHARE_STEP), 2)
 HIDDEN_GROUP = 5  # the geom group the arm is moved to when it is not drawn
 MASK_GREY = 128
 
@@ -76,14 +78,14 @@ class ArmFrames:
 
 
 def _walk(task, frames: ArmFrames, reward: TrackingReward, args) -> dict[float, float]:
-    """timing=tracked: the score at each share of the 0.05 grid, the tile walked there from ``--walk-from`` in steps
+    """timing=tracked: the score at each of ``SHARES``, the tile walked there from ``--walk-from`` in steps
     of ``--walk`` and scored at every step (the match follows the frames as in an episode)."""
     scored = {}
     for share in np.arange(args.walk_from, 1.0 + 1e-9, args.walk):
         start_under_cell(task, float(share))
         image = frames_to_tensor(frames(), reward.demos.device)
         value = reward._progress(image, reward.demos.encode(image))
-        if abs(share / 0.05 - round(share / 0.05)) < 1e-6:
+        if abs(share / SHARE_STEP - round(share / SHARE_STEP)) < 1e-6:
             scored[round(float(share), 2)] = value
     return scored
 
@@ -111,7 +113,7 @@ def main() -> None:
                                                  feature_weight=args.feature_weight,
                                                  untrained=args.untrained))
     frames = ArmFrames(task, args.robot)
-    shares = np.round(np.arange(0.0, 1.0001, 0.05), 2)
+    shares = SHARES
     scores, nearest, seen = [], [], []
     start, stop = map(int, args.seeds.split(":"))
     for seed in range(start, stop):
