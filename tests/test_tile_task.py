@@ -372,6 +372,27 @@ def test_the_seated_pace_moves_the_starts_back_a_stage_once_half_the_frontier_ep
     assert restored.low() == curriculum.low() and restored.frontier == curriculum.frontier
 
 
+def test_start_frontier_draws_that_share_of_the_starts_within_a_stage_of_the_low_end():
+    """task.start_frontier: with the low end far back, uniform draws seldom start near it; a frontier share puts
+    that share there and keeps the rest over the whole range."""
+    from skillforge.tasks.tile.curriculum import StartCurriculum
+
+    def near_low(curriculum: StartCurriculum) -> float:
+        rng = np.random.default_rng(0)
+        draws = np.array([curriculum.draw(rng) for _ in range(4000)])
+        assert draws.min() >= curriculum.low() and draws.max() <= curriculum.spread
+        return float(np.mean(draws <= curriculum.low() + curriculum.stage))
+
+    uniform = StartCurriculum(spread=1.0, pace="seated", stage=0.05, stages=14)  # the low end at 0.3
+    focused = StartCurriculum(spread=1.0, pace="seated", stage=0.05, stages=14, frontier_share=0.5)
+    assert uniform.low() == focused.low() == pytest.approx(0.3)
+    assert near_low(uniform) == pytest.approx(0.05 / 0.7, abs=0.02)
+    assert near_low(focused) == pytest.approx(0.5 + 0.5 * 0.05 / 0.7, abs=0.03)
+    task = make_env("tile", "task.start=under_cell", "task.views.render=false", "task.start_spread=1.0",
+                    "task.start_pace=seated", "task.start_frontier=0.5").unwrapped
+    assert task.curriculum.frontier_share == 0.5
+
+
 def test_a_seated_tile_counts_for_the_seated_pace_at_the_next_reset():
     env = make_env("tile", "task.start=under_cell", "task.release=seat", "task.seat.when=inside",
                    "task.views.render=false", "task.start_spread=1.0", "task.start_pace=seated")

@@ -170,6 +170,11 @@ class TileTaskConfig(TaskConfig):
                               training_only=True)
     start_stage: float = setting(0.05, "with start_pace=seated: the share of the way the low end moves back at a time",
                                  above=0, at_most=1, training_only=True)
+    start_frontier: float = setting(0.0, "with start_spread > 0, for training: the share of starts drawn within a "
+                                         "start_stage of the curriculum's low end, the rest uniform in [low, "
+                                         "start_spread]; 0: all uniform (few start near the low end once it is far "
+                                         "back, so the seated pace waits long for its frontier episodes)",
+                                    at_least=0, at_most=1, training_only=True)
     max_steps: int = setting(400, "steps before an episode is truncated", at_least=1)
     control_dt: float = setting(0.05, "seconds of simulation per env step", above=0)
     grid: GridConfig = field(default_factory=GridConfig)

@@ -13,6 +13,11 @@ the least is left to do, and moves back to 0 at one of two paces:
   success flag (installed and still) is never read. With ``task.start_curriculum`` too, the low end never moves
   faster than the fixed pace would.
 
+With ``task.start_frontier`` a share of the draws is taken within a stage of the low end, the rest from the whole
+range: drawn uniformly, only ``stage / (spread - low)`` of the starts fall there (7 % at 0.3 of the way), so the
+seated pace waits ever longer for its window as the low end moves back, and the policy practises the part it is
+learning least often (docs/lab/tile-rl.md, session 14).
+
 Each env worker keeps its own curriculum; its state travels with a resumed run (``TileEnv.resume_state``).
 """
 
@@ -35,6 +40,7 @@ class StartCurriculum:
     episodes: int = 0  # the fixed pace's length (0: none)
     pace: str = "episodes"
     stage: float = 0.05
+    frontier_share: float = 0.0  # the share of draws taken within a stage of the low end (the rest: [low, spread])
     starts: int = 0  # training episodes started so far
     stages: int = 0  # stages the seated pace has moved back
     frontier: deque = field(default_factory=lambda: deque(maxlen=WINDOW))  # seated or not, frontier episodes
@@ -49,7 +55,11 @@ class StartCurriculum:
         """The next training episode's start share (and one more start counted)."""
         if self.spread <= 0:
             return 0.0
-        share = float(rng.uniform(self.low(), self.spread))
+        low = self.low()
+        if self.frontier_share > 0 and rng.random() < self.frontier_share:
+            share = float(rng.uniform(low, min(low + self.stage, self.spread)))
+        else:
+            share = float(rng.uniform(low, self.spread))
         self.starts += 1
         return share
 

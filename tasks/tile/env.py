@@ -89,7 +89,7 @@ class TileEnv(RobotTaskEnv):
         self._planned: dict[tuple, tuple[np.ndarray, Any]] = {}  # a pooled context's start posture and expert
         self._start_cache: StartCache | None = None  # pooled starts planned before, on disk (start_cache.py)
         self.curriculum = StartCurriculum(config.start_spread, config.start_curriculum, config.start_pace,
-                                          config.start_stage)
+                                          config.start_stage, frontier_share=config.start_frontier)
         self._training_share: float | None = None  # where the running training episode started along the way
 
     def _hand_name(self) -> str:

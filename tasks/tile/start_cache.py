@@ -27,8 +27,8 @@ if TYPE_CHECKING:
     from skillforge.tasks.tile.expert import TileExpert
 
 # keys that act only once the episode has started: a change to them leaves every plan valid
-AFTER_THE_START = ("max_steps", "start_spread", "start_curriculum", "start_pace", "start_stage", "context_pool",
-                   "release", "seat", "success", "views", "suction")
+AFTER_THE_START = ("max_steps", "start_spread", "start_curriculum", "start_pace", "start_stage", "start_frontier",
+                   "context_pool", "release", "seat", "success", "views", "suction")
 PLANNING_SOURCES = ("tasks/tile/env.py", "tasks/tile/expert.py", "tasks/tile/start.py", "tasks/tile/scene.py",
                     "skillforge/ik.py", "skillforge/controller.py", "skillforge/scene.py")
 PLANNING_PACKAGES = ("mujoco", "mink", "pin", "daqp", "qpsolvers", "numpy")  # the IK's answers depend on them
