@@ -119,6 +119,19 @@ def test_an_episode_can_start_with_the_tile_held_under_the_cell_and_the_expert_i
     assert info["success"] and task.step_count < 140
 
 
+def test_the_view_group_says_which_camera_the_episode_is_seen_by():
+    """``view``: one-hot over task.views.names, so that a policy or critic can tell the views' learned scores apart."""
+    env = make_env("tile", "task.start=under_cell", "task.views.render=false", "task.views.episode_view=random")
+    task = env.unwrapped
+    seen = set()
+    for seed in range(8):
+        obs, _ = env.reset(seed=seed)
+        assert env.observation_space["view"].contains(obs["view"]) and obs["view"].sum() == 1
+        assert task.config.views.names[int(np.argmax(obs["view"]))] == task.view
+        seen.add(task.view)
+    assert seen == set(task.config.views.names)
+
+
 def test_the_held_group_is_the_tiles_pose_in_the_target_cells_frame():
     """``held``: the actor's view of the tile (where the cup took it, where the cell is), the critic's ``privileged``
     world-frame pose turned into the grid's frame."""

@@ -78,6 +78,7 @@ class TileEnv(RobotTaskEnv):
             "proprio": gymnasium.spaces.Box(-10.0, 10.0, (_PROPRIO,), np.float32),
             "held": gymnasium.spaces.Box(-10.0, 10.0, (_HELD,), np.float32),
             "privileged": gymnasium.spaces.Box(-10.0, 10.0, (_PRIVILEGED,), np.float32),
+            "view": gymnasium.spaces.Box(0.0, 1.0, (len(config.views.names),), np.float32),
         })
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (7,), np.float32)
         self._expert = None
@@ -489,7 +490,8 @@ class TileEnv(RobotTaskEnv):
         privileged = np.concatenate([tile_pos - cell, tile_rot[:, 0], tile_rot[:, 2]])
         to_cell = self._cell_rotation().T  # world -> the cell's frame (x along the grid's runners, z up)
         held = np.concatenate([to_cell @ (tile_pos - cell), to_cell @ tile_rot[:, 0], to_cell @ tile_rot[:, 2]])
-        return {"image": image, "proprio": np.clip(proprio, -10, 10).astype(np.float32),
+        view = (np.asarray(self.config.views.names) == self.view).astype(np.float32)  # the camera the reward sees
+        return {"image": image, "proprio": np.clip(proprio, -10, 10).astype(np.float32), "view": view,
                 "held": np.clip(held, -10, 10).astype(np.float32),
                 "privileged": np.clip(privileged, -10, 10).astype(np.float32)}
 
