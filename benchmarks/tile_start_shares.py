@@ -7,6 +7,11 @@ examples/tile_install.yaml. Prints the installed count per share.
 
     MUJOCO_GL=egl python benchmarks/tile_start_shares.py RUN/checkpoints/model_75.pt --shares 0.95 0.9
     MUJOCO_GL=egl python benchmarks/tile_start_shares.py none task.seat.max_yaw_deg=46 --slide --shares 0.65 0.8
+
+``--returns`` adds a row with the episodes' median return under the env's reward, installed and not: put
+``reward=lfd reward.translator=... task.views.render=true`` among the overrides to see what the learned reward paid
+the failures. The return counts from the frame the reset shows (under the cell, before the start is moved along
+the way), so with ``reward.difference=true`` it is the last frame's score less that frame's.
 """
 
 from __future__ import annotations
@@ -44,29 +49,40 @@ def installed(env, act, seed: int, share: float, pooled: bool = False, ends: lis
     """Whether ``act`` installs the tile from ``share`` of the way in seed ``seed``'s context; ``ends`` collects the
     episode's last quantities (where a failure stopped)."""
     task = env.unwrapped
+    paid = 0.0
     obs, _ = env.reset(seed=seed, options={} if pooled else {"evaluation": True})
     if share > 0:
         start_under_cell(task, share)
         task.controller.reset(task.arm_qpos())
         obs = task.observe()
     for _ in range(task.config.max_steps):
-        obs, _, terminated, truncated, info = env.step(np.asarray(act(obs), np.float32).reshape(7))
+        obs, reward, terminated, truncated, info = env.step(np.asarray(act(obs), np.float32).reshape(7))
+        paid += float(reward)
         if terminated or truncated:
             break
     if ends is not None:
-        ends.append(info["quantities"])
+        ends.append(info["quantities"] | {"return": paid})
     return bool(info["success"])
 
 
 def where_they_end(ends: list[dict]) -> str:
-    """The failed episodes' last state: how many ended with the tile above the grid, their median offset and tilt."""
+    """The failed episodes' last state: how many ended with the tile above the grid, their median offset,
+    height and tilt."""
     failed = [q for q in ends if not q["success"]]
     if not failed:
         return "-"
     above = sum(bool(q["tile_above_grid"]) for q in failed)
     offset = np.median([q["tile_offset"] for q in failed]) * 1000
     tilt = np.median([q["tile_tilt_deg"] for q in failed])
-    return f"{above}/{len(failed)} above, {offset:.0f} mm, {tilt:.0f}°"
+    height = np.median([q["tile_height_error"] for q in failed]) * 1000
+    return f"{above}/{len(failed)} above, {offset:.0f} mm off, {height:+.0f} mm high, {tilt:.0f}°"
+
+
+def returns(ends: list[dict]) -> str:
+    """The median return of the installed and of the failed episodes."""
+    def median(group: list[dict]) -> str:
+        return f"{np.median([q['return'] for q in group]):+.2f}" if group else "-"
+    return f"{median([q for q in ends if q['success']])} / {median([q for q in ends if not q['success']])}"
 
 
 def main() -> None:
@@ -79,7 +95,9 @@ def main() -> None:
     parser.add_argument("--pooled", action="store_true", help="reset as training episodes do: with task.context_pool=N "
                         "each seed draws one of the pool's contexts (a policy's own training contexts)")
     parser.add_argument("--where", action="store_true", help="a row per policy saying where the failed episodes "
-                        "ended: tile above the grid or not, median offset from the cell, median tilt")
+                        "ended: tile above the grid or not, median offset from the cell, height above its rest, tilt")
+    parser.add_argument("--returns", action="store_true", help="a row per policy with the median return under the "
+                        "env's reward, installed / not")
     parser.add_argument("overrides", nargs="*", help="more task overrides, as the run's (task.grid.open_beyond=true)")
     args = parser.parse_args()
     start, stop = map(int, args.seeds.split(":"))
@@ -96,6 +114,8 @@ def main() -> None:
         print(f"| {name} | " + " | ".join(f"{c} / {stop - start}" for c in counts) + " |")
         if args.where:
             print(f"| {name}: failures end | " + " | ".join(where_they_end(e) for e in ends) + " |")
+        if args.returns:
+            print(f"| {name}: return, installed / not | " + " | ".join(returns(e) for e in ends) + " |")
 
 
 if __name__ == "__main__":

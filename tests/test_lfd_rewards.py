@@ -210,6 +210,19 @@ def test_the_difference_form_rewards_each_change_and_its_return_telescopes(demo)
     assert changes.score({}, frames[0], 1) == 0.0
 
 
+def test_a_step_cost_is_taken_off_every_step_of_either_form(demo):
+    """reward.step_cost: the same constant off every step, so an episode pays its length; the scores are as without."""
+    first, frames = demo
+    for difference in (False, True):
+        free = TrackingReward(LfdConfig(translator=SHIPPED, image_weight=0.005, timing="nearest", difference=difference))
+        paid = TrackingReward(LfdConfig(translator=SHIPPED, image_weight=0.005, timing="nearest", difference=difference,
+                                        step_cost=0.01))
+        for reward in (free, paid):
+            reward.start_episode(first, 80)
+        for k, frame in enumerate(frames[:6]):
+            assert paid.score({}, frame, k + 1) == pytest.approx(free.score({}, frame, k + 1) - 0.01, abs=1e-6)
+
+
 def test_timing_nearest_scores_how_far_along_the_demonstrations_a_frame_looks_whatever_the_step(demo):
     """reward.timing=nearest: no clock; a demonstration's late frames score nearer 1 than its early ones at any
     step, and with the difference the first step counts from the start state (observe_start)."""

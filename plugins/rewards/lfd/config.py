@@ -41,8 +41,16 @@ class TrackingRewardConfig:
                                        "frames may move in one step, back or ahead", above=0)
     difference: bool = setting(False, "reward the change of the score from the step before (the first step: from the "
                                       "episode's start state): "
-                                      "the return becomes the last frame's score minus the first's, and what a "
-                                      "context adds to every score alike cancels")
+                                      "the undiscounted return becomes the last frame's score minus the first's, "
+                                      "and what a context adds to every score alike cancels; under the learner's "
+                                      "discount γ < 1 a fall counts more than the same rise later, so a dip on "
+                                      "the way in costs (learner.algorithm.gamma=1 removes that)")
+    step_cost: float = setting(0.0, "a constant taken off every step's reward, the same in every state; only the "
+                                    "episode's end stops it (with task.release=seat: the seat), so it pays finishing "
+                                    "sooner. The learned score pays a tile hovering near its seat what it pays a "
+                                    "seated one (docs/lab/tile-rl.md, session 14); with a cost the seat's done "
+                                    "flag enters the objective, which makes the reward no longer the video's alone",
+                               at_least=0)
     untrained: bool = setting(False, "an untrained translator of the translator file's shape instead of its "
                                      "weights: the 'generic features' baseline")
     seed: int = setting(0, "seed of the untrained translator's weights")

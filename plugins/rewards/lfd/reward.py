@@ -29,6 +29,8 @@ What ours does where the text is silent, and why:
   is scored against the state the episode starts in, ``observe_start``): potential-based shaping, so an episode's
   return is its last frame's score minus its start's. What a context adds to every score alike (its lighting and colours, how well the translator knows it) then cancels;
   without it that offset is most of the spread between episodes (docs/lab/tile-rl.md).
+- ``step_cost`` (0 by default) is taken off every step. It is not from the video: it makes the episode's end pay,
+  for a score that cannot tell a seated tile from one hovering beside its seat.
 """
 
 from __future__ import annotations
@@ -103,9 +105,9 @@ class TrackingReward:
         """``score`` on the step's ``image`` (and its encoding ``features``, if made already)."""
         value = self._value(image, step, features)
         if not self.config.difference:
-            return value
+            return value - self.config.step_cost
         previous, self._previous = self._previous, value
-        return 0.0 if previous is None else value - previous
+        return (0.0 if previous is None else value - previous) - self.config.step_cost
 
     def _value(self, image: torch.Tensor, step: int, features: torch.Tensor | None = None) -> float:
         """The tracking score of ``image`` at ``step`` (eqs. 8-10, or the nearest goal frames' progress)."""
