@@ -30,7 +30,7 @@ What ours does where the text is silent, and why:
   return is its last frame's score minus its start's. What a context adds to every score alike (its lighting and colours, how well the translator knows it) then cancels;
   without it that offset is most of the spread between episodes (docs/lab/tile-rl.md).
 - ``step_cost`` (0 by default) is taken off every step. It is not from the video: it makes the episode's end pay,
-  for a score that cannot tell a seated tile from one hovering beside its seat.
+  for a score that cannot tell a seated tile from one resting on the webs beside its seat.
 """
 
 from __future__ import annotations
