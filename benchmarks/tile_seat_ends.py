@@ -14,11 +14,9 @@ from __future__ import annotations
 
 import argparse
 
-import numpy as np
-from tile_start_shares import SEGMENT
+from tile_start_shares import SEGMENT, installed
 
 from skillforge.plugins.learners.policies.policy import load_policy
-from skillforge.tasks.tile.start import start_under_cell
 from skillforge.testing import make_env
 
 
@@ -43,27 +41,17 @@ def main() -> None:
 
     task._seat = lifted_seat
     start, stop = map(int, args.seeds.split(":"))
-    reached = installed = 0
+    reached = installs = 0
     for seed in range(start, stop):
-        obs, _ = env.reset(seed=seed, options={"evaluation": True})
-        if args.share > 0:
-            start_under_cell(task, args.share)
-            task.controller.reset(task.arm_qpos())
-            obs = task.observe()
-        seated_at = None
-        for step in range(task.config.max_steps):
-            obs, _, terminated, truncated, info = env.step(np.asarray(act(obs), np.float32).reshape(7))
-            seated_at = step + 1 if task.seated and seated_at is None else seated_at
-            if terminated or truncated:
-                break
-        q = info["quantities"]
-        reached += task.seated
-        installed += bool(info["success"])
-        print(f"{seed}: seat reached {'at step ' + str(seated_at) if seated_at else 'no'}, installed "
-              f"{bool(info['success'])}, ends {q['tile_offset'] * 1000:.0f} mm off, "
+        ends: list[dict] = []
+        ok = installed(env, act, seed, args.share, ends=ends)  # tile_start_shares.py's episode
+        q = ends[0]
+        reached += q["seated_at"] is not None
+        installs += ok
+        print(f"{seed}: seat reached {'at step ' + str(q['seated_at']) if q['seated_at'] else 'no'}, installed "
+              f"{ok}, ends {q['tile_offset'] * 1000:.0f} mm off, "
               f"{q['tile_height_error'] * 1000:+.0f} mm high, {q['tile_tilt_deg']:.0f}° tilt", flush=True)
-    print(f"seat reached {reached} / {stop - start}, installed {installed} / {stop - start}")
-
+    print(f"seat reached {reached} / {stop - start}, installed {installs} / {stop - start}")
 
 if __name__ == "__main__":
     main()

@@ -47,21 +47,23 @@ def straight_slide(task):
 
 def installed(env, act, seed: int, share: float, pooled: bool = False, ends: list | None = None) -> bool:
     """Whether ``act`` installs the tile from ``share`` of the way in seed ``seed``'s context; ``ends`` collects the
-    episode's last quantities (where a failure stopped)."""
+    episode's last quantities (where a failure stopped), its return and the step the seat was reached at (or None)."""
     task = env.unwrapped
-    paid = 0.0
+    paid, seated_at = 0.0, None
     obs, _ = env.reset(seed=seed, options={} if pooled else {"evaluation": True})
     if share > 0:
         start_under_cell(task, share)
         task.controller.reset(task.arm_qpos())
         obs = task.observe()
-    for _ in range(task.config.max_steps):
+    for step in range(task.config.max_steps):
         obs, reward, terminated, truncated, info = env.step(np.asarray(act(obs), np.float32).reshape(7))
         paid += float(reward)
+        if seated_at is None and info["quantities"]["seated"]:
+            seated_at = step + 1
         if terminated or truncated:
             break
     if ends is not None:
-        ends.append(info["quantities"] | {"return": paid})
+        ends.append(info["quantities"] | {"return": paid, "seated_at": seated_at})
     return bool(info["success"])
 
 
