@@ -296,16 +296,14 @@ def test_with_seat_miss_hold_a_tile_that_did_not_seat_stays_on_the_cup_at_the_se
         assert info["quantities"]["held"] is held and info["quantities"]["released"] is not held
 
 
-def test_the_seat_aligns_the_tile_by_its_measured_pose_when_the_arm_lags_its_target():
-    """The fit between the webs is 0.4 degrees. A seat that squared the controller's target rather than the tile
-    jammed this one (recorded as a PPO policy brought it into the seat region pushing on a web, validation seed
-    30000) on a web at 3.6 degrees: the arm lagged its target."""
+def _entering_the_seat(recording: str, *overrides: str):
+    """An env put back in a state recorded as a PPO policy brought the held tile into the seat region."""
     import mujoco
 
-    entry = np.load(Path(__file__).parent / "data" / "tile_seat_entry.npz")
+    entry = np.load(Path(__file__).parent / "data" / recording)
     env = make_env("tile", "task.start=under_cell", "task.release=seat", "task.seat.when=inside", "task.max_steps=80",
                    "task.suction.max_force=1e9", "task.seat.miss=hold", "task.actions.move_scale=0.035",
-                   "task.actions.turn_scale=0.1", "task.actions.frame=tool", "task.views.render=false")
+                   "task.actions.turn_scale=0.1", "task.actions.frame=tool", "task.views.render=false", *overrides)
     task = env.unwrapped
     env.reset(seed=int(entry["seed"]))
     d, m = task.data, task.model
@@ -317,7 +315,27 @@ def test_the_seat_aligns_the_tile_by_its_measured_pose_when_the_arm_lags_its_tar
     task.suction_on = True
     task.controller.target_pos, task.controller.target_rot = entry["target_pos"].copy(), entry["target_rot"].copy()
     mujoco.mj_forward(m, d)
+    return task
+
+
+def test_the_seat_aligns_the_tile_by_its_measured_pose_when_the_arm_lags_its_target():
+    """The fit between the webs is 0.4 degrees. A seat that squared the controller's target rather than the tile
+    jammed this one (recorded as a PPO policy brought it into the seat region pushing on a web, validation seed
+    30000) on a web at 3.6 degrees: the arm lagged its target."""
+    task = _entering_the_seat("tile_seat_entry.npz")
     assert task.seat_reachable()
+    task._seat()
+    task._let_go_and_settle()
+    quantities = task.quantities()
+    assert quantities["installed"] and quantities["success"], quantities
+
+
+def test_the_seat_lifts_a_tile_pressed_flat_on_the_webs_clear_of_them_before_it_squares_it():
+    """Recorded from run front's policy (validation seed 30002, 0.4 of the way): the tile lies on two webs 10
+    degrees off square, the arm's target wound 150 mm past the tool and the cup's weld strained 13 degrees. A seat
+    that lifted the tile's centre 1 cm over the webs and squared it by the weld's strained pose left it on them."""
+    task = _entering_the_seat("tile_seat_on_webs.npz", "task.grid.open_beyond=true", "task.seat.max_yaw_deg=46")
+    assert task.seat_reachable() and task._tile_touches_grid()
     task._seat()
     task._let_go_and_settle()
     quantities = task.quantities()

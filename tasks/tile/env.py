@@ -329,23 +329,43 @@ class TileEnv(RobotTaskEnv):
                 and -0.005 < underside < cfg.grid.web_height + seat.max_height)
 
     def _seat(self) -> None:
-        """``task.release=seat``, for a tile inside the seat region (``seat_reachable``): centred over its cell,
-        squared and lowered onto the flanges by the arm (the tool keeps its grip on the tile, so its target follows
-        the tile's)."""
+        """``task.release=seat``, for a tile inside the seat region (``seat_reachable``): lifted clear of the webs,
+        centred over its cell and squared there, then lowered onto the flanges by the arm (the tool keeps its grip
+        on the tile, so its target follows the tile's). The fit between the webs is +-2 mm and 0.4 degrees, so the
+        tile is squared above them, never while it passes them."""
         cfg = self.config
         cell = self.layout.cell_center(cfg)
+        self.controller.reset(self.arm_qpos())  # a policy pushing the tile into the grid wound its target up
+        held_pos, held_rot = self._held_tile_pose()
+        tool_rot = self.data.site_xmat[self.tcp_site_id].reshape(3, 3)
+        in_tile = held_rot.T @ (self.tcp_pos() - held_pos), held_rot.T @ tool_rot  # the tool in the held tile's frame
+        tile_pos, tile_rot = self.world.tile_pose(self.data)
+        self._drive_tool(tile_pos + tile_rot @ in_tile[0], tile_rot @ in_tile[1])  # hold it where the grid pushed it
         tile_pos, tile_rot = self.world.tile_pose(self.data)
         yaw = near_yaw(self.layout.grid_yaw, math.atan2(tile_rot[1, 0], tile_rot[0, 0]))
         square = Rotation.from_euler("z", yaw).as_matrix()
-        grip_pos, grip_rot = self.tcp_pos(), self.data.site_xmat[self.tcp_site_id].reshape(3, 3)
-        in_tile = tile_rot.T @ (grip_pos - tile_pos), tile_rot.T @ grip_rot  # the tool in the tile's frame
+        clear = cell[2] + cfg.grid.web_height + 0.01  # 1 cm over the webs' top
+        lift_z = tile_pos[2] + max(0.0, clear - self._lowest_corner(tile_pos, tile_rot))
+        over_z = max(lift_z, clear + cfg.tile.thickness / 2)
         rest_z = cell[2] + cfg.tile.thickness / 2 + 0.001
-        clear_z = max(tile_pos[2], rest_z + cfg.grid.web_height + 0.01)  # up off the webs first, then over the cell
-        for center, turn in (([tile_pos[0], tile_pos[1], clear_z], tile_rot), ([cell[0], cell[1], clear_z], square),
-                             ([cell[0], cell[1], rest_z + 0.02], square)):
+        for center, turn in (([tile_pos[0], tile_pos[1], lift_z], tile_rot), ([cell[0], cell[1], over_z], square)):
             self._drive_tool(np.asarray(center) + turn @ in_tile[0], turn @ in_tile[1])
-        self._align_tile(np.array([cell[0], cell[1], rest_z + 0.02]), square)  # the fit is +-2 mm and 0.4 degrees
-        self._align_tile(np.array([cell[0], cell[1], rest_z]), square)
+        for z in (over_z, rest_z + 0.02, rest_z):  # by the tile's measured pose: the arm lags its target
+            self._align_tile(np.array([cell[0], cell[1], z]), square)
+
+    def _held_tile_pose(self) -> tuple[np.ndarray, np.ndarray]:
+        """Where the cup holds the tile: the weld's pose from the hand, not where contacts may have pushed it."""
+        eq = self.model.eq_data[self.suction_eq]
+        hand_pos, hand_rot = self.data.xpos[self.hand_body], self.data.xmat[self.hand_body].reshape(3, 3)
+        rel_rot = np.empty(9)
+        mujoco.mju_quat2Mat(rel_rot, eq[6:10])
+        return hand_pos + hand_rot @ eq[3:6], hand_rot @ rel_rot.reshape(3, 3)
+
+    def _lowest_corner(self, pos: np.ndarray, rot: np.ndarray) -> float:
+        """The height of the lowest of the tile's corners at ``pos``/``rot`` (world z)."""
+        half = np.array([self.config.tile.size, self.config.tile.size, self.config.tile.thickness]) / 2
+        signs = np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1])).reshape(3, -1).T
+        return float(np.min((signs * half) @ rot.T[:, 2]) + pos[2])
 
     def _align_tile(self, center: np.ndarray, rot: np.ndarray, tries: int = 4) -> None:
         """Move the held tile to ``center``/``rot`` by its measured pose, not the tool's target: the arm lags its
