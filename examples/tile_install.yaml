@@ -14,6 +14,9 @@
 # one motion of the held tile is one action sequence in every context.
 #   .venv/bin/skillforge run config=examples/tile_install.yaml
 #   .venv/bin/skillforge run config=examples/tile_install.yaml reward=tile_oracle      # the ground-truth yardstick
+# The runs in docs/RESULTS.md add task.grid.open_beyond=true task.seat.max_yaw_deg=46
+# learner.algorithm.entropy_coef=0 (and, for lfd, the open grid's own translator); with reward=tile_oracle that
+# installs from under the cell after about half an hour.
 select:
   task: tile
   learner: ppo
@@ -23,6 +26,7 @@ task:
   start_spread: 1.0
   start_pace: seated
   start_stage: 0.05
+  start_frontier: 0.5  # half the starts within a stage of the low end, where the policy is learning
   release: seat
   seat:
     when: inside
@@ -48,7 +52,7 @@ learner:
   max_iterations: 2000
   max_wall_time_s: 7200
   rollout_steps: 640
-  num_envs: 4
+  num_envs: 8  # a tile run is bound by its workers' lock-step: eight collect ~1.4x what four do on 2 cores
   save_every: 25
   eval_episodes: 2
   algorithm:
