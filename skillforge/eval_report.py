@@ -20,7 +20,8 @@ def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[f
 
 def summarize_outcomes(outcomes: dict[str, list[bool]], groups: dict[str, str], case_kind: str = "case",
                        group_kind: str = "group") -> dict[str, Any]:
-    """Per-case and per-group rates (``per_<case_kind>``, ``per_<group_kind>``); the headline is the mean over cases."""
+    """Per-case and per-group rates (``per_<case_kind>``, ``per_<group_kind>``); the headline is the mean over cases,
+    its ``ci95`` the Wilson interval of all trials pooled (an evaluation gives every case the same number)."""
     per_case = {}
     for name, results in outcomes.items():
         n, k = len(results), sum(results)
@@ -37,7 +38,9 @@ def summarize_outcomes(outcomes: dict[str, list[bool]], groups: dict[str, str], 
         group["success_rate"] = group["successes"] / group["trials"] if group["trials"] else 0.0
         group["ci95"] = [round(v, 4) for v in wilson_interval(group["successes"], group["trials"])]
     rates = [row["success_rate"] for row in per_case.values()]
-    return {"success_rate": sum(rates) / len(rates) if rates else 0.0, f"per_{case_kind}": per_case,
+    pooled = wilson_interval(sum(r["successes"] for r in per_case.values()), sum(r["trials"] for r in per_case.values()))
+    return {"success_rate": sum(rates) / len(rates) if rates else 0.0, "ci95": [round(v, 4) for v in pooled],
+            f"per_{case_kind}": per_case,
             f"per_{group_kind}": per_group}
 
 

@@ -18,6 +18,7 @@ def test_headline_rate_is_the_mean_over_objects_and_categories_pool_trials():
                                 {"hammer": "rod", "wrench": "rod"}, "object", "category")
     assert result["success_rate"] == pytest.approx((0.75 + 0.5) / 2)
     assert result["per_category"]["rod"]["successes"] == 4 and result["per_category"]["rod"]["trials"] == 6
+    assert result["ci95"] == pytest.approx(wilson_interval(4, 6), abs=1e-4)  # every trial pooled
 
 
 def _eval(capsys, *args):
@@ -32,7 +33,7 @@ def test_eval_writes_table_json_chart_and_recording(tmp_path, capsys):
     for name in ("eval.json", "eval.md", "eval.png", "trace.rrd"):
         assert (run_dir / name).is_file(), name
     assert result["per_case"]["all"]["trials"] == 2
-    assert set(result) >= {"success_rate", "per_case", "per_group"}
+    assert set(result) >= {"success_rate", "ci95", "per_case", "per_group"}
 
 
 def test_trials_are_seeded_so_worker_processes_give_the_same_outcomes(tmp_path, capsys):

@@ -43,7 +43,8 @@ from skillforge.plugins.learners.policies.networks import comparable
 from skillforge.plugins.learners.policies.policy import ENSEMBLE_RULES
 from skillforge.provenance import provenance
 
-EVALUATION_KEYS = ("source", "task", "cases", "case_kind", "group_kind", "trials", "seed", "success_rate", "per_object", "per_category",
+EVALUATION_KEYS = ("source", "task", "cases", "case_kind", "group_kind", "trials", "seed", "success_rate", "ci95", "per_object",
+                   "per_category",
                    "per_case", "per_group", "per_view", "random_baseline")
 
 
