@@ -44,8 +44,7 @@ from skillforge.plugins.learners.policies.policy import ENSEMBLE_RULES
 from skillforge.provenance import provenance
 
 EVALUATION_KEYS = ("source", "task", "cases", "case_kind", "group_kind", "trials", "seed", "success_rate", "ci95", "per_object",
-                   "per_category",
-                   "per_case", "per_group", "per_view", "random_baseline")
+                   "per_category", "per_case", "per_group", "per_view", "random_baseline")
 
 
 def export_policy(source: Path, target: Path, evaluation: dict[str, Any] | None = None) -> Path:
