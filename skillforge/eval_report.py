@@ -40,8 +40,7 @@ def summarize_outcomes(outcomes: dict[str, list[bool]], groups: dict[str, str], 
     rates = [row["success_rate"] for row in per_case.values()]
     pooled = wilson_interval(sum(r["successes"] for r in per_case.values()), sum(r["trials"] for r in per_case.values()))
     return {"success_rate": sum(rates) / len(rates) if rates else 0.0, "ci95": [round(v, 4) for v in pooled],
-            f"per_{case_kind}": per_case,
-            f"per_{group_kind}": per_group}
+            f"per_{case_kind}": per_case, f"per_{group_kind}": per_group}
 
 
 def _pct(rate: float) -> str:
