@@ -23,6 +23,8 @@ def test_pick_tile_carries_the_tile_under_the_cell_and_starts_the_segment_there(
     tile_pos, tile_rot = task.world.tile_pose(task.data)
     assert task.suction_on and task.in_segment and task.step_count == 0
     assert tile_pos[2] < task.layout.cell_center(task.config)[2] and np.degrees(np.arccos(tile_rot[2, 2])) > 20
+    outcome = executor.run(parse_skills("retreat(0.03)", load_plugins()))
+    assert outcome.result.ok and outcome.result.reason == "down 0.03 m", outcome.result.reason  # the tile's way away
     tcp = task.tcp_pos()
     outcome = executor.run(parse_skills("release > retreat(0.1)", load_plugins()))
     assert not outcome.result.ok  # let go under the cell, the tile falls: never installed

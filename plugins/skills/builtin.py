@@ -116,6 +116,8 @@ class Lift(Skill):
 
     name = "lift"
 
+    heading = "up"  # how the outcome names the way it moved
+
     def begin(self, ex):
         self.target = ex.tcp() + np.array([0.0, 0.0, self.config.height])
 
@@ -126,7 +128,7 @@ class Lift(Skill):
         if self.config.require_object and ex.task.gripper_empty():
             return SkillResult(Outcome.FAILURE, "nothing in the gripper")
         if np.linalg.norm(ex.tcp() - self.target) < self.config.tolerance:
-            return SkillResult(Outcome.SUCCESS, f"up {self.config.height:.2f} m")
+            return SkillResult(Outcome.SUCCESS, f"{self.heading} {self.config.height:.2f} m")
         return None
 
 
@@ -192,7 +194,9 @@ class Retreat(Lift):
 
     def begin(self, ex):
         away = ex.task.retreat_direction() if isinstance(ex.task, Retreats) else np.array([0.0, 0.0, 1.0])
-        self.target = ex.tcp() + self.config.height * np.asarray(away, dtype=float)
+        away = np.asarray(away, dtype=float)
+        self.target = ex.tcp() + self.config.height * away
+        self.heading = {1.0: "up", -1.0: "down"}.get(float(np.round(away[2], 3)), f"along {np.round(away, 2).tolist()}")
 
 
 @dataclass(kw_only=True)
