@@ -47,9 +47,9 @@ class TrackingRewardConfig:
                                       "the way in costs (learner.algorithm.gamma=1 removes that)")
     step_cost: float = setting(0.0, "a constant taken off every step's reward, the same in every state; only the "
                                     "episode's end stops it (with task.release=seat: the seat), so it pays finishing "
-                                    "sooner (only an installed tile ends it early: a tile the seat leaves on the "
-                                    "webs, which the learned score pays like a seated one, runs on and pays it; "
-                                    "docs/lab/tile-rl.md, session 14). With a cost the seat's done "
+                                    "sooner (only an installed tile ends it early: a tile that never reaches the "
+                                    "seat runs on and pays it, though the learned score may pay its end like a "
+                                    "seated one; docs/lab/tile-rl.md, sessions 14-15). With a cost the seat's done "
                                     "flag enters the objective, which makes the reward no longer the video's alone",
                                at_least=0)
     untrained: bool = setting(False, "an untrained translator of the translator file's shape instead of its "
