@@ -34,6 +34,17 @@ class CameraRenderer:
         renderer.update_scene(data, camera=camera)
         return renderer.render().copy()
 
+    def render_geoms(self, data: mujoco.MjData, camera: str) -> np.ndarray:
+        """An HxW int array of ``camera``'s view with the id of the geom each pixel shows (-1: none)."""
+        renderer = self._renderer(self._sizes[camera])
+        renderer.update_scene(data, camera=camera)
+        renderer.enable_segmentation_rendering()
+        try:
+            ids, types = np.moveaxis(renderer.render(), -1, 0)
+        finally:
+            renderer.disable_segmentation_rendering()
+        return np.where(types == mujoco.mjtObj.mjOBJ_GEOM, ids, -1)
+
     def render_all(self, data: mujoco.MjData) -> dict[str, np.ndarray]:
         return {name: self.render(data, name) for name in self._sizes}
 

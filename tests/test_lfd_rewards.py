@@ -223,6 +223,47 @@ def test_a_step_cost_is_taken_off_every_step_of_either_form(demo):
             assert paid.score({}, frame, k + 1) == pytest.approx(free.score({}, frame, k + 1) - 0.01, abs=1e-6)
 
 
+def test_robot_pixels_masked_compares_only_the_pixels_where_no_robot_is(demo):
+    """reward.robot_pixels=masked: pixels under the step's robot mask or the context frame's change nothing, the
+    others do; an observation without the mask is refused in one line that names the fix."""
+    first, frames = demo
+    reward = TrackingReward(ImageTrackingConfig(translator=SHIPPED, robot_pixels="masked"))
+    with pytest.raises(ConfigError, match="task.views.robot_mask=true"):
+        reward.start_episode({"image": first}, 10)
+    in_context, in_step = np.zeros((48, 48), np.uint8), np.zeros((48, 48), np.uint8)
+    in_context[:, :10], in_step[30:, 20:] = 1, 1
+    reward.start_episode({"image": first, "robot_mask": in_context}, 10)
+    frame = frames[12]
+    painted = frame.copy()
+    painted[:, :10], painted[30:, 20:] = 255, 0
+    outside = frame.copy()
+    outside[5:15, 20:30] = 255
+    base = reward.score({}, {"image": frame, "robot_mask": in_step}, 5)
+    assert reward.score({}, {"image": painted, "robot_mask": in_step}, 5) == pytest.approx(base, abs=1e-7)
+    assert abs(reward.score({}, {"image": outside, "robot_mask": in_step}, 5) - base) > 1e-4
+    shown = TrackingReward(ImageTrackingConfig(translator=SHIPPED))
+    shown.start_episode({"image": first}, 10)
+    assert abs(shown.score({}, painted, 5) - shown.score({}, frame, 5)) > 1e-4
+
+
+def test_goal_weight_takes_off_the_distance_to_the_installed_look_as_a_share_of_the_context_frames(demo):
+    """reward.goal_weight: the score less w times the image distance to the goal's last frame over the context
+    frame's (1 for the context frame itself); the installed tile is nearer that look than the tile mid-way."""
+    first, frames = demo
+    free = TrackingReward(LfdConfig(translator=SHIPPED, image_weight=0.005, timing="nearest"))
+    goal = TrackingReward(LfdConfig(translator=SHIPPED, image_weight=0.005, timing="nearest", goal_weight=0.5))
+    for reward in (free, goal):
+        reward.start_episode(first, 80)
+    terms = {}
+    for k in (0, 12, 24):
+        scored = goal.score({}, frames[k], 1)
+        terms[k] = goal.last_terms["goal"]
+        assert scored == pytest.approx(free.score({}, frames[k], 1) - 0.5 * terms[k], abs=1e-6)
+    assert terms[24] < terms[12] and terms[24] < 0.5
+    goal.score({}, first, 1)
+    assert goal.last_terms["goal"] == pytest.approx(1.0, abs=1e-5)
+
+
 def test_timing_nearest_scores_how_far_along_the_demonstrations_a_frame_looks_whatever_the_step(demo):
     """reward.timing=nearest: no clock; a demonstration's late frames score nearer 1 than its early ones at any
     step, and with the difference the first step counts from the start state (observe_start)."""

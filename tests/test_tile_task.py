@@ -132,6 +132,20 @@ def test_the_view_group_says_which_camera_the_episode_is_seen_by():
     assert seen == set(task.config.views.names)
 
 
+def test_the_robot_mask_marks_the_pixels_where_the_arm_is_drawn():
+    """``robot_mask`` (task.views.robot_mask): the pixels that change when the robot is drawn invisible, and the
+    observation space says so; off by default."""
+    assert "robot_mask" not in make_env("tile", "task.views.render=false").observation_space.spaces
+    env = make_env("tile", "task.views.robot_mask=true")
+    task = env.unwrapped
+    obs, _ = env.reset(seed=3)
+    mask = obs["robot_mask"].astype(bool)
+    assert env.observation_space["robot_mask"].contains(obs["robot_mask"]) and mask.sum() > 20
+    task.model.geom_rgba[task._robot_geom_ids, 3] = 0.0  # the robot drawn fully transparent
+    changed = (task.renderer.render(task.data, task.view) != obs["image"]).any(axis=-1)
+    assert not (changed & ~mask).any() and changed.sum() >= 0.9 * mask.sum()
+
+
 def test_the_held_group_is_the_tiles_pose_in_the_target_cells_frame():
     """``held``: the actor's view of the tile (where the cup took it, where the cell is), the critic's ``privileged``
     world-frame pose turned into the grid's frame."""

@@ -76,6 +76,9 @@ class ViewsConfig:
                                  "half that in z (m)", at_least=0)
     aim_jitter: float = setting(0.08, "jitter of the point it looks at, uniform per axis (m)")
     render: bool = setting(True, "false: skip rendering, the images stay black")
+    robot_mask: bool = setting(False, "also give the pixels that show the robot (observation robot_mask, H x W, 1: "
+                                      "the robot), as a robot knows them from its kinematics and its camera's "
+                                      "calibration; reward.robot_pixels=masked reads them (one more render a step)")
     episode_view: str = setting("first", "the view an episode is seen through when the reset names none: first (of "
                                          "names) or random (one of names per episode)", choices=('first', 'random'))
 

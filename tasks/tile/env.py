@@ -69,6 +69,7 @@ class TileEnv(RobotTaskEnv):
         self.hand_body = self.model.body(ROBOT_PREFIX + self._hand_name()).id
         robot_bodies = [b for b in range(self.model.nbody) if self.model.body(b).name.startswith(ROBOT_PREFIX)]
         self._robot_geoms = set(np.flatnonzero(np.isin(self.model.geom_bodyid, robot_bodies)).tolist())
+        self._robot_geom_ids = np.array(sorted(self._robot_geoms))
         self.suction_on = False
         self.released_at: float | None = None
         self.still_s = 0.0
@@ -79,6 +80,7 @@ class TileEnv(RobotTaskEnv):
             "held": gymnasium.spaces.Box(-10.0, 10.0, (_HELD,), np.float32),
             "privileged": gymnasium.spaces.Box(-10.0, 10.0, (_PRIVILEGED,), np.float32),
             "view": gymnasium.spaces.Box(0.0, 1.0, (len(config.views.names),), np.float32),
+            **({"robot_mask": gymnasium.spaces.Box(0, 1, (size, size), np.uint8)} if config.views.robot_mask else {}),
         })
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (7,), np.float32)
         self._expert = None
@@ -511,9 +513,19 @@ class TileEnv(RobotTaskEnv):
         to_cell = self._cell_rotation().T  # world -> the cell's frame (x along the grid's runners, z up)
         held = np.concatenate([to_cell @ (tile_pos - cell), to_cell @ tile_rot[:, 0], to_cell @ tile_rot[:, 2]])
         view = (np.asarray(self.config.views.names) == self.view).astype(np.float32)  # the camera the reward sees
-        return {"image": image, "proprio": np.clip(proprio, -10, 10).astype(np.float32), "view": view,
-                "held": np.clip(held, -10, 10).astype(np.float32),
-                "privileged": np.clip(privileged, -10, 10).astype(np.float32)}
+        observation = {"image": image, "proprio": np.clip(proprio, -10, 10).astype(np.float32), "view": view,
+                       "held": np.clip(held, -10, 10).astype(np.float32),
+                       "privileged": np.clip(privileged, -10, 10).astype(np.float32)}
+        if self.config.views.robot_mask:
+            observation["robot_mask"] = self._robot_pixels()
+        return observation
+
+    def _robot_pixels(self) -> np.ndarray:
+        """Which pixels of the episode's view show the robot (1), from a segmentation render of the same camera."""
+        size = self.config.views.image_size
+        if not self.config.views.render:
+            return np.zeros((size, size), np.uint8)
+        return np.isin(self.renderer.render_geoms(self.data, self.view), self._robot_geom_ids).astype(np.uint8)
 
     def _cell_rotation(self) -> np.ndarray:
         """The target cell's frame in the world: the grid's yaw about z."""

@@ -42,11 +42,13 @@ class TrackingBatch:
         images = frames_to_tensor(frames, self.demos.device)
         features = self.demos.encode_batch(images) if self.encodes else [None] * len(queue)
         rewards: list[float] = []
-        for (kind, env, _, context, number), image, z in zip(queue, images, features, strict=True):
+        for (kind, env, observation, context, number), image, z in zip(queue, images, features, strict=True):
             episode = self.episodes[env]
             if kind == "start":
                 episode.start_episode(context, number)
+                episode.see(observation)
                 episode.observe_start_image(image, z)
             else:
+                episode.see(observation)
                 rewards.append(episode.score_image(image, number, z))
         return rewards

@@ -52,6 +52,15 @@ class TrackingRewardConfig:
                                     "seated one; docs/lab/tile-rl.md, sessions 14-15). With a cost the seat's done "
                                     "flag enters the objective, which makes the reward no longer the video's alone",
                                at_least=0)
+    robot_pixels: str = setting("shown", "what the image term does with the pixels that show the robot: shown "
+                                         "(compares them as any other) or masked (leaves out every pixel that shows "
+                                         "the robot in the step's frame or in the context's first frame, whose arm "
+                                         "the translated demonstrations keep where it stood: the demonstrators have "
+                                         "no arm; needs task.views.robot_mask=true)", choices=("shown", "masked"))
+    goal_weight: float = setting(0.0, "take off the score this times the image term's distance to the translated "
+                                      "demonstrations' last frame (the installed look), as a share of the context's "
+                                      "first frame's distance to it: a tile that looks levelled but is not in its "
+                                      "cell scores below one that is (0: off)", at_least=0)
     untrained: bool = setting(False, "an untrained translator of the translator file's shape instead of its "
                                      "weights: the 'generic features' baseline")
     seed: int = setting(0, "seed of the untrained translator's weights")

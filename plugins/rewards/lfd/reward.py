@@ -29,6 +29,12 @@ What ours does where the text is silent, and why:
   is scored against the state the episode starts in, ``observe_start``): potential-based shaping, so an episode's
   return is its last frame's score minus its start's. What a context adds to every score alike (its lighting and colours, how well the translator knows it) then cancels;
   without it that offset is most of the spread between episodes (docs/lab/tile-rl.md).
+- ``robot_pixels=masked`` (``shown`` by default) leaves the robot out of the image term: the pixels that show it in
+  the step's frame or in the context's first frame (whose arm the translated demonstrations keep where it stood).
+  The demonstrators have no arm, so where the arm is the robot's frame cannot match a demonstration's.
+- ``goal_weight`` (0 by default) takes off the score the image term's distance to the demonstrations' last frame,
+  the installed look, as a share of the context frame's: the phase estimate alone pays a tile levelled under the
+  grid or over another cell about what it pays an installed one (docs/lab/tile-rl.md, sessions 15-16).
 - ``step_cost`` (0 by default) is taken off every step. It is not from the video: it makes the episode's end pay,
   for a score that cannot tell a seated tile from one resting on the webs beside its seat.
 """
@@ -61,16 +67,25 @@ class TrackingReward:
         self.horizon = 1
         self.last_terms: dict[str, float] = {}  # the step's feature and image terms, before weighting
         self._previous: float | None = None  # the last step's tracking score (reward.difference)
-        self._goal_pixels: tuple[torch.Tensor, torch.Tensor] | None = None  # the goal's frames flat, their |g|^2
+        self._goal_pixels: tuple[torch.Tensor, ...] | None = None  # the goal's frames flat, g^2, their |g|^2
         self._shares = torch.zeros(1)  # each goal frame's share of the way (timing=nearest)
         self._at: float | None = None  # the last step's matched share of the way (timing=tracked)
+        self._context_robot: torch.Tensor | None = None  # robot_pixels=masked: the context frame's robot pixels
+        self._kept: torch.Tensor | None = None  # robot_pixels=masked: the step's pixels compared, (H, W) of 0/1
+        self._goal_reach = 1.0  # goal_weight: the context frame's image distance to the last goal frame
 
     # ---- ObservationReward ----------------------------------------------------------------------
     def start_episode(self, first_observation: Any, max_steps: int) -> None:
-        self.goal = self.demos.goal(self.frame(first_observation), images=self.config.image_weight > 0)
+        c = self.config
+        self.goal = self.demos.goal(self.frame(first_observation), images=c.image_weight > 0 or c.goal_weight > 0)
         if self.goal.images is not None:  # timing=nearest's distances to every goal frame, one product a step
             flat = self.goal.images.reshape(self.goal.frames, -1)
-            self._goal_pixels = (flat, (flat * flat).sum(dim=1))
+            self._goal_pixels = (flat, flat * flat, (flat * flat).sum(dim=1))
+        if c.robot_pixels == "masked":
+            self._context_robot = self._robot_pixels(first_observation)
+            self.see(first_observation)
+        if c.goal_weight:
+            self._goal_reach = max(float(self._image_distances(self.image(first_observation))[-1]), 1e-9)
         self._shares = torch.linspace(0.0, 1.0, self.goal.frames)
         self.horizon = max(1, int(max_steps))
         self._previous: float | None = None
@@ -80,10 +95,17 @@ class TrackingReward:
         """The episode's state before its first action: with ``difference`` the first step is scored against it
         (a tile seated by the first action earns its whole change)."""
         if self.config.difference:
+            self.see(observation)
             self.observe_start_image(self.image(observation))
 
     def score(self, quantities: dict[str, Any], observation: Any, step: int) -> float:
+        self.see(observation)
         return self.score_image(self.image(observation), step)
+
+    def see(self, observation: Any) -> None:
+        """Take the pixels the image term compares from ``observation`` (``robot_pixels=masked``; else nothing)."""
+        if self.config.robot_pixels == "masked":
+            self._kept = 1.0 - torch.maximum(self._context_robot, self._robot_pixels(observation))
 
     def batch_scorer(self, num_envs: int) -> Any:
         """:class:`skillforge.reward.ScoredInBatches`: this reward for ``num_envs`` envs, scored in the learner."""
@@ -116,21 +138,39 @@ class TrackingReward:
         c = self.config
         if c.feature_weight and features is None:
             features = self.demos.encode(image)
+        pixels = self._image_distances(image) if c.image_weight or c.goal_weight else None
         if c.timing in ("nearest", "tracked"):
-            return self._progress(image, features)
-        k = self.goal_index(step)
-        total, terms = 0.0, {}
-        if c.feature_weight:
-            z = features
-            terms["feature"] = -float(torch.mean((z - self.goal.features[k]) ** 2))  # eq. (8)
-            total += c.feature_weight * terms["feature"]
-        if c.image_weight:
-            terms["image"] = -float(torch.mean((image - self.goal.images[k]) ** 2))  # eq. (9)
-            total += c.image_weight * terms["image"]  # eq. (10): R_f + ω R_i
-        self.last_terms = terms
-        return total * (1.0 + c.late_weight * k / max(1, self.goal.frames - 1))
+            value = self._progress(pixels, features)
+        else:
+            k = self.goal_index(step)
+            total, terms = 0.0, {}
+            if c.feature_weight:
+                z = features
+                terms["feature"] = -float(torch.mean((z - self.goal.features[k]) ** 2))  # eq. (8)
+                total += c.feature_weight * terms["feature"]
+            if c.image_weight:
+                terms["image"] = -float(pixels[k])  # eq. (9)
+                total += c.image_weight * terms["image"]  # eq. (10): R_f + ω R_i
+            self.last_terms = terms
+            value = total * (1.0 + c.late_weight * k / max(1, self.goal.frames - 1))
+        if c.goal_weight:
+            self.last_terms["goal"] = float(pixels[-1]) / self._goal_reach
+            value -= c.goal_weight * self.last_terms["goal"]
+        return value
 
-    def _progress(self, image: torch.Tensor, z: torch.Tensor | None) -> float:
+    def _image_distances(self, image: torch.Tensor) -> torch.Tensor:
+        """Eq. (9)'s mean squared distance of ``image`` to every goal frame, ``(K,)``; with ``robot_pixels=masked``
+        over the pixels that show no robot only. |g - x|^2 = |g|^2 - 2 g.x + |x|^2: one product with the goal's
+        frames (two with the mask), no copies of them."""
+        flat, squares, norms = self._goal_pixels
+        x = image.reshape(-1)
+        if self._kept is None:
+            return (norms - 2.0 * (flat @ x) + x @ x) / x.numel()
+        kept = self._kept.expand_as(image).reshape(-1)
+        x = x * kept
+        return (squares @ kept - 2.0 * (flat @ x) + x @ x) / max(float(kept.sum()), 1.0)
+
+    def _progress(self, pixels: torch.Tensor | None, z: torch.Tensor | None) -> float:
         """``timing=nearest``: eq. (10)'s distance to every goal frame, and the soft-nearest frames' share of the way
         (0: the window's first frame, 1: its last). Needs no clock: a frame that looks like the demonstrations'
         last ones scores near 1 whichever step it comes at. ``timing=tracked``: among the frames within
@@ -139,10 +179,8 @@ class TrackingReward:
         distance = torch.zeros(self.goal.frames)
         if c.feature_weight:
             distance += c.feature_weight * torch.mean((self.goal.features - z) ** 2, dim=1)
-        if c.image_weight:  # |g - x|^2 = |g|^2 - 2 g.x + |x|^2: one product with the goal's frames, no copies of them
-            flat, norms = self._goal_pixels
-            x = image.reshape(-1)
-            distance += c.image_weight * (norms - 2.0 * (flat @ x) + x @ x) / x.numel()
+        if c.image_weight:
+            distance += c.image_weight * pixels
         shares = self._shares
         if c.timing == "tracked" and self._at is not None:
             gap = (shares - self._at).abs()
@@ -156,6 +194,14 @@ class TrackingReward:
         return self._at
 
     # ---- helpers --------------------------------------------------------------------------------
+    def _robot_pixels(self, observation: Any) -> torch.Tensor:
+        """The observation's robot mask (``task.views.robot_mask``) as an ``(H, W)`` float tensor of 0/1, checked."""
+        mask = observation.get("robot_mask") if isinstance(observation, dict) else None
+        if mask is None:
+            raise ConfigError(f"reward '{self.name}' with reward.robot_pixels=masked reads the observation's "
+                              "robot_mask, which it lacks: set task.views.robot_mask=true")
+        return torch.as_tensor(np.asarray(mask) > 0, dtype=torch.float32, device=self.demos.device)
+
     def goal_index(self, step: int) -> int:
         """The goal frame step ``step`` (1 = after the first action) is compared with."""
         frames = self.goal.frames if self.goal is not None else self.demos.goal_frames
