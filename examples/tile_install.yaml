@@ -8,15 +8,18 @@
 # Training episodes start along the demonstrated way in, first near its end and further back as the policy learns
 # (task.start_spread, task.start_pace=seated: a stage back once half the episodes started near the low end ended
 # in the seat, a stage forward again once almost none did); evaluations start under the cell. The reward follows
-# how far along the demonstrations the robot's frame looks (reward.timing=nearest) and pays its changes. The env's
-# success flag is logged, never fed to the learner. The actor sees proprioception (the tool's pose relative to the
+# how far along the demonstrations the robot's frame looks (reward.timing=nearest), less how far the frame is from
+# the demonstrations' installed look with the robot's own pixels left out (reward.goal_weight, reward.robot_pixels;
+# seen from underneath, task.views.episode_view), and pays its changes. The env's success flag is logged, never fed to
+# the learner. The actor sees proprioception (the tool's pose relative to the
 # target cell, the time); the reward sees the camera. Actions move and turn the tool along its own axes, so that
 # one motion of the held tile is one action sequence in every context.
 #   .venv/bin/skillforge run config=examples/tile_install.yaml
 #   .venv/bin/skillforge run config=examples/tile_install.yaml reward=tile_oracle      # the ground-truth yardstick
 # The runs in docs/RESULTS.md add task.grid.open_beyond=true task.seat.max_yaw_deg=46
-# learner.algorithm.entropy_coef=0 (and, for lfd, the open grid's own translator); with reward=tile_oracle that
-# installs from under the cell after about half an hour.
+# learner.algorithm.entropy_coef=0 and, for lfd, the open grid's own translator (docs/lab/tile-rl.md, session 16's
+# run goal, two hours, trained with task.views.names=[bottom], which trains as this file's views do); the oracle's
+# run (oracle8, about half an hour) predates the goal term and the bottom-only camera, which it does not read.
 select:
   task: tile
   learner: ppo
@@ -37,7 +40,9 @@ task:
   max_steps: 80
   context_pool: 48
   views:
-    episode_view: random
+    names: [bottom, iso]  # the evaluations' views
+    episode_view: first  # training episodes seen from underneath: the reward's camera (the actor sees none)
+    robot_mask: true  # the robot's pixels, for reward.robot_pixels=masked
   actions:
     move_scale: 0.035
     turn_scale: 0.1
@@ -48,6 +53,8 @@ reward:
   image_weight: 0.005
   timing: nearest
   difference: true
+  robot_pixels: masked
+  goal_weight: 1.0
 learner:
   max_iterations: 2000
   max_wall_time_s: 7200
