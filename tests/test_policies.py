@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 import yaml
-from conftest import TINY_PPO, reach_obs
+from conftest import TINY_PPO, reach_obs, run_cli
 
 import skillforge
 from skillforge.config import compose
@@ -283,3 +283,40 @@ def test_a_policy_only_export_acts_the_same_is_smaller_keeps_its_table_and_canno
     assert card["exported_from"] == str(latest) and card["learner"] == "ppo"
     with pytest.raises(CheckpointError, match="policy-only export"):
         read_checkpoint(exported)
+
+
+def test_a_policy_reads_only_what_its_actor_was_trained_on(tmp_path, capsys):
+    """The file's actor reads ``state``: it acts on an observation whose image has another size (another camera)
+    as on its own, and an observation without ``state`` is refused naming it."""
+    run_dir = run_cli(capsys, *TINY_PPO, "learner.max_iterations=1", "learner.actor.observations=[state]",
+                      f"run.root={tmp_path}")
+    policy = load_policy(resolve_checkpoint(run_dir))
+    assert policy.layout.names == ["state"]
+    obs = reach_obs(4)
+    other_camera = {**obs, "image": np.zeros((4, 24, 24, 3), np.uint8)}
+    np.testing.assert_array_equal(policy.act(other_camera), policy.act(obs))
+    with pytest.raises(ConfigError, match="no 'state' entry"):
+        policy.act({"image": obs["image"]})
+
+
+def test_export_deploys_a_reward_key_and_keeps_the_table(ppo_run, tmp_path, capsys):
+    """--reward KEY=VALUE: the file's reward section (what eval builds the task's reward from) takes the value, as
+    a shipped translator's name for the path a training run read it from; it changes no action, so the table the
+    file carries stays. An unknown reward key is refused naming it."""
+    payload = read_checkpoint(resolve_checkpoint(ppo_run), for_training=False)
+    payload["skillforge"]["config"]["reward"] = {"translator": "/gone/translator.pt", "image_weight": 0.005}
+    trained = tmp_path / "trained.pt"
+    torch.save(payload, trained)
+    evaluation = tmp_path / "eval.json"
+    evaluation.write_text('{"source": "x", "success_rate": 0.5}')
+    shipped = tmp_path / "shipped.pt"
+    assert export_main([str(trained), str(shipped), "--evaluation", str(evaluation),
+                        "--reward", "translator=pretrained:tile-translator-open"]) == 0
+    policy = load_policy(shipped)
+    assert policy.config["reward"] == {"translator": "pretrained:tile-translator-open", "image_weight": 0.005}
+    assert policy.card["deployed_with"] == {"reward.translator": {"value": "pretrained:tile-translator-open",
+                                                                  "trained_with": "/gone/translator.pt"}}
+    assert policy.card["evaluation"]["success_rate"] == 0.5
+    capsys.readouterr()
+    assert export_main([str(trained), str(tmp_path / "bad.pt"), "--reward", "nope=1"]) == 2
+    assert "--reward nope: the policy's reward config has no such key" in capsys.readouterr().err

@@ -246,7 +246,8 @@ def _differing(reference: dict, values: dict) -> dict[str, tuple]:
 def deployed_mismatch(deployed_with: dict, task_config: dict) -> dict[str, tuple]:
     """Dotted ``task.`` keys a policy file is deployed with (``export.py --task``) whose value differs in this task's
     config, as (deployed value, this task's); a key the task does not have is not compared."""
-    wanted = {key.removeprefix("task."): entry["value"] for key, entry in (deployed_with or {}).items()}
+    wanted = {key.removeprefix("task."): entry["value"] for key, entry in (deployed_with or {}).items()
+              if not key.startswith("reward.")}  # a reward key does not change the task the policy acts in
     return {f"task.{key}": (deployed, now) for key, (now, deployed) in _differing(task_config, wanted).items()}
 
 
@@ -259,8 +260,8 @@ def view_mismatch(trained_task: dict, view: dict) -> dict[str, tuple]:
 class PolicySkill(Skill):
     """A trained policy acting in the task's own action space until the task's episode ends.
 
-    A policy sees only pixels of its training camera, so a task whose view (``ImageView``) differs
-    from the training run's is refused at the start with the overrides that match it.
+    A policy that reads images sees only pixels of its training camera, so a task whose view (``ImageView``)
+    differs from the training run's is refused at the start with the overrides that match it.
     """
 
     name = "policy"
@@ -278,11 +279,17 @@ class PolicySkill(Skill):
             self.trained_task = trained.to_dict()["task"]
 
     def check_start(self, ex):
-        if self.config.check_view and isinstance(ex.task, ImageView):
+        if self.config.check_view and isinstance(ex.task, ImageView) and self._sees_images():
             self._check_view(ex.task.view_config())
         if self.config.check_deployed and is_dataclass(getattr(ex.task, "config", None)):
             self._check_deployed(asdict(ex.task.config))
         return "the task's episode is already over" if ex.episode_over else None
+
+    def _sees_images(self) -> bool:
+        """Whether the actor reads a camera: one that reads none (the tile policy reads proprioception) acts alike
+        under any view, so its training run's view is not asked for."""
+        layout = getattr(self.policy, "layout", None)
+        return layout is None or layout.has_images(layout.names)
 
     def _check_deployed(self, task_config: dict) -> None:
         """``skillforge eval`` builds the task from the file's config, deployment keys and all; a skills run builds

@@ -20,6 +20,10 @@ is what it learnt to see). The file's config, which eval and the skills build th
 
     .venv/bin/python -m skillforge.plugins.learners.policies.export pretrained:grasp grasp.pt \
         --task actions.grasp_height=0.0155
+
+``--reward KEY=VALUE`` does the same for the reward section, which the file's task is built with (and which never
+changes how the policy acts): a training run's translator file named by where it lay, say, renamed as the shipped
+copy of the same file (``--reward translator=pretrained:tile-translator-open``).
 """
 
 from __future__ import annotations
@@ -86,7 +90,8 @@ def export_ensemble(sources: list[Path], target: Path, rule: str = "mean",
     meta = {**first, "policy_only": True, "exported_from": str(sources[0]), "export_provenance": provenance()}
     if deploy:
         meta.update(deployed_task(meta, deploy))
-        meta.pop("evaluation", None)  # the source's table was measured with the training values
+        if any(not key.startswith("reward.") for key in deploy):
+            meta.pop("evaluation", None)  # the source's table was measured with the training task's values
     if evaluation is not None:
         meta["evaluation"] = {k: v for k, v in evaluation.items() if k in EVALUATION_KEYS}
     file: dict[str, Any] = {"actor_state_dict": state_dicts[0]}
@@ -99,20 +104,24 @@ def export_ensemble(sources: list[Path], target: Path, rule: str = "mean",
     return write_policy_file(target, {**file, "skillforge": plain(meta)})
 
 
+DEPLOYABLE = ("task", "reward")  # the config sections a file may be deployed with other values of
+
+
 def deployed_task(meta: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
-    """``config`` with the task keys changed and ``deployed_with`` saying from what (earlier deployments kept);
-    an unknown key or a camera key is refused with the key named."""
+    """``config`` with the task (or ``reward.``) keys changed and ``deployed_with`` saying from what (earlier
+    deployments kept); an unknown key or a camera key is refused with the key named."""
     config = copy.deepcopy(meta.get("config") or {})
     deployed = dict(meta.get("deployed_with") or {})
     for key, value in changes.items():
-        node, leaf = holder(config.get("task") or {}, key.removeprefix("task."))
+        section, dotted = key.split(".", 1) if key.startswith(tuple(f"{d}." for d in DEPLOYABLE)) else ("task", key)
+        node, leaf = holder(config.get(section) or {}, dotted)
         if node is None:
-            raise CheckpointError(f"--task {key}: the policy's task config has no such key (skillforge show SRC "
-                                  "prints the keys it was trained with)")
-        if key.removeprefix("task.").split(".")[0] in ("camera", "cameras"):
+            raise CheckpointError(f"--{section} {dotted}: the policy's {section} config has no such key (skillforge "
+                                  "show SRC prints the keys it was trained with)")
+        if section == "task" and dotted.split(".")[0] in ("camera", "cameras"):
             raise CheckpointError(f"--task {key}: a camera key changes what the policy sees; train it with the view "
                                   "it is to run with instead")
-        name = f"task.{key.removeprefix('task.')}"
+        name = f"{section}.{dotted}"
         trained = deployed.get(name, {}).get("trained_with", node[leaf])
         node[leaf] = value
         deployed[name] = {"value": value, "trained_with": trained}
@@ -159,11 +168,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--task", action="append", default=[], metavar="KEY=VALUE",
                         help="deploy with this task key instead of the training run's (repeatable; recorded in the "
                              "file as deployed_with)")
+    parser.add_argument("--reward", action="append", default=[], metavar="KEY=VALUE",
+                        help="the file's reward section takes this value (repeatable; recorded as deployed_with)")
     args = parser.parse_args(argv)
     try:
         evaluation = json.loads(args.evaluation.read_text()) if args.evaluation else None
         keep = [int(k) for k in args.members.split(",")] if args.members else None
-        deploy = _task_keys(args.task)
+        deploy = {**_task_keys(args.task), **{f"reward.{k}": v for k, v in _task_keys(args.reward, "reward").items()}}
         print(export_ensemble([resolve_checkpoint(s) for s in args.sources], args.target, args.rule, evaluation,
                               keep, deploy))
     except (OSError, ValueError) as exc:
@@ -175,14 +186,15 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _task_keys(pairs: list[str]) -> dict[str, Any]:
-    """``--task`` pairs split as overrides are, each value read as YAML (0.0155 a float, true a bool)."""
+def _task_keys(pairs: list[str], option: str = "task") -> dict[str, Any]:
+    """``--task`` (or ``--reward``) pairs split as overrides are, each value read as YAML (0.0155 a float, true a
+    bool)."""
     import yaml
 
     try:
         return {key: yaml.safe_load(value) for key, value in parse_overrides(pairs).items()}
     except (ConfigError, yaml.YAMLError) as exc:
-        raise ValueError(f"--task: {str(exc).splitlines()[0]}; write KEY=VALUE, e.g. --task "
+        raise ValueError(f"--{option}: {str(exc).splitlines()[0]}; write KEY=VALUE, e.g. --task "
                          "actions.grasp_height=0.0155") from exc
 
 

@@ -69,6 +69,10 @@ class ObservationLayout:
         critic = actor + ([PRIVILEGED] if asymmetric_critic and PRIVILEGED in self.names else [])
         return {"actor": actor, "critic": critic}
 
+    def only(self, names: list[str]) -> ObservationLayout:
+        """The groups named, in this layout's order: what one model (the actor, say) reads."""
+        return ObservationLayout(tuple(g for g in self.groups if g.name in names))
+
     def has_images(self, names: list[str]) -> bool:
         return any(g.image for g in self.groups if g.name in names)
 
@@ -95,6 +99,8 @@ class ObservationLayout:
     def is_batched(self, obs: dict[str, np.ndarray]) -> bool:
         """True when ``obs`` has a leading env dimension."""
         g = self.groups[0]
+        if g.name not in obs:
+            raise ConfigError(f"observation has no '{g.name}' entry (expected {', '.join(self.names)})")
         return np.ndim(obs[g.name]) == g.space_ndim + 1
 
 

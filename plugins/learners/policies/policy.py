@@ -54,10 +54,10 @@ class TrainedPolicy:
 
     def act(self, obs: dict[str, np.ndarray]) -> np.ndarray:
         """Actions for a batch (leading dimension = envs); one env's observation gives one action."""
-        batched = self.layout.is_batched(obs)
-        if not batched:
-            obs = {k: np.asarray(v)[None] for k, v in obs.items()}
         try:
+            batched = self.layout.is_batched(obs)
+            if not batched:
+                obs = {k: np.asarray(v)[None] for k, v in obs.items()}
             td = self.layout.to_tensordict(obs, self.device)
         except ConfigError as exc:
             raise ConfigError(f"policy {self.source}: {exc}") from exc
@@ -113,7 +113,9 @@ def load_policy(path: Path, device: str = "cpu", payload: Any = None, source: st
     device = "cuda" if device == "auto" and torch.cuda.is_available() else ("cpu" if device == "auto" else device)
     payload = read_checkpoint(path, device, for_training=False, payload=payload)
     meta = payload["skillforge"]
-    layout = layout_from_description(meta["spaces"])
+    # what the actor reads, not all its training env observed: the tile policy, which reads proprioception only,
+    # then acts in a task with other cameras (an observation entry per camera) as it did in its own
+    layout = layout_from_description(meta["spaces"]).only(meta["model"]["obs_groups"]["actor"])
     states = payload.get("member_state_dicts") or [payload["actor_state_dict"]]
     actors = [build_actor(meta["model"], layout, device) for _ in states]
     for actor, state in zip(actors, states, strict=True):
