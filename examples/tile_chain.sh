@@ -9,12 +9,14 @@
 #
 #   bash examples/tile_chain.sh OUT_DIR
 #
-# Knobs (environment variables; the defaults are the documented recipe, docs/RESULTS.md):
-#   SKILLFORGE_TASK     task keys every stage gets (default: none), e.g. "task.grid.open_beyond=true", which also
-#                       wants TRANSLATOR_KEYS="learner.judge.cell=known" (several cells are empty there)
-#   DEMOS_N=75 DEMOS_VALIDATION=20 DEMOS_SEED=0     the demonstrations (55 to fit: the paper's count)
+# Every stage sees the grid open beyond the target (task.grid.open_beyond=true, the example's scene), so the
+# translator's judge finds the target cell from the simulator (learner.judge.cell=known: several cells are empty).
+# Knobs (environment variables; the defaults are the recipe of pretrained:tile-translator-open and
+# pretrained:tile-install, docs/RESULTS.md):
+#   SKILLFORGE_TASK     more task keys every stage gets (default: none)
+#   DEMOS_N=220 DEMOS_VALIDATION=20 DEMOS_SEED=0    the demonstrations (200 to fit; the paper's count is 55)
 #   TRANSLATOR_STEPS=3000                           the translator's optimisation steps
-#   TRANSLATOR_KEYS                                 more learner.* keys for the translator run
+#   TRANSLATOR_KEYS="learner.validate_every=1000"   more learner.* keys for the translator run
 #   POLICY_KEYS                                     more keys for the PPO run (learner.max_wall_time_s=..., seed=...)
 #   EVAL_TRIALS=100 EVAL_SEED=777001                the evaluation (another seed: another fresh set of contexts)
 set -euo pipefail
@@ -30,9 +32,9 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 bin="${SKILLFORGE_BIN:-$here/.venv/bin}"
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
 # shellcheck disable=SC2206  # the keys are words on purpose
-task=(${SKILLFORGE_TASK:-})
+task=(task.grid.open_beyond=true ${SKILLFORGE_TASK:-})
 # shellcheck disable=SC2206
-translator_keys=(${TRANSLATOR_KEYS:-})
+translator_keys=(${TRANSLATOR_KEYS:-learner.validate_every=1000})
 # shellcheck disable=SC2206
 policy_keys=(${POLICY_KEYS:-})
 
@@ -41,14 +43,15 @@ last_line() {  # a command's last line of stdout: the path it wrote
 }
 
 echo "== 1/4 demos" >&2
-"$bin/skillforge" demos task=tile n="${DEMOS_N:-75}" validation="${DEMOS_VALIDATION:-20}" seed="${DEMOS_SEED:-0}" \
+"$bin/skillforge" demos task=tile n="${DEMOS_N:-220}" validation="${DEMOS_VALIDATION:-20}" seed="${DEMOS_SEED:-0}" \
   views=iso,bottom "${task[@]}" run.root="$out" > "$out/demos.out"
 demos="$(last_line "$out/demos.out")"
 [[ -d "$demos" ]] || { echo "demos wrote no dataset (last line: $demos)" >&2; exit 1; }
 
 echo "== 2/4 translator on $demos" >&2
 "$bin/skillforge" run task=tile learner=context_translation learner.demos="$demos" \
-  learner.train.steps="${TRANSLATOR_STEPS:-3000}" "${task[@]}" "${translator_keys[@]}" run.root="$out" \
+  learner.train.steps="${TRANSLATOR_STEPS:-3000}" learner.judge.cell=known "${task[@]}" \
+  "${translator_keys[@]}" run.root="$out" \
   > "$out/translator.out"
 translator="$(last_line "$out/translator.out")/checkpoints/translator.pt"
 [[ -f "$translator" ]] || { echo "the translator run wrote no $translator" >&2; exit 1; }

@@ -14,12 +14,14 @@
 # the learner. The actor sees proprioception (the tool's pose relative to the
 # target cell, the time); the reward sees the camera. Actions move and turn the tool along its own axes, so that
 # one motion of the held tile is one action sequence in every context.
-#   .venv/bin/skillforge run config=examples/tile_install.yaml
+#   .venv/bin/skillforge run config=examples/tile_install.yaml                          # 2 h: pretrained:tile-install
 #   .venv/bin/skillforge run config=examples/tile_install.yaml reward=tile_oracle      # the ground-truth yardstick
-# The runs in docs/RESULTS.md add task.grid.open_beyond=true task.seat.max_yaw_deg=46
-# learner.algorithm.entropy_coef=0 and, for lfd, the open grid's own translator (docs/lab/tile-rl.md, session 16's
-# run goal, two hours, trained with task.views.names=[bottom], which trains as this file's views do); the oracle's
-# run (oracle8, about half an hour) predates the goal term and the bottom-only camera, which it does not read.
+#   .venv/bin/skillforge run config=examples/tile_install.yaml reward.untrained=true   # the "generic features" one
+# The grid is open beyond the target (task.grid.open_beyond: the tile stays in view while it is levelled and squared)
+# and the reward's translator is the open grid's, fitted to 200 demonstrations (pretrained:tile-translator-open;
+# examples/tile_chain.sh makes one from nothing). pretrained:tile-install is session 16's run goal of this recipe
+# (docs/lab/tile-rl.md), trained with task.views.names=[bottom], which trains as this file's views do (the actor
+# sees no camera and the reward sees the bottom one), for 1 h and resumed for 55 min.
 select:
   task: tile
   learner: ppo
@@ -34,11 +36,13 @@ task:
   seat:
     when: inside
     miss: hold
-    max_yaw_deg: 10.0
+    max_yaw_deg: 46.0  # the seat squares a tile at any turn, as it centres and lowers it: the policy need not
   suction:
     max_force: 1.0e9
   max_steps: 80
   context_pool: 48
+  grid:
+    open_beyond: true
   views:
     names: [bottom, iso]  # the evaluations' views
     episode_view: first  # training episodes seen from underneath: the reward's camera (the actor sees none)
@@ -48,7 +52,7 @@ task:
     turn_scale: 0.1
     frame: tool
 reward:
-  translator: pretrained:tile-translator
+  translator: pretrained:tile-translator-open
   from_stroke: thread
   image_weight: 0.005
   timing: nearest
@@ -64,6 +68,7 @@ learner:
   eval_episodes: 2
   algorithm:
     minibatch_size: 128
+    entropy_coef: 0.0
   actor:
     observations: [proprio]
     hidden_dims: [128, 128]

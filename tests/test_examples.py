@@ -131,6 +131,40 @@ def test_the_grasp_recipe_is_what_trained_the_shipped_checkpoint():
                     assert got == value, f"{section}.{key}: recipe {value}, checkpoint {got}"
 
 
+def _leaves(section: dict, prefix: str = ""):
+    for key, value in section.items():
+        if isinstance(value, dict):
+            yield from _leaves(value, f"{prefix}{key}.")
+        else:
+            yield f"{prefix}{key}", value
+
+
+def test_the_tile_recipe_is_what_trained_the_shipped_tile_policy():
+    """examples/tile_install.yaml and pretrained:tile-install must not drift apart: every key the recipe sets is the
+    value the file runs with (its training run's, with deployed_with applied), but for the two it says differ."""
+    import yaml
+
+    from skillforge.plugins.learners.policies.checkpoint import read_checkpoint, resolve_checkpoint
+
+    recipe = yaml.safe_load((ROOT / "examples" / "tile_install.yaml").read_text())
+    meta = read_checkpoint(resolve_checkpoint("pretrained:tile-install"), for_training=False)["skillforge"]
+    trained = meta["config"]
+    assert trained["select"] == {**recipe["select"], "robot": "iiwa14"}
+    assert set(meta["deployed_with"]) == {"task.views.names", "reward.translator"}
+    assert meta["deployed_with"]["task.views.names"]["trained_with"] == ["bottom"]  # the reward's camera alone
+    said = {"learner.max_wall_time_s",  # trained for 3600 s and resumed for 3300 s (docs/lab/tile-rl.md)
+            "task.views.episode_view"}  # random of one view, [bottom]: the bottom view's, as `first` of [bottom, iso]
+    for section in ("task", "learner", "reward"):
+        for key, value in _leaves(recipe[section]):
+            got = trained[section]
+            for part in key.split("."):
+                got = got[part]
+            if f"{section}.{key}" not in said:
+                value = float(value) if isinstance(got, float) else value  # PyYAML reads 1.0e9 as a string
+                assert got == value, f"{section}.{key}: recipe {value}, the shipped policy {got}"
+    assert trained["task"]["views"]["episode_view"] == "random" and trained["learner"]["max_wall_time_s"] == 3300
+
+
 def test_the_ensemble_script_trains_a_member_per_seed_and_exports_them_as_one_policy(tmp_path):
     from skillforge.evaluation import load_policy
     from skillforge.plugin_manager import load_plugins
