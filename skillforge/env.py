@@ -58,6 +58,9 @@ class RobotTaskEnv(gymnasium.Env):
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"]}
     task_name = "task"
     provides: tuple[str, ...] = ("success",)  # quantities a reward may read
+    # config keys (a section stands for its keys) that define what a trained policy's actions and observations mean:
+    # the policy skill refuses a task where they differ from the policy's training run's
+    acting_keys: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, config: TaskConfig, robot: Robot, reward: Reward | None, reward_name: str = "") -> None:
         self.config = config

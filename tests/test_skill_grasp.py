@@ -79,6 +79,23 @@ def test_a_policy_skill_refuses_a_task_without_the_keys_its_file_is_deployed_wit
     assert deployed_mismatch({"task.a.b": {"value": 3}}, {"a": {"b": 4}}) == {"task.a.b": (3, 4)}
 
 
+def test_a_policy_skill_refuses_a_task_whose_actions_mean_other_motions(trained, tmp_path, capsys):
+    """The task's acting_keys scale and frame the actions: under another move_scale the policy acts, but not as it
+    learned to, so the skill names the training run's value."""
+    args = ["run", "task=grasp", "learner=skills", "episodes=1", "learner.progress=false", f"run.root={tmp_path}"]
+    assert main([*args, "task.actions.move_scale=0.04", f"skills=policy(checkpoint={trained})"]) != 0
+    error = capsys.readouterr().err
+    assert "task.actions.move_scale=0.05" in error and "task.actions.move_scale=0.04" in error
+    assert main([*args, "task.actions.move_scale=0.04", f"skills=policy(checkpoint={trained}, check_acting=false)"]) == 0
+    from skillforge.plugins.skills.builtin import acting_mismatch
+
+    trained_task = {"max_steps": 20, "actions": {"move_scale": 0.05, "frame": "tool"}, "views": {"names": ["a"]}}
+    now = {"max_steps": 80, "actions": {"move_scale": 0.05, "frame": "world"}, "views": {"names": ["b"]}}
+    assert acting_mismatch(trained_task, now, ("actions", "max_steps")) == {
+        "task.actions.frame": ("tool", "world"), "task.max_steps": (20, 80)}  # a view is not an acting key
+    assert acting_mismatch({}, now, ("actions",)) == {}  # a file without a config: nothing to compare
+
+
 FALLBACK_PICK = ("(open_gripper > move_to(above=nearest, height=0.1, yaw_offset=1.5708) > "
                  "move_to(above=nearest, height=0.0, yaw_offset=1.5708) > close_gripper(require_object=true) > lift(0.2)) | "
                  "(open_gripper > move_to(above=nearest, height=0.1) > move_to(above=nearest, height=0.0) > "

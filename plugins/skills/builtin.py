@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, is_dataclass
+from dataclasses import asdict, dataclass, field, is_dataclass, replace
 
 import numpy as np
 
@@ -202,13 +202,18 @@ class Retreat(Lift):
 @dataclass(kw_only=True)
 class PolicyConfig(SkillConfig):
     checkpoint: str = field(default="pretrained:grasp", metadata={"help": "run dir, .pt file or pretrained:NAME"})
-    max_steps: int = field(default=40, metadata=valid("env steps before the skill times out", at_least=1))
+    max_steps: int = field(default=0, metadata=valid(
+        "env steps before the skill times out; 0: the policy's training episode (its task.max_steps; 40 if its file "
+        "has no config)", at_least=0))
     device: str = field(default="cpu", metadata={"help": "torch device"})
     check_view: bool = field(default=True, metadata={
         "help": "refuse to start when the task's camera or image keys differ from the policy's training run"})
     check_deployed: bool = field(default=True, metadata={
         "help": "refuse to start when a task key the policy file is deployed with (skillforge show prints its "
                 "deployed_with) has another value in this task"})
+    check_acting: bool = field(default=True, metadata={
+        "help": "refuse to start when a task key that defines what the policy's actions and observations mean (the "
+                "task's acting_keys: its action scales, its episode length) differs from the policy's training run"})
 
 
 _MISSING = object()
@@ -241,6 +246,30 @@ def _differing(reference: dict, values: dict) -> dict[str, tuple]:
         if there is not _MISSING and _plain(there) != _plain(value):
             differ[key] = (_plain(there), _plain(value))
     return differ
+
+
+def _leaves(data: dict, prefix: str = "") -> dict[str, object]:
+    """A nested mapping's leaves, as dotted keys."""
+    leaves: dict[str, object] = {}
+    for key, value in data.items():
+        if isinstance(value, dict):
+            leaves.update(_leaves(value, f"{prefix}{key}."))
+        else:
+            leaves[f"{prefix}{key}"] = value
+    return leaves
+
+
+def acting_mismatch(trained_task: dict, task_config: dict, acting_keys: tuple[str, ...]) -> dict[str, tuple]:
+    """The task's ``acting_keys`` (a section stands for all its keys) whose value in this task's config differs
+    from the training run's task, as (trained value, this task's); a key the training config lacks is not compared."""
+    values: dict[str, object] = {}
+    for key in acting_keys:
+        value = _lookup(task_config, key)
+        if isinstance(value, dict):
+            values.update(_leaves(value, f"{key}."))
+        elif value is not _MISSING:
+            values[key] = value
+    return {f"task.{key}": pair for key, pair in _differing(trained_task, values).items()}
 
 
 def deployed_mismatch(deployed_with: dict, task_config: dict) -> dict[str, tuple]:
@@ -277,12 +306,16 @@ class PolicySkill(Skill):
         if self.policy.config:  # in today's layout, whatever version wrote it
             trained = compose(plugins.registry, [], base_config=without_learner(self.policy.config), need_learner=False)
             self.trained_task = trained.to_dict()["task"]
+        if self.config.max_steps == 0:  # as long as the episodes it learned in, which end it
+            self.config = replace(self.config, max_steps=int(self.trained_task.get("max_steps", 40)))
 
     def check_start(self, ex):
         if self.config.check_view and isinstance(ex.task, ImageView) and self._sees_images():
             self._check_view(ex.task.view_config())
         if self.config.check_deployed and is_dataclass(getattr(ex.task, "config", None)):
             self._check_deployed(asdict(ex.task.config))
+        if self.config.check_acting and is_dataclass(getattr(ex.task, "config", None)):
+            self._check_acting(asdict(ex.task.config), getattr(type(ex.task), "acting_keys", ()))
         return "the task's episode is already over" if ex.episode_over else None
 
     def _sees_images(self) -> bool:
@@ -295,11 +328,26 @@ class PolicySkill(Skill):
         """``skillforge eval`` builds the task from the file's config, deployment keys and all; a skills run builds
         it from the command line, so a key the policy is deployed with must be passed there too."""
         differ = deployed_mismatch(self.policy.meta.get("deployed_with") or {}, task_config)
+        if not self._sees_images():  # the evaluation's views: no pixel reaches an actor that reads none
+            differ = {key: pair for key, pair in differ.items() if not key.startswith("task.views.")}
         if differ:
             fix = " ".join(f"{key}={_cli(deployed)}" for key, (deployed, _) in differ.items())
             now = ", ".join(f"{key}={_cli(value)}" for key, (_, value) in differ.items())
             raise SkillError(f"policy(checkpoint={self.config.checkpoint}) is deployed with {fix} and this task has "
                              f"{now}; pass {fix}, or policy(..., check_deployed=false) to run it with this task's")
+
+    def _check_acting(self, task_config: dict, acting_keys: tuple[str, ...]) -> None:
+        """A policy's actions are scaled and framed by its training task's keys, and its observations may count the
+        episode's steps: under other values it acts, but not as it learned to."""
+        deployed = self.policy.meta.get("deployed_with") or {}
+        differ = {key: pair for key, pair in acting_mismatch(self.trained_task, task_config, acting_keys).items()
+                  if key not in deployed}  # check_deployed's, which the user may have waived
+        if differ:
+            fix = " ".join(f"{key}={_cli(trained)}" for key, (trained, _) in differ.items())
+            now = ", ".join(f"{key}={_cli(value)}" for key, (_, value) in differ.items())
+            raise SkillError(f"policy(checkpoint={self.config.checkpoint}) acts as trained only with {fix}, and this "
+                             f"task has {now}; pass those (or config= its training run's config.yaml), or "
+                             "policy(..., check_acting=false) to run it anyway")
 
     def _check_view(self, view: dict) -> None:
         differ = view_mismatch(self.trained_task, view)

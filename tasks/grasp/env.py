@@ -51,6 +51,7 @@ class GraspEnv(RobotTaskEnv):
     task_name = "grasp"
     provides = ("success", "attempted", "grasped", "lift_height", "object_height", "distance", "slip", "in_bin")
     expert_skill = "top_down_grasp"
+    acting_keys = ("actions", "max_steps", "control_dt")  # the motion's scales and where the descent closes
 
     def __init__(self, config: GraspConfig, robot, reward=None, reward_name: str = "",
                  source: ObjectSource | None = None) -> None:

@@ -55,6 +55,8 @@ class TileEnv(RobotTaskEnv):
     provides = ("success", "installed", "released", "still_s", "tile_offset", "tile_tilt_deg", "tile_height_error",
                 "tile_above_grid", "held", "progress")
     expert_skill = "install_tile"
+    # the motion's scales and frame, the release it ends in and the episode's length (proprio's step fraction)
+    acting_keys = ("actions", "release", "seat", "max_steps", "control_dt")
 
     def __init__(self, config: TileTaskConfig, robot, reward=None, reward_name: str = "") -> None:
         check_config(config)
