@@ -86,9 +86,9 @@ def cmd_eval(args: argparse.Namespace) -> int:
     resolved = compose(plugins.registry, overrides, base_config=trained, need_learner=False)
     factory = EnvFactory(resolved.to_dict(), plugins=plugins)
     if isinstance(policy, EvaluatesItself):
-        result, out = policy.evaluate(factory, eval_cfg, progress=not args.json)
+        result, out = policy.evaluate(factory, eval_cfg)  # progress on stderr, --json on stdout
     else:
-        result, out = evaluate(args.source, factory, eval_cfg, plugins=plugins, policy=policy, progress=not args.json)
+        result, out = evaluate(args.source, factory, eval_cfg, plugins=plugins, policy=policy)
     if args.json:
         print(json.dumps(result, indent=2))
     else:
