@@ -51,6 +51,11 @@ EVALUATION_KEYS = ("source", "task", "cases", "case_kind", "group_kind", "trials
                    "per_category", "per_case", "per_group", "per_view", "random_baseline")
 
 
+def _origin(meta: dict[str, Any], path: Path) -> str:
+    """The training run a file came from: a policy-only file re-exported (a table added, say) keeps its own."""
+    return str(meta.get("exported_from") or path) if meta.get("policy_only") else str(path)
+
+
 def export_policy(source: Path, target: Path, evaluation: dict[str, Any] | None = None) -> Path:
     """A policy-only copy of a checkpoint (actor weights and metadata)."""
     return export_ensemble([source], target, evaluation=evaluation)
@@ -78,7 +83,7 @@ def export_ensemble(sources: list[Path], target: Path, rule: str = "mean",
             members += meta["members"]
             state_dicts += payload["member_state_dicts"]
         else:
-            members.append({"exported_from": str(path), "iteration": meta["iteration"], "config": meta.get("config"),
+            members.append({"exported_from": _origin(meta, path), "iteration": meta["iteration"], "config": meta.get("config"),
                             "provenance": meta.get("provenance")})
             state_dicts.append(payload["actor_state_dict"])
     if keep is not None:
@@ -87,7 +92,7 @@ def export_ensemble(sources: list[Path], target: Path, rule: str = "mean",
             raise CheckpointError(f"--members {','.join(map(str, keep))}: the sources hold {len(state_dicts)} "
                                   f"members, 0 to {len(state_dicts) - 1}")
         members, state_dicts = [members[k] for k in keep], [state_dicts[k] for k in keep]
-    meta = {**first, "policy_only": True, "exported_from": str(sources[0]), "export_provenance": provenance()}
+    meta = {**first, "policy_only": True, "exported_from": _origin(first, sources[0]), "export_provenance": provenance()}
     if deploy:
         meta.update(deployed_task(meta, deploy))
         if any(not key.startswith("reward.") for key in deploy):
