@@ -96,6 +96,22 @@ def test_a_policy_skill_refuses_a_task_whose_actions_mean_other_motions(trained,
     assert acting_mismatch({}, now, ("actions",)) == {}  # a file without a config: nothing to compare
 
 
+def test_every_acting_key_a_task_declares_is_a_key_of_its_config():
+    """A misspelt acting key would compare nothing and let a policy act under other scales unnoticed."""
+    from dataclasses import asdict
+
+    from skillforge.plugins.skills.builtin import _MISSING, _lookup
+    from skillforge.tasks.grasp.config import GraspConfig
+    from skillforge.tasks.grasp.env import GraspEnv
+    from skillforge.tasks.tile.config import TileTaskConfig
+    from skillforge.tasks.tile.env import TileEnv
+
+    for env_cls, config in ((GraspEnv, GraspConfig()), (TileEnv, TileTaskConfig())):
+        assert env_cls.acting_keys
+        for key in env_cls.acting_keys:
+            assert _lookup(asdict(config), key) is not _MISSING, (env_cls.__name__, key)
+
+
 FALLBACK_PICK = ("(open_gripper > move_to(above=nearest, height=0.1, yaw_offset=1.5708) > "
                  "move_to(above=nearest, height=0.0, yaw_offset=1.5708) > close_gripper(require_object=true) > lift(0.2)) | "
                  "(open_gripper > move_to(above=nearest, height=0.1) > move_to(above=nearest, height=0.0) > "
