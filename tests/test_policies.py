@@ -320,3 +320,13 @@ def test_export_deploys_a_reward_key_and_keeps_the_table(ppo_run, tmp_path, caps
     capsys.readouterr()
     assert export_main([str(trained), str(tmp_path / "bad.pt"), "--reward", "nope=1"]) == 2
     assert "--reward nope: the policy's reward config has no such key" in capsys.readouterr().err
+
+
+def test_export_refuses_a_view_key_only_for_an_actor_that_reads_images(tmp_path, capsys):
+    """The shipped tile policy reads proprioception: the evaluations' views are a deployment key for it; the
+    grasp policy reads its cameras, so its view's keys change what it sees."""
+    views = tmp_path / "views.pt"
+    assert export_main(["pretrained:tile-install", str(views), "--task", "views.image_size=64"]) == 0
+    capsys.readouterr()
+    assert export_main(["pretrained:grasp_tray", str(tmp_path / "bad.pt"), "--task", "cameras.distance=0.7"]) == 2
+    assert "a camera key changes what the policy sees" in capsys.readouterr().err

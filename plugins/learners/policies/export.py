@@ -112,6 +112,19 @@ def export_ensemble(sources: list[Path], target: Path, rule: str = "mean",
 DEPLOYABLE = ("task", "reward")  # the config sections a file may be deployed with other values of
 
 
+def _changes_what_it_sees(meta: dict[str, Any], dotted: str) -> bool:
+    """Whether a task key is one of the view the actor's images come from (the file's ``view``, or a camera
+    section); an actor that reads no image (the tile policy reads proprioception) sees none of them."""
+    in_view = dotted in (meta.get("view") or {}) or dotted.split(".")[0] in ("camera", "cameras")
+    if not in_view or "spaces" not in meta:
+        return in_view
+    from skillforge.plugins.learners.policies.observations import layout_from_description
+
+    actor = ((meta.get("model") or {}).get("obs_groups") or {}).get("actor")
+    layout = layout_from_description(meta["spaces"])
+    return layout.has_images(actor if actor is not None else layout.names)
+
+
 def deployed_task(meta: dict[str, Any], changes: dict[str, Any]) -> dict[str, Any]:
     """``config`` with the task (or ``reward.``) keys changed and ``deployed_with`` saying from what (earlier
     deployments kept); an unknown key or a camera key is refused with the key named."""
@@ -123,7 +136,7 @@ def deployed_task(meta: dict[str, Any], changes: dict[str, Any]) -> dict[str, An
         if node is None:
             raise CheckpointError(f"--{section} {dotted}: the policy's {section} config has no such key (skillforge "
                                   "show SRC prints the keys it was trained with)")
-        if section == "task" and dotted.split(".")[0] in ("camera", "cameras"):
+        if section == "task" and _changes_what_it_sees(meta, dotted):
             raise CheckpointError(f"--task {key}: a camera key changes what the policy sees; train it with the view "
                                   "it is to run with instead")
         name = f"{section}.{dotted}"
