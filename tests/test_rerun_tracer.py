@@ -152,12 +152,12 @@ def test_per_step_and_per_episode_success_agree(tmp_path):
 def test_skill_spans_have_text_and_a_bar_at_their_depth(tmp_path):
     run = make_run(tmp_path, RerunTracer())
     simulate(run, episodes=2, steps=6, skills=True)
-    texts = _texts(run.trace_path, "skills/0/seq/1")
+    texts = _texts(run.trace_path, "skills/ep0/sequence/1/grasp")
     assert 'grasp start {"speed": 0.5}' in texts
     assert "grasp failure (object slipped) after 2 steps" in texts
-    steps, depth = read_scalars(run.trace_path, "spans/0/seq/1")
+    steps, depth = read_scalars(run.trace_path, "spans/ep0/sequence/1/grasp")
     assert depth.tolist() == [-2, -2, -2, -2] and steps.tolist() == [4, 6, 10, 12]
-    style = [r for r in read_entity(run.trace_path, "spans/0/seq/1") if r.get("SeriesLines:names")]
+    style = [r for r in read_entity(run.trace_path, "spans/ep0/sequence/1/grasp") if r.get("SeriesLines:names")]
     assert style[-1]["SeriesLines:names"] == ["grasp: failure (object slipped)"]  # the last episode's outcome
 
 

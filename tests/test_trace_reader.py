@@ -49,7 +49,7 @@ def test_skill_spans_are_reconstructed_with_outcome_and_reason(traced_run):
     assert [(s["skill"], s["episode"]) for s in spans[:4]] == [("reach", 0), ("grasp", 0), ("reach", 1), ("grasp", 1)]
     failed = spans[3]
     assert failed == {
-        "skill": "grasp", "path": "0/seq/1", "outcome": "failure", "reason": "object slipped",
+        "skill": "grasp", "path": "ep0/sequence/1/grasp", "outcome": "failure", "reason": "object slipped",
         "duration_steps": 2, "duration_s": pytest.approx(0.02), "start_step": 10, "end_step": 12, "episode": 1,
     }  # fmt: skip
     assert spans[0]["reason"] == "" and spans[0]["outcome"] == "success"

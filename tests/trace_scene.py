@@ -110,7 +110,7 @@ def simulate(
         run.hooks.episode_start(run, EpisodeStart(
             episode=episode, global_step=global_step, model=model, data=data, traced_bodies=TRACED))
         if skills:
-            _emit_skill_start(run, "reach", "0/seq/0", global_step)
+            _emit_skill_start(run, "reach", "ep0/sequence/0/reach", global_step)
         episode_return = 0.0
         for step in range(steps):
             action = np.array([np.sin(0.3 * global_step), 0.5 * np.cos(0.2 * global_step)])
@@ -134,11 +134,11 @@ def simulate(
             episode_return += reward
             global_step += 1
             if skills and step == steps // 2:
-                _emit_skill_end(run, "reach", "0/seq/0", global_step, steps // 2 + 1, "success", "")
-                _emit_skill_start(run, "grasp", "0/seq/1", global_step)
+                _emit_skill_end(run, "reach", "ep0/sequence/0/reach", global_step, steps // 2 + 1, "success", "")
+                _emit_skill_start(run, "grasp", "ep0/sequence/1/grasp", global_step)
         if skills:
             outcome, reason = ("success", "") if episode % 2 == 0 else ("failure", "object slipped")
-            _emit_skill_end(run, "grasp", "0/seq/1", global_step, steps - steps // 2 - 1, outcome, reason)
+            _emit_skill_end(run, "grasp", "ep0/sequence/1/grasp", global_step, steps - steps // 2 - 1, outcome, reason)
         truth.returns[episode], truth.successes[episode] = episode_return, episode % 2 == 0
         run.hooks.episode_end(run, EpisodeEnd(
             episode=episode, global_step=global_step, episode_return=episode_return, length=steps,

@@ -100,6 +100,15 @@ def skill_entity(path: str) -> str:
     return "/".join([SKILLS, *parts])
 
 
+_POSITION = re.compile(r"(?:ep|try|round|until)?\d+")  # the executor's segments between skill names
+
+
+def nesting_depth(path: str) -> int:
+    """How deep a skill sits in its composition: the skill names on its path (``ep0/sequence/1/grasp`` is 2), not
+    the episode and child positions between them, so that a child's bar is one row under its parent's."""
+    return sum(1 for p in path.split("/") if p and not _POSITION.fullmatch(p))
+
+
 def span_entity(path: str) -> str:
     """``spans/<path>``: the skill's bar, from its start to its end at minus its nesting depth."""
     parts = [part(p) for p in path.split("/") if p] or ["root"]

@@ -290,10 +290,10 @@ def format_summary(summary: dict[str, Any], run_dir: Path | str | None = None) -
 
 def skill_tree_lines(spans: list[dict[str, Any]], limit: int = 200) -> list[str]:
     """Spans as an indented tree by path (composites before their children), in start order."""
-    ordered = sorted(spans, key=lambda s: (s["start_step"], s["path"].count("/"), s["path"]))
+    ordered = sorted(spans, key=lambda s: (s["start_step"], ent.nesting_depth(s["path"]), s["path"]))
     lines = []
     for span in ordered[:limit]:
-        depth = span["path"].count("/")
+        depth = ent.nesting_depth(span["path"]) - 1
         lines.append(f"  {'  ' * depth}{span['skill']:<{max(4, 18 - 2 * depth)}} @{span['start_step']:<5} "
                      f"{span['duration_steps']:>4} steps {span['duration_s']:.2f} s  {span['outcome']}"
                      f"{': ' + span['reason'] if span['reason'] else ''}")

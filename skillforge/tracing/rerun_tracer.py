@@ -316,7 +316,7 @@ class RerunTracer:
         )
         span = ent.span_entity(event.path)  # a bar at minus the nesting depth, grey while it runs
         self._rec.log(span, rr.SeriesLines(colors=[_RUNNING_COLOUR], widths=[8.0], names=[event.skill]), static=True)
-        self._rec.log(span, rr.Scalars(-float(event.path.count("/"))))
+        self._rec.log(span, rr.Scalars(-float(ent.nesting_depth(event.path))))
 
     @hookimpl
     def skillforge_skill_end(self, run: RunContext, event: SkillEnd) -> None:
@@ -348,7 +348,7 @@ class RerunTracer:
         colour = _OUTCOME_COLOURS.get(event.outcome, _RUNNING_COLOUR)
         label = f"{event.skill}: {event.outcome}{reason}"
         self._rec.log(span, rr.SeriesLines(colors=[colour], widths=[8.0], names=[label]), static=True)
-        self._rec.log(span, rr.Scalars(-float(event.path.count("/"))))
+        self._rec.log(span, rr.Scalars(-float(ent.nesting_depth(event.path))))
 
     # -- training on data ---------------------------------------------------------------------
 
