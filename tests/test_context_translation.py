@@ -181,6 +181,28 @@ def test_a_checkpoint_loads_back_to_the_same_outputs(trained):
     assert not list(path.parent.glob(".*tmp*"))  # the temp file was renamed into place
 
 
+def test_frames_in_a_translator_file_are_stored_deflated_and_read_back_to_the_byte(tmp_path):
+    """The films' frames are most of a file (a 200-demonstration translator: 9.7 MB raw, 2.3 MB deflated); weights
+    stay as they are, and a format-1 file (frames raw, as pretrained:tile-translator) still reads."""
+    from skillforge.plugins.learners.context_translation.checkpoint import (
+        read_translator_file,
+        save_translator_payload,
+    )
+    from skillforge.plugins.learners.context_translation.plugin import PRETRAINED_DIR
+
+    old = PRETRAINED_DIR / "tile-translator.pt"
+    payload = read_translator_file(old)
+    assert payload["format_version"] == 1
+    again = read_translator_file(save_translator_payload(tmp_path / "packed.pt", payload))
+    assert again["format_version"] == 2 and (tmp_path / "packed.pt").stat().st_size < old.stat().st_size / 2
+    for section in ("sources", "sequences"):
+        for key, value in payload[section].items():
+            if isinstance(value, torch.Tensor):
+                assert again[section][key].dtype == value.dtype and torch.equal(again[section][key], value)
+    for key, value in payload["model_state"].items():
+        assert torch.equal(again["model_state"][key], value)
+
+
 def test_translate_gives_a_uint8_video_of_the_source_length(trained):
     videos, result, _, _ = trained
     out = translate(result.model, videos[0], videos[2, 0], batch_size=4)

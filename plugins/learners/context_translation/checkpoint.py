@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 import os
+import zlib
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +24,10 @@ from skillforge.plugins.learners.context_translation.config import (
 from skillforge.plugins.learners.context_translation.model import ContextTranslator
 
 FORMAT = "skillforge-context-translator"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: the frames stored packed (``PACKED``); 1 is read too
+READABLE_VERSIONS = (1, 2)
+PACKED = "zlib-uint8"  # a frame tensor stored deflated: rendered 48 px frames shrink about 7x, losslessly
+PACK_MIN_BYTES = 1 << 16
 FIX = "train again with checkpoint_path= or use another copy"
 
 
@@ -47,7 +51,7 @@ def save_translator_payload(path: str | Path, payload: dict[str, Any]) -> Path:
     if path.is_dir():
         raise TranslatorFileError(f"{path} is a directory; give the .pt file to write")
     buffer = io.BytesIO()
-    torch.save(payload, buffer)
+    torch.save({**_packed(payload), "format_version": FORMAT_VERSION}, buffer)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     try:
@@ -59,6 +63,31 @@ def save_translator_payload(path: str | Path, payload: dict[str, Any]) -> Path:
     finally:
         tmp.unlink(missing_ok=True)
     return path
+
+
+def _packed(value: Any) -> Any:
+    """``value`` with every large uint8 tensor in its dicts and lists deflated (the films' frames; weights are
+    float and stay as they are)."""
+    if isinstance(value, dict):
+        return {key: _packed(item) for key, item in value.items()}
+    if isinstance(value, list):
+        return [_packed(item) for item in value]
+    if isinstance(value, torch.Tensor) and value.dtype == torch.uint8 and value.numel() >= PACK_MIN_BYTES:
+        deflated = zlib.compress(value.contiguous().numpy().tobytes(), 6)
+        return {"packed": PACKED, "shape": list(value.shape), "data": torch.frombuffer(bytearray(deflated), dtype=torch.uint8)}
+    return value
+
+
+def _unpacked(value: Any) -> Any:
+    """``_packed``'s inverse: the same tensors, to the byte."""
+    if isinstance(value, dict):
+        if value.get("packed") == PACKED:
+            raw = zlib.decompress(value["data"].numpy().tobytes())
+            return torch.frombuffer(bytearray(raw), dtype=torch.uint8).reshape(value["shape"])
+        return {key: _unpacked(item) for key, item in value.items()}
+    if isinstance(value, list):
+        return [_unpacked(item) for item in value]
+    return value
 
 
 def read_translator_file(path: str | Path) -> dict[str, Any]:
@@ -77,9 +106,11 @@ def read_translator_file(path: str | Path) -> dict[str, Any]:
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise TranslatorFileError(f"{path} is not a context-translator file; pass one written by train(..., "
                                   "checkpoint_path=...)")
-    if payload.get("format_version") != FORMAT_VERSION:
+    if payload.get("format_version") not in READABLE_VERSIONS:
         raise TranslatorFileError(f"context translator {path} has format version {payload.get('format_version')}, "
-                                  f"this skillforge reads {FORMAT_VERSION}; load it with the version that wrote it")
+                                  f"this skillforge reads {', '.join(map(str, READABLE_VERSIONS))}; load it with the "
+                                  "version that wrote it")
+    payload = _unpacked(payload)
     missing = [key for key in ("model_state", "config", "step", "history") if key not in payload]
     if missing:
         raise TranslatorFileError(f"context translator {path} lacks {', '.join(missing)}; {FIX}")
