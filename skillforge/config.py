@@ -223,6 +223,18 @@ def holder(section: dict[str, Any], dotted: str) -> tuple[dict[str, Any] | None,
     return (node, leaf) if isinstance(node, dict) and leaf in node else (None, leaf)
 
 
+def dotted_leaves(section: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """A nested config section's leaves by dotted key: ``{"actions": {"frame": "tool"}}`` -> ``{"actions.frame":
+    "tool"}``."""
+    leaves: dict[str, Any] = {}
+    for key, value in section.items():
+        if isinstance(value, dict):
+            leaves.update(dotted_leaves(value, f"{prefix}{key}."))
+        else:
+            leaves[f"{prefix}{key}"] = value
+    return leaves
+
+
 def shorthands(specs: dict[str, ComponentSpec | None]) -> dict[str, str]:
     """Top-level keys and the dotted keys they stand for: the core's, plus each selected component's.
 

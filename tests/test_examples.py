@@ -131,19 +131,12 @@ def test_the_grasp_recipe_is_what_trained_the_shipped_checkpoint():
                     assert got == value, f"{section}.{key}: recipe {value}, checkpoint {got}"
 
 
-def _leaves(section: dict, prefix: str = ""):
-    for key, value in section.items():
-        if isinstance(value, dict):
-            yield from _leaves(value, f"{prefix}{key}.")
-        else:
-            yield f"{prefix}{key}", value
-
-
 def test_the_tile_recipe_is_what_trained_the_shipped_tile_policy():
     """examples/tile_install.yaml and pretrained:tile-install must not drift apart: every key the recipe sets is the
     value the file runs with (its training run's, with deployed_with applied), but for the two it says differ."""
     import yaml
 
+    from skillforge.config import dotted_leaves
     from skillforge.plugins.learners.policies.checkpoint import read_checkpoint, resolve_checkpoint
 
     recipe = yaml.safe_load((ROOT / "examples" / "tile_install.yaml").read_text())
@@ -155,7 +148,7 @@ def test_the_tile_recipe_is_what_trained_the_shipped_tile_policy():
     said = {"learner.max_wall_time_s",  # trained for 3600 s and resumed for 3300 s (docs/lab/tile-rl.md)
             "task.views.episode_view"}  # random of one view, [bottom]: the bottom view's, as `first` of [bottom, iso]
     for section in ("task", "learner", "reward"):
-        for key, value in _leaves(recipe[section]):
+        for key, value in dotted_leaves(recipe[section]).items():
             got = trained[section]
             for part in key.split("."):
                 got = got[part]

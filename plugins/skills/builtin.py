@@ -248,25 +248,16 @@ def _differing(reference: dict, values: dict) -> dict[str, tuple]:
     return differ
 
 
-def _leaves(data: dict, prefix: str = "") -> dict[str, object]:
-    """A nested mapping's leaves, as dotted keys."""
-    leaves: dict[str, object] = {}
-    for key, value in data.items():
-        if isinstance(value, dict):
-            leaves.update(_leaves(value, f"{prefix}{key}."))
-        else:
-            leaves[f"{prefix}{key}"] = value
-    return leaves
-
-
 def acting_mismatch(trained_task: dict, task_config: dict, acting_keys: tuple[str, ...]) -> dict[str, tuple]:
     """The task's ``acting_keys`` (a section stands for all its keys) whose value in this task's config differs
     from the training run's task, as (trained value, this task's); a key the training config lacks is not compared."""
+    from skillforge.config import dotted_leaves  # lazily, as prepare's compose: plugins load at every start-up
+
     values: dict[str, object] = {}
     for key in acting_keys:
         value = _lookup(task_config, key)
         if isinstance(value, dict):
-            values.update(_leaves(value, f"{key}."))
+            values.update(dotted_leaves(value, f"{key}."))
         elif value is not _MISSING:
             values[key] = value
     return {f"task.{key}": pair for key, pair in _differing(trained_task, values).items()}
