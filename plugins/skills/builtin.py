@@ -319,8 +319,9 @@ class PolicySkill(Skill):
         """``skillforge eval`` builds the task from the file's config, deployment keys and all; a skills run builds
         it from the command line, so a key the policy is deployed with must be passed there too."""
         differ = deployed_mismatch(self.policy.meta.get("deployed_with") or {}, task_config)
-        if not self._sees_images():  # the evaluation's views: no pixel reaches an actor that reads none
-            differ = {key: pair for key, pair in differ.items() if not key.startswith("task.views.")}
+        if not self._sees_images():  # a key of its view (the evaluations' cameras): no pixel reaches this actor
+            view = getattr(self.policy, "view", None) or {}
+            differ = {key: pair for key, pair in differ.items() if key.removeprefix("task.") not in view}
         if differ:
             fix = " ".join(f"{key}={_cli(deployed)}" for key, (deployed, _) in differ.items())
             now = ", ".join(f"{key}={_cli(value)}" for key, (_, value) in differ.items())
