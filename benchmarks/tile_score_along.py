@@ -62,7 +62,7 @@ class ArmFrames:
         self.renderer.update_scene(task.data, camera=task.view, scene_option=self.option)
         ids, types = np.moveaxis(self.renderer.render(), -1, 0)
         self.renderer.disable_segmentation_rendering()
-        return (types == mujoco.mjtObj.mjOBJ_GEOM) & np.isin(ids, geoms)
+        return (types == int(mujoco.mjtObj.mjOBJ_GEOM)) & np.isin(ids, geoms)
 
     def tile_pixels(self) -> int:
         """How many pixels of the held tile the camera sees."""

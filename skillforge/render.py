@@ -43,7 +43,8 @@ class CameraRenderer:
             ids, types = np.moveaxis(renderer.render(), -1, 0)
         finally:
             renderer.disable_segmentation_rendering()
-        return np.where(types == mujoco.mjtObj.mjOBJ_GEOM, ids, -1)
+        # int(): against the enum itself numpy compares pixel by pixel in Python (3.5 ms a 48 x 48 frame)
+        return np.where(types == int(mujoco.mjtObj.mjOBJ_GEOM), ids, -1)
 
     def render_all(self, data: mujoco.MjData) -> dict[str, np.ndarray]:
         return {name: self.render(data, name) for name in self._sizes}
