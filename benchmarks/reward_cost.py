@@ -2,8 +2,9 @@
 
 The same seeds and actions are stepped with each reward in the learned tile segment, with torch on one thread as
 in the learners' env workers. Two measures, each the median over ``--repeats`` interleaved rounds (this machine is
-noisy): the reward's own time inside the steps (``env.reward``, timed in place) over the rest of those steps,
-which does not depend on another env's timing; and, as before, (step with it - step with tile_oracle) / step with
+noisy): the reward's own time inside the steps (``env.reward``, timed in place, and the tile task's robot mask
+render where the reward masks the robot's pixels: it is made for that reward alone) over the rest of those steps,
+which does not depend on another env's timing, and the same as a share of the whole step (the issue's measure); and, as before, (step with it - step with tile_oracle) / step with
 tile_oracle, which does and moves by tens of percent between runs here. The episode start (one translation of
 every demonstration frame, then cached per context) is reported apart.
 
@@ -28,39 +29,51 @@ import torch
 from skillforge.plugins.learners.policies.workers import SCORED_STEP_KEY, LearnerScoredReward
 from skillforge.testing import make_env
 
+RECIPE = "examples/tile_install.yaml"
 TRANSLATOR = ["reward.translator=pretrained:tile-translator", "reward.from_stroke=thread"]
 REWARDS = {  # label: the reward's overrides
     "tile_oracle": ["reward=tile_oracle"],
     "feature_tracking": ["reward=feature_tracking", *TRANSLATOR],
     "image_tracking": ["reward=image_tracking", *TRANSLATOR],
     "lfd": ["reward=lfd", *TRANSLATOR, "reward.image_weight=0.1"],
-    "lfd, timing=nearest (examples/tile_install.yaml)": ["reward=lfd", *TRANSLATOR, "reward.image_weight=0.005",
-                                                         "reward.timing=nearest", "reward.difference=true"],
+    "lfd, timing=nearest": ["reward=lfd", *TRANSLATOR, "reward.image_weight=0.005", "reward.timing=nearest",
+                            "reward.difference=true"],
+    # the shipped recipe's reward as it trains (its open grid's translator, the robot's pixels masked, the goal
+    # term; one view): the robot mask's render is made for this reward alone, so it is counted as its cost
+    RECIPE: ["config=examples/tile_install.yaml", "task.views.names=[bottom]"],
 }
 SEGMENT = ["task.start=under_cell", "task.release=at_end", "task.context_pool=4"]
 
 
 class RewardClock:
-    """Times every call of an env's ``reward`` in place (the step calls it once, with the step's observation)."""
+    """Times every call of an env's ``reward`` in place (the step calls it once, with the step's observation), and
+    of the tile task's robot mask render where the reward reads it (``reward.robot_pixels=masked``)."""
 
     def __init__(self, env) -> None:
-        self.seconds = 0.0
-        base, inner = env.unwrapped, env.unwrapped.reward
+        self.seconds = 0.0  # both
+        self.mask_seconds = 0.0  # the mask's render alone
+        base = env.unwrapped
+        base.reward = self._timed(base.reward, mask=False)
+        if getattr(getattr(base.reward_fn, "config", None), "robot_pixels", "") == "masked":
+            base._robot_pixels = self._timed(base._robot_pixels, mask=True)
 
+    def _timed(self, inner, mask: bool):
         def timed(*args, **kwargs):
             t = time.perf_counter()
             try:
                 return inner(*args, **kwargs)
             finally:
                 self.seconds += time.perf_counter() - t
-        base.reward = timed
+                if mask:
+                    self.mask_seconds += time.perf_counter() - t
+        return timed
 
 
-def time_round(env, episodes: int, steps: int, clock: RewardClock) -> tuple[float, float, float]:
-    """Median seconds per step and per reset over ``episodes`` episodes of random actions, and the reward's share
-    of the steps' time (its seconds inside them over the rest)."""
+def time_round(env, episodes: int, steps: int, clock: RewardClock) -> tuple[float, float, float, float]:
+    """Median seconds per step and per reset over ``episodes`` episodes of random actions, the reward's share
+    of the steps' time (its seconds inside them over the rest) and its mask's part of that share."""
     step_times, reset_times = [], []
-    in_steps = 0.0
+    in_steps, masks = 0.0, clock.mask_seconds
     rng = np.random.default_rng(0)
     for k in range(episodes):
         t = time.perf_counter()
@@ -74,7 +87,9 @@ def time_round(env, episodes: int, steps: int, clock: RewardClock) -> tuple[floa
             step_times.append(time.perf_counter() - t)
             in_steps += clock.seconds - before
     total = float(np.sum(step_times))
-    return float(np.median(step_times)), float(np.median(reset_times)), in_steps / max(total - in_steps, 1e-12)
+    rest = max(total - in_steps, 1e-12)
+    return (float(np.median(step_times)), float(np.median(reset_times)), in_steps / rest,
+            (clock.mask_seconds - masks) / rest)
 
 
 def time_learner_round(envs: list, batch, episodes: int, steps: int, seed: int) -> float:
@@ -122,9 +137,8 @@ def vector_rows(args: argparse.Namespace) -> None:
     from skillforge.plugins.learners.policies.vec_env import TrainingEnvs
     from skillforge.plugins.learners.policies.workers import make_vector_env
 
-    name = "lfd, timing=nearest (examples/tile_install.yaml)"
     config = compose(load_plugins().registry, ["task=tile", *SEGMENT, f"task.max_steps={args.steps}",
-                                               *REWARDS[name]], need_learner=False)
+                                               *REWARDS[RECIPE]], need_learner=False)
     reward = build_env(config).unwrapped.reward_fn
     rates: dict[str, list[float]] = {"in the workers": [], "in the learner": []}
     for r in range(args.repeats + 1):  # round 0 warms the caches (plans, goals) and is not counted
@@ -143,7 +157,7 @@ def vector_rows(args: argparse.Namespace) -> None:
             envs.close()
             if r:
                 counted.append(count * args.envs / seconds)
-    print(f"\n| reward of examples/tile_install.yaml, {args.envs} worker processes | env steps / s (median) | rounds |")
+    print(f"\n| reward of {RECIPE}, {args.envs} worker processes | env steps / s (median) | rounds |")
     print("|---|---|---|")
     for where, values in rates.items():
         print(f"| {where} | {np.median(values):.1f} | {', '.join(f'{v:.1f}' for v in values)} |")
@@ -163,21 +177,20 @@ def main() -> None:
     clocks = {name: RewardClock(env) for name, env in envs.items()}
     for name, env in envs.items():  # plan the pooled contexts and translate their goals once
         time_round(env, 4, 1, clocks[name])
-    rounds: dict[str, list[tuple[float, float, float]]] = {name: [] for name in envs}
+    rounds: dict[str, list[tuple[float, float, float, float]]] = {name: [] for name in envs}
     for _ in range(args.repeats):
         for name, env in envs.items():
             rounds[name].append(time_round(env, args.episodes, args.steps, clocks[name]))
-    base = [step for step, _, _ in rounds["tile_oracle"]]
-    print("| reward | step (ms, median) | reward's time over the rest of its steps | step against tile_oracle's "
-          "| reset (ms, median, cached goals) |")
-    print("|---|---|---|---|---|")
+    base = [values[0] for values in rounds["tile_oracle"]]
+    print("| reward | step (ms, median) | reward's time over the rest of its steps | of it the robot mask's render "
+          "| share of a whole step | step against tile_oracle's | reset (ms, median, cached goals) |")
+    print("|---|---|---|---|---|---|---|")
     for name, values in rounds.items():
-        steps = [step for step, _, _ in values]
-        against = float(np.median([(s - b) / b for s, b in zip(steps, base, strict=True)]))
-        inside = float(np.median([share for _, _, share in values]))
-        reset = float(np.median([r for _, r, _ in values]))
-        print(f"| {name} | {np.median(steps) * 1000:.2f} | {inside * 100:.1f} % | {against * 100:+.1f} % "
-              f"| {reset * 1000:.1f} |")
+        steps, resets, shares, masks = (np.array(column) for column in zip(*values, strict=True))
+        against = float(np.median((steps - np.array(base)) / base))
+        inside = float(np.median(shares))
+        print(f"| {name} | {np.median(steps) * 1000:.2f} | {inside * 100:.1f} % | {np.median(masks) * 100:.1f} % "
+              f"| {inside / (1 + inside) * 100:.1f} % | {against * 100:+.1f} % | {np.median(resets) * 1000:.1f} |")
     learner_rows(args)
     if args.vector:
         vector_rows(args)
