@@ -322,8 +322,20 @@ def _terminate_as_interrupt(signum, frame) -> None:
     raise KeyboardInterrupt(f"signal {signum}")
 
 
+def parse_command_line(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    """The subcommand's arguments; overrides may also come after its options (``eval RUN --json trials=100``),
+    which argparse alone refuses once an option has ended the positional ``overrides``."""
+    parser = build_parser()
+    args, extra = parser.parse_known_args(argv)
+    if extra:
+        if not hasattr(args, "overrides") or any(item.startswith("-") for item in extra):
+            parser.error(f"unrecognized arguments: {' '.join(extra)}")
+        args.overrides = [*args.overrides, *extra]
+    return args
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    args = parse_command_line(argv)
     if threading.current_thread() is threading.main_thread():
         # `kill` and job schedulers send SIGTERM: end like Ctrl-C, so the run still writes its summary and curves
         signal.signal(signal.SIGTERM, _terminate_as_interrupt)

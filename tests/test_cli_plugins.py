@@ -77,3 +77,16 @@ def test_block_env_var_skips_a_plugin():
 def test_show_prints_the_resolved_config():
     out = skillforge("show", "task=reach", "learner=scripted", "seed=4").stdout
     assert "seed: 4" in out and "success_radius: 0.02" in out and "# float:" in out
+
+
+def test_overrides_may_follow_a_subcommands_options():
+    """``eval RUN --json trials=100`` reads as ``eval RUN trials=100 --json``; an unknown option is still refused."""
+    from skillforge.cli import parse_command_line
+
+    args = parse_command_line(["eval", "pretrained:grasp", "task.objects=tools", "--json", "trials=5", "record=0"])
+    assert args.json and args.source == "pretrained:grasp"
+    assert args.overrides == ["task.objects=tools", "trials=5", "record=0"]
+    with pytest.raises(SystemExit):
+        parse_command_line(["eval", "pretrained:grasp", "--json", "--trials", "5"])
+    with pytest.raises(SystemExit):
+        parse_command_line(["inspect", "RUN", "extra"])
