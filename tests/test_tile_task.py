@@ -141,7 +141,7 @@ def test_the_robot_mask_marks_the_pixels_where_the_arm_is_drawn():
     obs, _ = env.reset(seed=3)
     mask = obs["robot_mask"].astype(bool)
     assert env.observation_space["robot_mask"].contains(obs["robot_mask"]) and mask.sum() > 20
-    plain = make_env("tile")  # the ids have a renderer of their own: the colour frames are the same without them
+    plain = make_env("tile")  # the ids' render leaves the colour frames as they are without it
     action = np.full(env.action_space.shape, 0.5, np.float32)
     assert np.array_equal(plain.reset(seed=3)[0]["image"], obs["image"])
     assert np.array_equal(plain.step(action)[0]["image"], env.step(action)[0]["image"])
