@@ -55,7 +55,8 @@ class RewardClock:
         base = env.unwrapped
         base.reward = self._timed(base.reward, mask=False)
         if getattr(getattr(base.reward_fn, "config", None), "robot_pixels", "") == "masked":
-            base._robot_pixels = self._timed(base._robot_pixels, mask=True)
+            front = base.renderer.front_pass(base.view)  # the robot's depth pass (the colour pass is the step's)
+            front.shown = self._timed(front.shown, mask=True)
 
     def _timed(self, inner, mask: bool):
         def timed(*args, **kwargs):

@@ -13,8 +13,8 @@ import mujoco
 import numpy as np
 import rerun as rr
 
-# MuJoCo shows geom groups 0-2 by default and hides 3-5 (usually collision duplicates).
-VISIBLE_GROUPS = 3
+from skillforge.render import VISIBLE_GROUPS  # MuJoCo hides groups 3-5 by default (usually collision duplicates)
+
 # An infinite MuJoCo plane (size 0) is drawn with this half extent, in metres.
 INFINITE_PLANE_HALF = 5.0
 PLANE_HALF_THICKNESS = 1e-3

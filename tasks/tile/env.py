@@ -31,8 +31,9 @@ from skillforge.capabilities import EvalCase, EvalPlan
 from skillforge.controller import PoseController
 from skillforge.demos.recording import Demonstration
 from skillforge.env import RobotTaskEnv
-from skillforge.errors import ConfigError
+from skillforge.errors import ConfigError, SceneError
 from skillforge.fields import check_ranges
+from skillforge.render import VISIBLE_GROUPS
 from skillforge.reward import ObservationReward, start_reward_episode
 from skillforge.scene import ROBOT_PREFIX, CameraConfig, SceneBuilder
 from skillforge.tasks.tile.config import TileTaskConfig
@@ -47,6 +48,7 @@ _PROPRIO = 11
 _PRIVILEGED = 9
 _HELD = 9
 POOL_SEED = 1_000_000  # pooled contexts are drawn from seeds POOL_SEED + 0 .. context_pool - 1
+ROBOT_GROUP = 2  # the visual group the robot's geoms are drawn in (the robot mask's depth pass draws it alone)
 UNDER_CELL_TRIES = 5  # contexts drawn for a task.start=under_cell episode until the expert's carry can be planned
 
 
@@ -72,6 +74,7 @@ class TileEnv(RobotTaskEnv):
         robot_bodies = [b for b in range(self.model.nbody) if self.model.body(b).name.startswith(ROBOT_PREFIX)]
         self._robot_geoms = set(np.flatnonzero(np.isin(self.model.geom_bodyid, robot_bodies)).tolist())
         self._robot_geom_ids = np.array(sorted(self._robot_geoms))
+        self._group_robot_geoms()
         self.suction_on = False
         self.released_at: float | None = None
         self.still_s = 0.0
@@ -501,7 +504,12 @@ class TileEnv(RobotTaskEnv):
     # ---- observations ------------------------------------------------------------------------
     def observe(self) -> dict[str, np.ndarray]:
         size = self.config.views.image_size
-        if self.config.views.render:  # the episode's view only: the others would double the cost of a step
+        robot_mask = None
+        if self.config.views.render and self.config.views.robot_mask:
+            image, shown = self.renderer.render_with_group(self.data, self.view, ROBOT_GROUP)
+            robot_mask = shown.astype(np.uint8)
+            self.last_images = {self.view: image}
+        elif self.config.views.render:  # the episode's view only: the others would double the cost of a step
             image = self.renderer.render(self.data, self.view)
             self.last_images = {self.view: image}
         else:
@@ -519,15 +527,19 @@ class TileEnv(RobotTaskEnv):
                        "held": np.clip(held, -10, 10).astype(np.float32),
                        "privileged": np.clip(privileged, -10, 10).astype(np.float32)}
         if self.config.views.robot_mask:
-            observation["robot_mask"] = self._robot_pixels()
+            observation["robot_mask"] = robot_mask if robot_mask is not None else np.zeros((size, size), np.uint8)
         return observation
 
-    def _robot_pixels(self) -> np.ndarray:
-        """Which pixels of the episode's view show the robot (1), from a segmentation render of the same camera."""
-        size = self.config.views.image_size
-        if not self.config.views.render:
-            return np.zeros((size, size), np.uint8)
-        return np.isin(self.renderer.render_geoms(self.data, self.view), self._robot_geom_ids).astype(np.uint8)
+    def _group_robot_geoms(self) -> None:
+        """Draw the robot's visible geoms in a group of their own, so that the robot mask is one depth pass of
+        them (``CameraRenderer.render_with_group``). The group is drawn by default, so every view is unchanged."""
+        groups = self.model.geom_group
+        visible = self._robot_geom_ids[groups[self._robot_geom_ids] < VISIBLE_GROUPS]
+        others = np.setdiff1d(np.arange(self.model.ngeom), self._robot_geom_ids)
+        if np.any(groups[others] == ROBOT_GROUP):
+            raise SceneError(f"the tile scene draws geoms that are not the robot's in group {ROBOT_GROUP}, which "
+                             "the robot mask keeps for the robot; put them in another group")
+        groups[visible] = ROBOT_GROUP
 
     def _cell_rotation(self) -> np.ndarray:
         """The target cell's frame in the world: the grid's yaw about z."""
