@@ -4,7 +4,9 @@ The task says what the cases are (``skillforge.capabilities.EvaluationCases``: g
 object of its set, grouped by category); a task without them is one case, ``all``. Trial ``t`` of
 every case resets with seed ``seed + t`` and the case's options, so policies compared on the same
 config see the same initial scenes. The first ``record`` trials of each case run in this process and
-are traced to ``trace.rrd``; the rest run in ``workers`` spawned processes.
+are traced to ``trace.rrd``; the rest run in ``workers`` spawned processes, with no reward plugin: a trial
+reads the task's success flag alone, and a reward learned from video would load its translator in every
+worker and translate its demonstrations into every trial's context for nothing.
 """
 
 from __future__ import annotations
@@ -133,8 +135,11 @@ def _run_job(job: Job) -> tuple[Job, bool]:
 
 def evaluate(source: str, factory: EnvFactory, cfg: EvalConfig, *, plugins: Plugins, policy=None,
              progress: bool = True) -> tuple[dict[str, Any], Path]:
-    """Evaluate ``source`` (and the random baseline) on every case of the task; returns the result and its dir."""
-    env = factory(0)
+    """Evaluate ``source`` (and the random baseline) on every case of the task; returns the result and its dir.
+    Only the traced trials build the run's reward plugin (the recording plots it); the others read success alone
+    (``EnvFactory.success_only``)."""
+    bare = factory.success_only()
+    env = factory(0) if cfg.record else bare(0)
     plan = evaluation_plan(env)
     sources = [source] + (["random"] if cfg.baseline and source != "random" else [])
     policies = {s: (policy if s == source and policy is not None else load_policy(s, plugins, env, cfg.device))
@@ -160,12 +165,17 @@ def evaluate(source: str, factory: EnvFactory, cfg: EvalConfig, *, plugins: Plug
     try:
         if cfg.workers > 0 and rest:
             ctx = mp.get_context("spawn")  # never fork a process that holds a GL context and torch threads
-            with ctx.Pool(cfg.workers, initializer=_init_worker, initargs=(factory, sources, cfg.device)) as pool:
+            with ctx.Pool(cfg.workers, initializer=_init_worker, initargs=(bare, sources, cfg.device)) as pool:
                 for job, ok in pool.imap_unordered(_run_job, rest, chunksize=4):
                     record(job, ok)
-        else:
-            for job in rest:
-                record(job, run_trial(env, policies[job[0]], job[2], plan.cases[job[1]]))
+        elif rest:
+            rest_env = bare(0) if cfg.record else env
+            try:
+                for job in rest:
+                    record(job, run_trial(rest_env, policies[job[0]], job[2], plan.cases[job[1]]))
+            finally:
+                if rest_env is not env:
+                    rest_env.close()
     except BaseException:
         if tracer is not None:
             tracer.close()

@@ -46,6 +46,37 @@ def test_trials_are_seeded_so_worker_processes_give_the_same_outcomes(tmp_path, 
     assert 0 < sum(trials) < 8, trials  # outcomes that vary by seed: a worker ignoring its seed would show
 
 
+def test_untraced_trials_build_no_reward_plugin_and_see_what_the_learned_reward_env_sees():
+    """An evaluation's untraced trials read success alone: their env (as a worker unpickles its factory) has no
+    reward plugin, so no translator, and from the same seed and actions it steps to the same observations, flags and
+    success as the env with the recipe's learned reward."""
+    import pickle
+
+    import numpy as np
+
+    from skillforge.config import compose
+    from skillforge.env_factory import EnvFactory
+    from skillforge.plugin_manager import load_plugins
+
+    plugins = load_plugins()
+    config = compose(plugins.registry, ["config=examples/tile_install.yaml", "task.views.names=[bottom]",
+                                        "task.max_steps=5"], need_learner=False)
+    factory = EnvFactory(config.to_dict(), plugins=plugins)
+    learned, plain = factory(0), pickle.loads(pickle.dumps(factory.success_only()))(0)
+    assert learned.unwrapped.reward_fn is not None and plain.unwrapped.reward_fn is None
+    rng = np.random.default_rng(0)
+    seen = [env.reset(seed=10_000)[0] for env in (learned, plain)]
+    for _ in range(5):
+        assert seen[0].keys() == seen[1].keys()
+        assert all(np.array_equal(seen[0][k], seen[1][k]) for k in seen[0]), "the reward changed what the env sees"
+        action = rng.uniform(-1, 1, 7).astype(np.float32)
+        steps = [env.step(action) for env in (learned, plain)]
+        assert steps[0][2:4] == steps[1][2:4] and steps[0][4]["success"] == steps[1][4]["success"]
+        seen = [step[0] for step in steps]
+    for env in (learned, plain):
+        env.close()
+
+
 def test_unknown_policy_source_is_a_clear_error(capsys):
     assert main(["eval", "nonexistent-run-dir", "task=reach", "trials=1"]) == 2
     assert "no plugin can load a policy from 'nonexistent-run-dir'" in capsys.readouterr().err
