@@ -143,7 +143,7 @@ def test_the_robot_mask_marks_the_pixels_where_the_arm_is_drawn():
     assert env.observation_space["robot_mask"].contains(obs["robot_mask"]) and mask.sum() > 20
     seen_ids = task.renderer.render_geoms(task.data, task.view)  # the depth pass marks what the ids say is the robot
     assert np.array_equal(mask, np.isin(seen_ids, task._robot_geom_ids))
-    plain = make_env("tile")  # the ids' render leaves the colour frames as they are without it
+    plain = make_env("tile")  # no mask: the depth pass's colour frames are the plain renderer's
     action = np.full(env.action_space.shape, 0.5, np.float32)
     assert np.array_equal(plain.reset(seed=3)[0]["image"], obs["image"])
     assert np.array_equal(plain.step(action)[0]["image"], env.step(action)[0]["image"])

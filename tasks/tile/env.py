@@ -504,16 +504,14 @@ class TileEnv(RobotTaskEnv):
     # ---- observations ------------------------------------------------------------------------
     def observe(self) -> dict[str, np.ndarray]:
         size = self.config.views.image_size
-        robot_mask = None
-        if self.config.views.render and self.config.views.robot_mask:
-            image, shown = self.renderer.render_with_group(self.data, self.view, ROBOT_GROUP)
-            robot_mask = shown.astype(np.uint8)
+        image, robot_mask = np.zeros((size, size, 3), np.uint8), np.zeros((size, size), np.uint8)
+        if self.config.views.render:  # the episode's view only: the others would double the cost of a step
+            if self.config.views.robot_mask:
+                image, shown = self.renderer.render_with_group(self.data, self.view, ROBOT_GROUP)
+                robot_mask = shown.astype(np.uint8)
+            else:
+                image = self.renderer.render(self.data, self.view)
             self.last_images = {self.view: image}
-        elif self.config.views.render:  # the episode's view only: the others would double the cost of a step
-            image = self.renderer.render(self.data, self.view)
-            self.last_images = {self.view: image}
-        else:
-            image = np.zeros((size, size, 3), np.uint8)
         cell = self.layout.cell_center(self.config) if self.layout else np.zeros(3)
         tool_rot = self.data.site_xmat[self.tcp_site_id].reshape(3, 3)
         tile_pos, tile_rot = self.world.tile_pose(self.data)
@@ -527,7 +525,7 @@ class TileEnv(RobotTaskEnv):
                        "held": np.clip(held, -10, 10).astype(np.float32),
                        "privileged": np.clip(privileged, -10, 10).astype(np.float32)}
         if self.config.views.robot_mask:
-            observation["robot_mask"] = robot_mask if robot_mask is not None else np.zeros((size, size), np.uint8)
+            observation["robot_mask"] = robot_mask
         return observation
 
     def _group_robot_geoms(self) -> None:
