@@ -11,8 +11,9 @@ every demonstration frame, then cached per context) is reported apart.
 The rows "scored in the learner" are ``learner.batch_rewards=true``: ``--envs`` envs pay
 0 a step (``LearnerScoredReward``) and the learner's process scores their frames of each step in one batch
 (``TrackingBatch.flush``, timed); the share is that time over the envs' steps. ``--vector`` also steps the
-training envs themselves (``--envs`` worker processes, as a PPO run collects) with the reward in the workers and
-in the learner, and reports env steps per second of each.
+training envs themselves (``--envs`` worker processes, as a PPO run collects) with the reward in the workers, in
+the learner in lock step and in the learner while the workers step (``learner.late_rewards``), and with no learned
+reward: env steps per second of each, and the reward's share of a step's wall time against the last.
 
     python benchmarks/reward_cost.py --steps 80 --episodes 3 --repeats 5
     python benchmarks/reward_cost.py --steps 80 --episodes 2 --repeats 3 --vector
@@ -130,7 +131,10 @@ def learner_rows(args: argparse.Namespace) -> None:
 
 
 def vector_rows(args: argparse.Namespace) -> None:
-    """Env steps per second of the example's reward in ``--envs`` worker processes, scored there or here."""
+    """Env steps per second of the example's training envs in ``--envs`` worker processes, its reward scored in the
+    workers, in the learner in lock step, or in the learner while the workers simulate the next step
+    (``learner.late_rewards``), beside the same envs with no learned reward (tile_oracle, no robot mask): the
+    reward's share of a step's wall time is then 1 - its rate over that one."""
     from skillforge.config import compose
     from skillforge.env_factory import EnvFactory, build_env
     from skillforge.plugin_manager import load_plugins
@@ -138,30 +142,43 @@ def vector_rows(args: argparse.Namespace) -> None:
     from skillforge.plugins.learners.policies.vec_env import TrainingEnvs
     from skillforge.plugins.learners.policies.workers import make_vector_env
 
-    config = compose(load_plugins().registry, ["task=tile", *SEGMENT, f"task.max_steps={args.steps}",
-                                               *REWARDS[RECIPE]], need_learner=False)
+    registry = load_plugins().registry
+    base = ["task=tile", *SEGMENT, f"task.max_steps={args.steps}", *REWARDS[RECIPE]]
+    config = compose(registry, base, need_learner=False)
+    plain = compose(registry, [*base, "reward=tile_oracle", "task.views.robot_mask=false"], need_learner=False)
     reward = build_env(config).unwrapped.reward_fn
-    rates: dict[str, list[float]] = {"in the workers": [], "in the learner": []}
+    modes = {  # label: (config, scored in the learner, a step late)
+        "no learned reward (tile_oracle, no robot mask)": (plain, False, False),
+        "in the workers": (config, False, False),
+        "in the learner, lock step (learner.batch_rewards)": (config, True, False),
+        "in the learner while the workers step (learner.late_rewards)": (config, True, True),
+    }
+    rates: dict[str, list[float]] = {label: [] for label in modes}
     for r in range(args.repeats + 1):  # round 0 warms the caches (plans, goals) and is not counted
-        for where, counted in rates.items():
-            here = where == "in the learner"
-            vector = make_vector_env(EnvFactory(config.to_dict()), list(range(args.envs)), learner_scored_reward=here)
+        for label, (mode_config, here, late) in modes.items():
+            vector = make_vector_env(EnvFactory(mode_config.to_dict()), list(range(args.envs)),
+                                     learner_scored_reward=here)
             envs = TrainingEnvs(vector, ObservationLayout.from_space(vector.single_observation_space),
                                 seeds=[1000 * r + i for i in range(args.envs)], max_episode_length=args.steps,
-                                reward_batch=reward.batch_scorer(args.envs) if here else None)
+                                reward_batch=reward.batch_scorer(args.envs) if here else None, late_rewards=late)
             rng = np.random.default_rng(r)
             count = args.episodes * args.steps
             t = time.perf_counter()
             for _ in range(count):
                 envs.step(torch.as_tensor(rng.uniform(-1, 1, (args.envs, 7)), dtype=torch.float32))
+            envs.settle()
             seconds = time.perf_counter() - t
             envs.close()
             if r:
-                counted.append(count * args.envs / seconds)
-    print(f"\n| reward of {RECIPE}, {args.envs} worker processes | env steps / s (median) | rounds |")
-    print("|---|---|---|")
-    for where, values in rates.items():
-        print(f"| {where} | {np.median(values):.1f} | {', '.join(f'{v:.1f}' for v in values)} |")
+                rates[label].append(count * args.envs / seconds)
+    plain_rate = float(np.median(rates[next(iter(modes))]))
+    print(f"\n| reward of {RECIPE}, {args.envs} worker processes | env steps / s (median) | its share of a step's "
+          "wall time | rounds |")
+    print("|---|---|---|---|")
+    for label, values in rates.items():
+        rate = float(np.median(values))
+        share = "–" if label == next(iter(modes)) else f"{(1 - rate / plain_rate) * 100:.1f} %"
+        print(f"| {label} | {rate:.1f} | {share} | {', '.join(f'{v:.1f}' for v in values)} |")
 
 
 def main() -> None:

@@ -30,6 +30,8 @@ class SessionConfig:
     batch_rewards: bool = setting(False, "score a reward learned from video here, every env's frame of a step in one "
                                          "batch, instead of in each env worker: the same rewards, 19 against 34 % "
                                          "of a step's time, but it runs while the workers wait (docs/lab/tile-rl.md)")
+    late_rewards: bool = setting(False, "with batch_rewards: score a step's frames while the workers simulate the "
+                                        "next one; PPO gets the same rewards a step late, before its returns")
     save_every: int = setting(50, "write checkpoints/model_<iter>.pt every N iterations (and at the end)", at_least=1)
     eval_episodes: int = setting(2, "traced deterministic episodes with env 0 at every checkpoint (0: none)",
                                  at_least=0)
@@ -50,6 +52,9 @@ def check_session(config: SessionConfig) -> None:
     if config.rollout_steps % config.num_envs:
         raise ConfigError(f"learner.rollout_steps={config.rollout_steps} must be a positive multiple of "
                           f"learner.num_envs={config.num_envs} (rollout = steps per env x num_envs)")
+    if config.late_rewards and not config.batch_rewards:
+        raise ConfigError("learner.late_rewards=true scores the learner's reward batches while the workers step: "
+                          "set learner.batch_rewards=true too")
     check_device(config.device)
 
 

@@ -150,7 +150,8 @@ class TrainingSession:
                                  start_method=self.config.start_method, expert_labels=self.expert_labels,
                                  learner_scored_reward=batch is not None)
         max_steps = task.max_episode_steps if isinstance(task, RobotTaskEnv) else 0
-        return TrainingEnvs(vector, self.layout, [self.ctx.seed + i for i in indices], max_steps, reward_batch=batch)
+        return TrainingEnvs(vector, self.layout, [self.ctx.seed + i for i in indices], max_steps, reward_batch=batch,
+                            late_rewards=self.config.late_rewards and batch is not None)
 
     def update_threads(self) -> int:
         if self.config.torch_threads > 0:

@@ -3,10 +3,15 @@
 The envs come from :func:`skillforge.plugins.learners.policies.workers.make_vector_env` (one process
 each); this module turns their numpy batches into the TensorDicts, done flags and time-outs of
 rsl-rl's env contract and counts finished episodes for the metrics.
+
+With ``late_rewards`` the learner scores a step's frames while the workers simulate the next one
+(``step_async``, the scoring, ``step_wait``), and hands each step's rewards over one step late through
+``on_late_rewards`` (PPO adds them to its storage before its returns: ``plugins/learners/ppo/runner.py``).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -49,11 +54,25 @@ def summarize(values: np.ndarray) -> dict[str, float | int]:
             "mean_episode_length": float(values[3] / n), "faults": int(values[4])}
 
 
+@dataclass
+class _Unsettled:
+    """A step whose frames are queued in the reward batch but not scored yet, and the episodes it ended (their
+    returns so far, lengths, successes and faults wait for their last reward)."""
+
+    scored: list[int]
+    ended: np.ndarray
+    returns: np.ndarray
+    lengths: np.ndarray
+    successes: np.ndarray
+    faults: int
+
+
 class TrainingEnvs(VecEnv):
     """A gymnasium vector env as rsl-rl's ``VecEnv``: TensorDict observations, done flags, time-outs."""
 
     def __init__(self, envs: gymnasium.vector.VectorEnv, layout: ObservationLayout, seeds: list[int],
-                 max_episode_length: int, device: str = "cpu", reward_batch: RewardBatch | None = None) -> None:
+                 max_episode_length: int, device: str = "cpu", reward_batch: RewardBatch | None = None,
+                 late_rewards: bool = False) -> None:
         self.envs = envs
         self.layout = layout
         self.num_envs = envs.num_envs
@@ -66,6 +85,12 @@ class TrainingEnvs(VecEnv):
         self.stats = EpisodeStats()
         self._returns = np.zeros(self.num_envs)
         self.reward_batch = reward_batch  # the envs' reward, scored here (workers built with learner_scored_reward)
+        if late_rewards and reward_batch is None:
+            raise ValueError("late_rewards needs a reward_batch: learner.late_rewards=true goes with "
+                             "learner.batch_rewards=true and a reward learned from video")
+        self.late_rewards = late_rewards
+        self.on_late_rewards: Callable[[torch.Tensor], None] | None = None  # each step's rewards, a step late
+        self._unsettled: _Unsettled | None = None
         obs, info = envs.reset(seed=seeds)
         if reward_batch is not None:
             for e in range(self.num_envs):
@@ -91,45 +116,81 @@ class TrainingEnvs(VecEnv):
 
     def step(self, actions: torch.Tensor) -> tuple[TensorDict, torch.Tensor, torch.Tensor, dict]:
         batch = actions.detach().to("cpu", torch.float32).numpy().reshape(self.num_envs, *self.action_shape)
-        obs, rewards, terminated, truncated, info = self.envs.step(batch)
+        if self.late_rewards and hasattr(self.envs, "step_async"):
+            self.envs.step_async(batch)
+            self.settle()  # the last step's frames, scored while the workers simulate this one
+            obs, rewards, terminated, truncated, info = self.envs.step_wait()
+        else:
+            self.settle()
+            obs, rewards, terminated, truncated, info = self.envs.step(batch)
         done = terminated | truncated
+        scored: list[int] = []
         if self.reward_batch is not None:
-            rewards = rewards + self._scored_here(obs, done, info)
+            scored = self._queue_scores(obs, done, info, keep=self.late_rewards)
+            if not self.late_rewards:
+                rewards = rewards + self._flush(scored)
         self.episode_length_buf += 1
         self._returns += rewards
         extras: dict[str, Any] = {"time_outs": torch.from_numpy(truncated & ~terminated).to(self.device)}
+        ended = (self._returns[done].copy(), self.episode_length_buf.numpy()[done].copy(),
+                 _final_success(info, terminated)[done], _faults(info, done))
         if done.any():
-            success = _final_success(info, terminated)[done]
-            self.stats.add(self._returns[done], self.episode_length_buf.numpy()[done], success, _faults(info, done))
-            extras["log"] = {SUCCESS_KEY: torch.as_tensor(success, dtype=torch.float32)}
+            extras["log"] = {SUCCESS_KEY: torch.as_tensor(ended[2], dtype=torch.float32)}
             self._returns[done] = 0.0
             self.episode_length_buf[torch.from_numpy(done)] = 0
+        if self.late_rewards:
+            self._unsettled = _Unsettled(scored, done, *ended)
+        elif done.any():
+            self.stats.add(*ended)
         self._take(obs, info)
         rewards_t = torch.as_tensor(rewards, dtype=torch.float32, device=self.device)
         return self._obs, rewards_t, torch.from_numpy(done).to(self.device, torch.long), extras
 
-    def _scored_here(self, obs: dict[str, np.ndarray], done: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        """The step's rewards from ``reward_batch``: each env's frame after its action (an ended episode's last
-        one), then the next episode's start where one ended, in one batch."""
-        final = info.get("final_info", {})
-        scored: list[int] = []
-        for e in range(self.num_envs):
-            if done[e]:
-                step, observation = int(final[SCORED_STEP_KEY][e]), info["final_obs"][e]
-            else:
-                step, observation = int(info[SCORED_STEP_KEY][e]), _one(obs, e)
-            if step >= 0:
-                self.reward_batch.score(e, observation, step)
-                scored.append(e)
-            if done[e]:
-                self.reward_batch.start(e, *info[CONTEXT_KEY][e], _one(obs, e))
+    def settle(self) -> None:
+        """``late_rewards``: score the last step's queued frames and hand their rewards to ``on_late_rewards``,
+        to the running returns, and to the episodes that step ended. PPO calls it before its returns, so that a
+        rollout's last step is paid too; nothing to do otherwise."""
+        unsettled, self._unsettled = self._unsettled, None
+        if unsettled is None:
+            return
+        late = self._flush(unsettled.scored)
+        ended = unsettled.ended
+        self._returns[~ended] += late[~ended]
+        if ended.any():
+            self.stats.add(unsettled.returns + late[ended], unsettled.lengths, unsettled.successes, unsettled.faults)
+        if self.on_late_rewards is not None:
+            self.on_late_rewards(torch.as_tensor(late, dtype=torch.float32, device=self.device))
+
+    def _flush(self, scored: list[int]) -> np.ndarray:
+        """Every env's reward of the queued step: the batch's scores where an env was scored, 0 elsewhere."""
         rewards = np.zeros(self.num_envs)
         rewards[scored] = self.reward_batch.flush()
         return rewards
 
+    def _queue_scores(self, obs: dict[str, np.ndarray], done: np.ndarray, info: dict[str, Any],
+                      keep: bool) -> list[int]:
+        """Queue the step's frames in ``reward_batch``: each env's frame after its action (an ended episode's last
+        one), then the next episode's start where one ended. ``keep`` copies the frames out of the shared memory
+        the workers write the next step into. The envs scored, in order."""
+        final = info.get("final_info", {})
+        scored: list[int] = []
+        for e in range(self.num_envs):
+            current = _one(obs, e, copy=keep)
+            if done[e]:
+                step, observation = int(final[SCORED_STEP_KEY][e]), info["final_obs"][e]
+            else:
+                step, observation = int(info[SCORED_STEP_KEY][e]), current
+            if step >= 0:
+                self.reward_batch.score(e, observation, step)
+                scored.append(e)
+            if done[e]:
+                self.reward_batch.start(e, *info[CONTEXT_KEY][e], current)
+        return scored
+
     def state(self) -> dict[str, Any]:
         """What a resume needs to continue these envs exactly: each worker's episode so far (``Replayable``),
         the running returns and lengths, and the episode statistics not yet drained. Plain data."""
+        assert self._unsettled is None, "settle() the last step's rewards before saving the envs' state"
         return {"workers": [dict(s) for s in self.envs.call("snapshot")], "returns": self._returns.tolist(),
                 "lengths": self.episode_length_buf.tolist(), "stats": self.stats.values.tolist()}
 
@@ -155,9 +216,9 @@ class TrainingEnvs(VecEnv):
         self.envs.close(terminate=terminate)
 
 
-def _one(obs: dict[str, np.ndarray], env: int) -> dict[str, np.ndarray]:
-    """Env ``env``'s observation of a batch (the arrays are views: a reward reads them at once)."""
-    return {key: value[env] for key, value in obs.items()}
+def _one(obs: dict[str, np.ndarray], env: int, copy: bool = False) -> dict[str, np.ndarray]:
+    """Env ``env``'s observation of a batch (views a reward reads at once, or ``copy``: its own arrays)."""
+    return {key: np.array(value[env]) if copy else value[env] for key, value in obs.items()}
 
 
 def _faults(info: dict[str, Any], done: np.ndarray) -> int:

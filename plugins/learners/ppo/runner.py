@@ -8,6 +8,9 @@
   report is silenced, its TensorBoard writer kept.
 - A shared CNN appears in both actor and critic parameter lists, so rsl-rl's optimizer would hold it
   twice (torch warns, and Adam steps it twice an update): the optimizer is rebuilt over unique ones.
+- Envs that pay each step's rewards a step late (``TrainingEnvs.late_rewards``): the rewards are added to the
+  storage's step they belong to, the logger sees each step once its rewards are in, and the returns are computed
+  only after the rollout's last step is paid.
 """
 
 from __future__ import annotations
@@ -65,6 +68,35 @@ class SkillforgeRunner(OnPolicyRunner):
         self.logger.git_status_repos = []  # rsl-rl would diff the enclosing git repository into every run
         self.logger.on_iteration = on_iteration
         self._deduplicate_optimizer()
+        if getattr(env, "late_rewards", False):
+            self._take_late_rewards(env)
+
+    def _take_late_rewards(self, env: Any) -> None:
+        """``env.step`` returns step t's rewards without the learned reward, which arrives during step t + 1
+        (or from ``env.settle()``): it goes into the storage's step t, where PPO's time-out bootstrap already is
+        (both add), and step t reaches the logger with it. ``compute_returns`` settles the rollout's last step."""
+        alg, log_step = self.alg, self.logger.process_env_step
+        held: list[tuple] = []
+
+        def hold(rewards, dones, extras, intrinsic_rewards=None) -> None:
+            held.append((rewards.clone(), dones, extras, intrinsic_rewards))
+
+        def add(late) -> None:
+            storage = alg.storage
+            assert storage.step > 0 and len(held) == 1, "a late reward without its step"
+            storage.rewards[storage.step - 1] += late.view(-1, 1).to(storage.rewards.device)
+            rewards, dones, extras, intrinsic_rewards = held.pop()
+            log_step(rewards + late.to(rewards.device), dones, extras, intrinsic_rewards)
+
+        compute_returns = alg.compute_returns
+
+        def settled_returns(obs) -> None:
+            env.settle()
+            compute_returns(obs)
+
+        self.logger.process_env_step = hold
+        env.on_late_rewards = add
+        alg.compute_returns = settled_returns
 
     def _configure_multi_gpu(self) -> None:
         if int(os.getenv("WORLD_SIZE", "1")) <= 1 or str(self.device).startswith("cuda"):
