@@ -75,16 +75,20 @@ def test_geometry_of_fixtures_is_static_of_the_robot_logged_once_and_of_objects_
 
 
 def test_an_object_exists_only_during_its_episode(tmp_path):
-    """Drawn at its episode's start, cleared at its end: no frozen copy of an old episode, none before its own."""
+    """Drawn at its episode's start, cleared at its end: no frozen copy of an old episode, none before its own.
+    The recording's last episode keeps its object and camera frame: the viewer opens at the recording's end."""
     run = make_run(tmp_path, RerunTracer())
-    simulate(run, episodes=2, steps=3)
+    simulate(run, episodes=3, steps=3, cameras={"front": ((8, 8, 3), np.uint8)})
     shapes = [r for r in read_entity(run.trace_path, geom_entity("object", 0, ent.OBJECTS)) if r.get("Boxes3D:half_sizes")]
-    assert [r["step"] for r in shapes] == [0, 3] and not any(r["_static"] for r in shapes)
+    assert [r["step"] for r in shapes] == [0, 3, 6] and not any(r["_static"] for r in shapes)
     clears = [r["step"] for r in read_entity(run.trace_path, body_entity("object", ent.OBJECTS))
               if r.get("Clear:is_recursive")]
-    assert clears == [3, 6]  # each episode's end
+    assert clears == [3, 6]  # each episode's end but the last
+    frame_clears = [r["step"] for r in read_entity(run.trace_path, ent.camera_image_entity("front"))
+                    if "Clear:is_recursive" in r]
+    assert frame_clears == [3, 6]
     steps, _, _ = read_transforms(run.trace_path, "object")
-    assert steps.tolist() == [0, 1, 2, 3, 4, 5]  # posed inside its episodes only
+    assert steps.tolist() == list(range(9))  # posed inside its episodes only
 
 
 def test_attached_body_names_are_kept_for_the_reader(tmp_path):

@@ -9,7 +9,8 @@ objects and fixtures in :mod:`skillforge.tracing.scene_groups`.
 
 Timelines: ``step`` and ``sim_time`` carry everything per step; ``episode`` carries the episode outcomes,
 the events and the fixtures' poses only, so no view shows a body without its pose (``log_time`` and
-``log_tick`` are off). Objects exist only during their episode: drawn at its start, cleared at its end.
+``log_tick`` are off). Objects exist only during their episode: drawn at its start, cleared at its end (the
+recording's last episode keeps them, and its camera frames, for the viewer that opens there).
 
 Example:
     pm = pluggy.PluginManager("skillforge")
@@ -163,6 +164,7 @@ class RerunTracer:
         self._bodies: list[SceneBody] = []
         self._steady: _PoseRows | None = None  # robot and jointed fixtures: kept over episodes
         self._objects: _PoseRows | None = None  # this episode's objects: sent and cleared at its end
+        self._leaving: tuple[int, list[tuple[str, bool]]] | None = None  # the ended episode's clears, logged later
         self._cameras: dict[str, int] = {}  # traced camera -> model camera id (-1: none in the model)
         self._moving_cameras: list[str] = []
         self._actions = _Series(ent.action_entity)
@@ -455,6 +457,7 @@ class RerunTracer:
     def _start_objects(self, model: mujoco.MjModel, data: mujoco.MjData, step: int) -> None:
         """This episode's objects: those with something visible, drawn now (they did not exist before)."""
         assert self._rec is not None
+        self._clear_leaving()
         if self._objects is not None and self._objects.n:
             self._send_poses(self._objects)
         self._set_time(step)
@@ -472,20 +475,33 @@ class RerunTracer:
         self._objects = _PoseRows(present, self._capacity) if present else None
 
     def _end_objects(self, step: int) -> None:
-        """The episode's objects leave the scene at its end (its camera frames too: the next may not render)."""
+        """The episode's objects leave the scene at its end (its camera frames too: the next may not render).
+
+        The clears are logged at the end's step but only once another episode starts: the recording's last
+        episode keeps its objects and frames, so that the viewer, which opens at the recording's end, shows how
+        it ended rather than an empty scene."""
         assert self._rec is not None
+        leaving: list[tuple[str, bool]] = []  # (entity, recursive)
         if self._objects is not None:
             if self._objects.n:
                 self._send_poses(self._objects)
-            self._set_time(step)
-            for body in self._objects.bodies:
-                self._rec.log(body.entity, rr.Clear(recursive=True))
+            leaving += [(body.entity, True) for body in self._objects.bodies]
             self._objects = None
         for camera, rows in self._frames.items():
             if rows.n:
                 self._send_frames(camera)
-            self._set_time(step)
-            self._rec.log(ent.camera_image_entity(camera), rr.Clear(recursive=False))
+            leaving.append((ent.camera_image_entity(camera), False))
+        self._leaving = (step, leaving)
+
+    def _clear_leaving(self) -> None:
+        """The last episode's objects and frames cleared at its end, now that another episode starts."""
+        assert self._rec is not None
+        if self._leaving is None:
+            return
+        (step, leaving), self._leaving = self._leaving, None
+        self._set_time(step)
+        for entity, recursive in leaving:
+            self._rec.log(entity, rr.Clear(recursive=recursive))
 
     def _bind_cameras(self, model: mujoco.MjModel) -> None:
         self._cameras = {name: mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, name) for name in self._cameras}
