@@ -164,3 +164,9 @@ def test_late_rewards_without_the_learners_batch_are_refused(plugins):
 
     with pytest.raises(ConfigError, match="set learner.batch_rewards=true too"):
         PPOLearner(compose(plugins.registry, [*SEGMENT, "learner=ppo", "learner.late_rewards=true"]).learner)
+    from skillforge.plugins.learners.dagger.config import check_config
+
+    dagger = compose(plugins.registry, [*SEGMENT, "learner=dagger", "learner.batch_rewards=true",
+                                        "learner.late_rewards=true"]).learner
+    with pytest.raises(ConfigError, match="dagger learns from the expert's actions"):
+        check_config(dagger)

@@ -44,6 +44,9 @@ def check_config(config: DaggerConfig) -> None:
     """One-line errors before anything is built."""
     check_session(config)
     check_actor(config.actor)
+    if config.late_rewards:
+        raise ConfigError("learner.late_rewards hands rewards to PPO a step late; dagger learns from the expert's "
+                          "actions, not rewards: drop it (or use learner=ppo)")
     if not 0.0 <= config.beta <= 1.0:
         raise ConfigError(f"learner.beta={config.beta} must be in [0, 1]")
     if config.updates < 1 or config.batch_size < 1:
