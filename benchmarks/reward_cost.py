@@ -16,7 +16,8 @@ the learner in lock step and in the learner while the workers step (``learner.la
 reward: env steps per second of each, and the reward's share of a step's wall time against the last.
 
     python benchmarks/reward_cost.py --steps 80 --episodes 3 --repeats 5
-    python benchmarks/reward_cost.py --steps 80 --episodes 2 --repeats 3 --vector
+    python benchmarks/reward_cost.py --steps 80 --episodes 2 --repeats 3 --vector --envs 8
+    python benchmarks/reward_cost.py --steps 80 --episodes 2 --repeats 3 --vector-only --envs 1
 """
 
 from __future__ import annotations
@@ -188,8 +189,12 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--envs", type=int, default=4, help="envs a batch (the example's learner.num_envs)")
     parser.add_argument("--vector", action="store_true", help="also step the training envs in worker processes")
+    parser.add_argument("--vector-only", action="store_true", help="only the --vector rows")
     args = parser.parse_args()
     torch.set_num_threads(1)  # as in the learners' env workers (plugins/learners/policies/workers.py)
+    if args.vector_only:
+        vector_rows(args)
+        return
     envs = {name: make_env("tile", *SEGMENT, f"task.max_steps={args.steps}", *extra)
             for name, extra in REWARDS.items()}
     clocks = {name: RewardClock(env) for name, env in envs.items()}
