@@ -28,8 +28,8 @@ class SessionConfig:
     subprocess_envs: bool = setting(True, "step envs in worker processes (false: in this process, for debugging)")
     start_method: str = setting("forkserver", "how env workers start: forkserver | spawn | fork", choices=START_METHODS)
     batch_rewards: bool = setting(False, "score a reward learned from video here, every env's frame of a step in one "
-                                         "batch, instead of in each env worker: the same rewards, 19 against 34 % "
-                                         "of a step's time, but it runs while the workers wait (docs/lab/tile-rl.md)")
+                                         "batch, instead of in each env worker: the same rewards; with 8 workers on "
+                                         "2 cores 1.2x the collection, with 4 none (docs/lab/tile-rl.md)")
     late_rewards: bool = setting(False, "with batch_rewards: score a step's frames while the workers simulate the "
                                         "next one; PPO gets the same rewards a step late, before its returns")
     save_every: int = setting(50, "write checkpoints/model_<iter>.pt every N iterations (and at the end)", at_least=1)
