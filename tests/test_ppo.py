@@ -15,6 +15,7 @@ from skillforge.plugin_manager import load_plugins
 from skillforge.plugins.learners.policies.checkpoint import read_checkpoint
 from skillforge.plugins.learners.policies.observations import ObservationLayout
 from skillforge.plugins.learners.policies.vec_env import TrainingEnvs
+from skillforge.plugins.learners.ppo.anchor import attach_anchor as attach
 from skillforge.plugins.learners.ppo.learner import PPOLearner, build_train_cfg
 from skillforge.tracing.reader import summarize
 
@@ -145,6 +146,47 @@ def test_init_starts_the_actor_from_a_trained_policy_with_the_std_ppo_asks_for(p
     err = capsys.readouterr().err
     assert code == 2 and "has another actor network (hidden_dims)" in err and "learner.actor.hidden_dims=[256,128]" in err
     assert not (tmp_path / "none").exists()  # refused before a run directory exists
+
+
+def _distance(a: dict, b: dict) -> float:
+    weights = [k for k in a if "std" not in k and "normalizer" not in k]
+    return sum(float((a[k] - b[k]).pow(2).sum()) for k in weights) ** 0.5
+
+
+def test_an_anchor_holds_the_actor_near_the_one_it_started_from(ppo_run, capsys, tmp_path):
+    """The same seed and rate with and without ``learner.anchor_weight``: the anchored actor's mean actions stay nearer
+    the initial actor's (its ``anchor`` loss, logged in both)."""
+    source = ppo_run / "checkpoints" / "model_2.pt"
+    start = read_checkpoint(source)["actor_state_dict"]
+    ends, rows = {}, {}
+    for weight in (0, 100):
+        run_dir = run_cli(capsys, *TINY, "learner.max_iterations=2", f"init={source}", "learner.actor.init_std=0.3",
+                          "learner.algorithm.learning_rate=3e-3", f"learner.anchor_weight={weight}", "trace=false",
+                          f"run.root={tmp_path / str(weight)}")
+        ends[weight] = read_checkpoint(run_dir / "checkpoints" / "latest.pt")["actor_state_dict"]
+        rows[weight] = metric_rows(run_dir)
+    assert rows[100][-1]["losses"]["anchor"] < 0.2 * rows[0][-1]["losses"]["anchor"]
+    assert _distance(ends[0], start) > 0 and "symmetry" not in rows[100][0]["losses"]
+
+
+def test_a_resumed_anchor_is_the_initial_actor_and_an_anchor_needs_one(ppo_run, capsys, tmp_path, monkeypatch):
+    from skillforge.plugins.learners.ppo import training
+
+    source = ppo_run / "checkpoints" / "model_2.pt"
+    anchored = run_cli(capsys, *TINY, "learner.max_iterations=1", f"init={source}", "learner.anchor_weight=1",
+                       "learner.algorithm.learning_rate=3e-3", "trace=false", f"run.root={tmp_path}")
+    anchors = []
+    monkeypatch.setattr(training, "attach_anchor", lambda *args: anchors.append(attach(*args)) or anchors[-1])
+    run_cli(capsys, *TINY, "learner.max_iterations=2", f"init={source}", "learner.anchor_weight=1",
+            f"resume={anchored}", "trace=false", f"run.root={tmp_path}")
+    start = read_checkpoint(source)["actor_state_dict"]
+    resumed = read_checkpoint(anchored / "checkpoints" / "latest.pt")["actor_state_dict"]
+    reference = anchors[0].reference.state_dict()
+    assert _distance(reference, start) == 0 and _distance(resumed, start) > 0  # the start, not where it resumed
+    code = main(["run", *TINY, "learner.anchor_weight=1", f"run.root={tmp_path / 'none'}"])
+    err = capsys.readouterr().err
+    assert code == 2 and "set learner.init=" in err and err.count("\n") == 1
+    assert not (tmp_path / "none").exists()
 
 
 # ---- budgets and interrupts ---------------------------------------------------------------

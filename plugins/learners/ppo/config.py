@@ -60,6 +60,9 @@ class PPOConfig(SessionConfig):
                                   "pretrained:NAME (its network must match learner.actor; its std is set to "
                                   "learner.actor.init_std); the critic starts fresh")
     init_member: int | None = setting(None, "with learner.init an ensemble: which member's actor to start from")
+    anchor_weight: float = setting(0.0, "with learner.init: weight of the mean squared distance between the actor's "
+                                        "mean action and the initial actor's, added to PPO's loss (0: off)",
+                                   at_least=0)
     algorithm: AlgorithmConfig = field(default_factory=AlgorithmConfig)
     actor: ActorConfig = field(default_factory=ActorConfig)
     critic: CriticConfig = field(default_factory=CriticConfig)
@@ -69,6 +72,9 @@ def check_config(config: PPOConfig) -> None:
     """One-line errors before anything is built."""
     check_session(config)
     check_actor(config.actor)
+    if config.anchor_weight > 0 and not config.init:
+        raise ConfigError(f"learner.anchor_weight={config.anchor_weight} holds the actor near the one it starts from, "
+                          "and there is none: set learner.init=RUN|FILE|pretrained:NAME or drop learner.anchor_weight")
 
 
 def num_mini_batches(config: PPOConfig) -> int:

@@ -15,6 +15,7 @@ import torch
 from skillforge.learner import LearnerContext
 from skillforge.plugins.learners.policies.session import TrainingSession
 from skillforge.plugins.learners.policies.vec_env import TrainingEnvs
+from skillforge.plugins.learners.ppo.anchor import attach_anchor, rename_anchor_loss
 from skillforge.plugins.learners.ppo.config import PPOConfig
 from skillforge.plugins.learners.ppo.learner import build_train_cfg
 from skillforge.plugins.learners.ppo.runner import IterationReport, SkillforgeRunner
@@ -29,7 +30,8 @@ class PPOTraining(TrainingSession):
         self.train_cfg = build_train_cfg(config, self.layout, self.num_actions)
         self.runner: SkillforgeRunner | None = None
         self.init_state = None
-        if self.read_resume() is None and config.init:
+        self.read_resume()
+        if config.init:  # a resumed run reads it too: its anchor is the initial actor
             from skillforge.plugins.learners.policies.init import read_init
 
             self.init_state = read_init(config, self.layout, self.num_actions, "PPO")
@@ -58,6 +60,8 @@ class PPOTraining(TrainingSession):
         self._time_updates(runner, self.update_threads())
         if self.main:
             (self.ctx.run.run_dir / "model.txt").write_text(runner.construction_log.getvalue())
+        if self.init_state is not None:
+            attach_anchor(runner.alg, self.init_state, self.config.anchor_weight)
         if self.resumed is not None:
             runner.restore(self.resumed, self.start_iteration)
         elif self.init_state is not None:
@@ -90,6 +94,6 @@ class PPOTraining(TrainingSession):
 
     def on_iteration(self, report: IterationReport) -> None:
         self.end_iteration(report.it + 1, report.collect_time, report.learn_time, {
-            "phase": "ppo", "losses": {k: (v if math.isfinite(v) else None) for k, v in report.losses.items()},
+            "phase": "ppo", "losses": {k: (v if math.isfinite(v) else None) for k, v in rename_anchor_loss(report.losses).items()},
             "learning_rate": report.learning_rate, "action_std": report.action_std})
 
