@@ -15,7 +15,7 @@ from skillforge.errors import ConfigError
 from skillforge.tracing import entities as ent
 from skillforge.tracing.entities import body_entity, geom_entity
 from skillforge.tracing.reader import read_entity, read_images, read_scalars, read_transforms, summarize
-from skillforge.tracing.rerun_tracer import RerunTracer
+from skillforge.tracing.rerun_tracer import RerunTracer, _focal_length_px
 
 
 def _texts(path, entity: str) -> list[str]:
@@ -107,6 +107,20 @@ def test_images_are_recorded_per_step_with_their_shape_and_dtype(tmp_path):
         for step, image in zip(steps, frames, strict=True):
             assert image.shape == cameras[camera][0] and image.dtype == cameras[camera][1]
             np.testing.assert_array_equal(image, truth.images[camera][step])
+
+
+def test_a_cameras_pinhole_is_in_pixels_of_its_frame(tmp_path):
+    """The viewer's camera panel spans the frame's pixels (rr.Pinhole(fov_y=...) made it a 1 x 1 plane, so the panel
+    showed one pixel, magnified), and the focal length gives MuJoCo's vertical field of view."""
+    run = make_run(tmp_path, RerunTracer())
+    simulate(run, episodes=1, steps=2, cameras={"front": ((48, 64, 3), np.uint8)})
+    pinhole = next(r for r in read_entity(run.trace_path, ent.camera_image_entity("front")) if "Pinhole:resolution" in r)
+    assert pinhole["Pinhole:resolution"] == [[64.0, 48.0]]
+    matrix = np.asarray(pinhole["Pinhole:image_from_camera"][0]).reshape(3, 3).T  # stored column-major
+    assert matrix[0, 2] == 32 and matrix[1, 2] == 24  # the principal point at the frame's centre
+    assert np.degrees(2 * np.arctan(24 / matrix[1, 1])) == pytest.approx(45.0, abs=1e-4)  # no such camera: 45°
+    model = mujoco.MjModel.from_xml_string('<mujoco><worldbody><camera name="c" fovy="60"/></worldbody></mujoco>')
+    assert _focal_length_px(model, 0, 48) == pytest.approx(24 / np.tan(np.radians(30)))
 
 
 def test_images_off_records_no_camera(tmp_path):

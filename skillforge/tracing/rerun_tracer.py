@@ -513,9 +513,8 @@ class RerunTracer:
         cam = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         self._cameras[camera] = cam
         height, width = image.shape[:2]
-        fov_y = float(np.radians(model.cam_fovy[cam])) if cam >= 0 else np.radians(45.0)
         self._rec.log(ent.camera_image_entity(camera), rr.Pinhole(
-            fov_y=fov_y, aspect_ratio=width / height, resolution=[width, height],
+            focal_length=_focal_length_px(model, cam, height), resolution=[width, height],
             camera_xyz=rr.ViewCoordinates.RUB, image_plane_distance=0.15), static=True)
         if cam >= 0 and _camera_moves(model, cam):
             self._moving_cameras.append(camera)
@@ -684,6 +683,16 @@ class _PoseRows(_Rows):
             row[:, :3] = data.xpos[self.ids]
             row[:, 3:] = data.xquat[self.ids]
         return row
+
+
+def _focal_length_px(model: mujoco.MjModel, cam: int, height: int) -> float:
+    """The camera's focal length in pixels of its frame, from MuJoCo's vertical field of view.
+
+    Not ``rr.Pinhole(fov_y=...)``: given a field of view, rerun-sdk 0.41 replaces the resolution with a 1 x 1 image
+    plane, so the viewer's camera panel showed one pixel of the frame, magnified, and the 3D view a frame 48 times
+    its frustum."""
+    fov_y = float(np.radians(model.cam_fovy[cam])) if cam >= 0 else float(np.radians(45.0))
+    return 0.5 * height / float(np.tan(0.5 * fov_y))
 
 
 def _camera_moves(model: mujoco.MjModel, cam: int) -> bool:
