@@ -29,6 +29,11 @@ FORMS = {  # the example's reward, and eqs. (8)-(10) on the clock
                             "reward.difference=true"],
     "lfd on the clock": ["reward=lfd", *TRANSLATOR, "reward.image_weight=0.1"],
     "image tracking": ["reward=image_tracking", *TRANSLATOR],
+    "the recipe's (examples/tile_install.yaml)": [
+        "reward=lfd", "reward.translator=pretrained:tile-translator-open", "reward.from_stroke=thread",
+        "reward.image_weight=0.005", "reward.timing=nearest", "reward.difference=true", "reward.robot_pixels=masked",
+        "reward.goal_weight=1.0", "task.views.robot_mask=true", "task.grid.open_beyond=true",
+        "task.views.episode_view=first"],
 }
 
 
