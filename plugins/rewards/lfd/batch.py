@@ -4,8 +4,9 @@ In an env worker a reward encodes one frame a step, between the physics and the 
 (about 1.5 ms a 48 x 48 frame inside a step against 0.9 ms in a tight loop). Here the workers pay nothing and the
 learner encodes the step's frames together: 19 against 34 % of a step's time. It does so while the workers wait
 for their actions (``learner.late_rewards``: while they simulate the next step). On 2 cores four workers did not
-collect faster for it (145 against 165 steps/s), eight did (237 against 197); no policy has been trained with it
-yet, so it is off by default (docs/lab/tile-rl.md, sessions 9 and 20). Each env keeps its own episode (its
+collect faster for it (145 against 165 steps/s), eight did (237 against 197). Its one 2 h training run of the recipe
+stalled at the grid's opening, as runs of the recipe can whatever their rewards' rounding, so it is off by default
+(docs/lab/tile-rl.md, sessions 9, 20 and 21). Each env keeps its own episode (its
 goal, the last score for ``difference``) in a :class:`TrackingReward` that shares the translator, so the numbers
 are the env's own to float rounding (tests/test_batched_rewards.py).
 """
