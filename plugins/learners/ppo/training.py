@@ -30,8 +30,8 @@ class PPOTraining(TrainingSession):
         self.train_cfg = build_train_cfg(config, self.layout, self.num_actions)
         self.runner: SkillforgeRunner | None = None
         self.init_state = None
-        self.read_resume()
-        if config.init:  # a resumed run reads it too: its anchor is the initial actor
+        resuming = self.read_resume() is not None
+        if config.init and (not resuming or config.anchor_weight > 0):  # a resumed anchor is the initial actor
             from skillforge.plugins.learners.policies.init import read_init
 
             self.init_state = read_init(config, self.layout, self.num_actions, "PPO")
@@ -94,6 +94,7 @@ class PPOTraining(TrainingSession):
 
     def on_iteration(self, report: IterationReport) -> None:
         self.end_iteration(report.it + 1, report.collect_time, report.learn_time, {
-            "phase": "ppo", "losses": {k: (v if math.isfinite(v) else None) for k, v in rename_anchor_loss(report.losses).items()},
+            "phase": "ppo",
+            "losses": {k: (v if math.isfinite(v) else None) for k, v in rename_anchor_loss(report.losses).items()},
             "learning_rate": report.learning_rate, "action_std": report.action_std})
 
