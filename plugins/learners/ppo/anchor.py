@@ -37,11 +37,13 @@ class ActorAnchor:
         """Nothing to add: the anchor reads the minibatch as it is."""
 
     def compute_loss(self, actor: nn.Module, batch: Any, original_batch_size: int) -> torch.Tensor:
-        observations = batch.observations[:original_batch_size]
+        """The actor's mean is the one PPO's update computed on this minibatch just before (its Gaussian's first
+        parameter, with its graph): only the frozen reference runs a forward here."""
         with torch.no_grad():
-            reference = self.reference(observations)
-        with torch.set_grad_enabled(self.use_mirror_loss and torch.is_grad_enabled()):
-            return nn.functional.mse_loss(actor(observations), reference)
+            reference = self.reference(batch.observations[:original_batch_size])
+        mean = actor.output_distribution_params[0][:original_batch_size]
+        distance = nn.functional.mse_loss(mean, reference)
+        return distance if self.use_mirror_loss else distance.detach()
 
 
 def attach_anchor(alg: Any, init_state: dict[str, torch.Tensor], weight: float) -> ActorAnchor:
